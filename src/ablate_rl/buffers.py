@@ -26,18 +26,23 @@ def gae(rewards: torch.Tensor, values: torch.Tensor, next_values: torch.Tensor,
 
 
 class RolloutBuffer:
-    """A preallocated ``(T, N)`` on-policy batch: ``T * N`` env steps (PPO's 2048)."""
+    """A preallocated ``(T, N)`` on-policy batch: ``T * N`` env steps (PPO's 2048).
+
+    Storage is numpy, written row by row from the numpy arrays the envs and the policy
+    already hold (a numpy row assignment costs a fraction of a torch indexed copy);
+    the fields are exposed as torch tensors sharing that memory.
+    """
 
     FIELDS = ("obs", "actions", "rewards", "next_obs", "terminated", "truncated")
 
     def __init__(self, steps_per_env: int, num_envs: int, obs_dim: int, act_dim: int):
         t, n = steps_per_env, num_envs
-        self.obs = torch.zeros(t, n, obs_dim)
-        self.next_obs = torch.zeros(t, n, obs_dim)
-        self.actions = torch.zeros(t, n, act_dim)
-        self.rewards = torch.zeros(t, n)
-        self.terminated = torch.zeros(t, n, dtype=torch.bool)
-        self.truncated = torch.zeros(t, n, dtype=torch.bool)
+        shapes = {"obs": ((t, n, obs_dim), np.float32), "actions": ((t, n, act_dim), np.float32),
+                  "rewards": ((t, n), np.float32), "next_obs": ((t, n, obs_dim), np.float32),
+                  "terminated": ((t, n), np.bool_), "truncated": ((t, n), np.bool_)}
+        self._rows = [np.zeros(shape, dtype) for shape, dtype in shapes.values()]
+        for f, a in zip(self.FIELDS, self._rows):
+            setattr(self, f, torch.from_numpy(a))
         self.capacity, self.pos = t, 0
 
     @property
@@ -45,13 +50,10 @@ class RolloutBuffer:
         return self.pos == self.capacity
 
     def add(self, obs, actions, rewards, next_obs, terminated, truncated) -> None:
+        """One step of every env, as numpy arrays (or anything numpy can assign from)."""
         i = self.pos
-        self.obs[i] = obs
-        self.actions[i] = actions
-        self.rewards[i] = torch.from_numpy(rewards)
-        self.next_obs[i] = next_obs
-        self.terminated[i] = torch.from_numpy(terminated)
-        self.truncated[i] = torch.from_numpy(truncated)
+        for a, v in zip(self._rows, (obs, actions, rewards, next_obs, terminated, truncated)):
+            a[i] = v
         self.pos += 1
 
     def clear(self) -> None:

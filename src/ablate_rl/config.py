@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any, Iterable, Optional
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -38,6 +38,10 @@ def whole(key: str, value: int, low: int = 1) -> None:
 
 def unit_interval(key: str, value: float) -> None:
     check(0 < value <= 1, key, value, "a number in (0, 1]")
+
+
+def one_of(key: str, value: Any, allowed: Iterable) -> None:
+    check(value in allowed, key, value, f"one of {', '.join(map(str, allowed))}")
 
 
 @dataclass
@@ -247,7 +251,7 @@ def to_dict(run: RunConfig) -> dict:
 def check_network(key: str, hidden: list, activation: str) -> None:
     check(len(hidden) >= 1 and all(int(h) >= 1 for h in hidden), f"{key}.hidden", list(hidden),
           "a non-empty list of layer widths >= 1")
-    check(activation in ("tanh", "relu"), f"{key}.activation", activation, "one of tanh, relu")
+    one_of(f"{key}.activation", activation, ("tanh", "relu"))
 
 
 @dataclass

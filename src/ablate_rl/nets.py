@@ -12,6 +12,7 @@ import torch
 from torch import nn
 
 ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+FUNCTIONAL = {"tanh": torch.tanh, "relu": torch.relu}  # what the modules above call
 
 
 class EnsembleLinear(nn.Module):
@@ -57,9 +58,17 @@ class MLP(nn.Module):
             if i < len(sizes) - 2:
                 layers.append(ACTIVATIONS[activation]())
         self.net = nn.Sequential(*layers)
+        self._linears = self.linear_layers()
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net(x)
+        """``self.net(x)``, computed functionally: the same kernels without a module call per
+        layer (half the time of a 64-64 forward on a few rows, where acting is call-bound)."""
+        if self.members > 1:
+            return self.net(x)
+        activation, layers = FUNCTIONAL[self.activation], self._linears
+        for layer in layers[:-1]:
+            x = activation(nn.functional.linear(x, layer.weight, layer.bias))
+        return nn.functional.linear(x, layers[-1].weight, layers[-1].bias)
 
     def linear_layers(self) -> list[nn.Module]:
         return [m for m in self.net if isinstance(m, (nn.Linear, EnsembleLinear))]
@@ -124,7 +133,7 @@ class DeterministicActor(MLP):
         super().__init__(obs_dim, hidden, act_dim, activation)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.net(obs))
+        return torch.tanh(super().forward(obs))
 
 
 class TwinQ(MLP):
@@ -141,23 +150,32 @@ class TwinQ(MLP):
                  members: int = 2):
         super().__init__(obs_dim + act_dim, hidden, 1, activation, members=members)
 
-    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return self._run(torch.cat([obs, act], -1), None)
+    def forward(self, obs: torch.Tensor, act: torch.Tensor, dtype: torch.dtype | None = None
+                ) -> torch.Tensor:
+        return self._run(torch.cat([obs, act], -1), None, dtype)
 
-    def q1(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+    def q1(self, obs: torch.Tensor, act: torch.Tensor, dtype: torch.dtype | None = None
+           ) -> torch.Tensor:
         """The first member only, ``(B,)`` (TD3's actor loss, CGP's CEM): half the work."""
-        return self._run(torch.cat([obs, act], -1), 0)
+        return self._run(torch.cat([obs, act], -1), 0, dtype)
 
-    def _run(self, x: torch.Tensor, member: int | None) -> torch.Tensor:
+    def _run(self, x: torch.Tensor, member: int | None, dtype: torch.dtype | None) -> torch.Tensor:
+        """``dtype`` (e.g. bfloat16, for CEM's search): the hidden layers run in that precision
+        on cast copies of the weights, the scalar head in the input's (no gradient flows
+        into the casts' sources under ``no_grad``)."""
         activation = self.INPLACE[self.activation]
         layers = self.linear_layers()
+        out_dtype = x.dtype
+        if dtype is not None:
+            x = x.to(dtype)
         if member is None:
             x = x.expand(self.members, *x.shape)
         for i, layer in enumerate(layers):
-            if member is None:
-                x = torch.baddbmm(layer.bias, x, layer.weight)
-            else:
-                x = torch.addmm(layer.bias[member], x, layer.weight[member])
+            w, b = (layer.weight, layer.bias) if member is None else (layer.weight[member], layer.bias[member])
+            if i == len(layers) - 1:
+                x = x.to(out_dtype)
+            w, b = w.to(x.dtype), b.to(x.dtype)  # no-ops at full precision
+            x = torch.baddbmm(b, x, w) if member is None else torch.addmm(b, x, w)
             if i < len(layers) - 1:
                 activation(x)
         return x.squeeze(-1)
@@ -189,7 +207,7 @@ class TanhGaussianActor(MLP):
         self.act_dim, self.log_std_min, self.log_std_max = act_dim, log_std_min, log_std_max
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        mean, log_std = self.net(obs).split(self.act_dim, -1)
+        mean, log_std = super().forward(obs).split(self.act_dim, -1)
         return mean, log_std.clamp(self.log_std_min, self.log_std_max)
 
     def sample(self, obs: torch.Tensor, noise: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

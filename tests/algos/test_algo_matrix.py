@@ -50,6 +50,7 @@ def test_off_policy_algos_default_to_orthogonal_init(algo):
     ("algo=sac algo.alpha=-1", "algo.alpha"),
     ("algo=sac algo.autotune=maybe", "algo.autotune"),
     ("algo=cgp algo.cem_elites=65", "algo.cem_elites"),
+    ("algo=cgp algo.cem_precision=float16", "algo.cem_precision"),
 ])
 def test_bad_values_fail_in_one_line_naming_the_key(override, key):
     with pytest.raises(ConfigError) as e:

@@ -27,9 +27,38 @@ def test_q1_gradient_reaches_only_the_first_member():
         assert layer.weight.grad[0].abs().sum() > 0 and layer.weight.grad[1].abs().sum() == 0
 
 
+def test_twin_q_low_precision_hidden_layers_stay_close_to_float32():
+    """bfloat16 hidden layers (CGP's search): float32 output, within bfloat16's rounding."""
+    torch.manual_seed(0)
+    q = TwinQ(5, 2, [400, 300]).requires_grad_(False)
+    obs, act = torch.randn(256, 5), torch.rand(256, 2) * 2 - 1
+    with torch.no_grad():
+        q.net[-1].bias.add_(50.0)  # Q values of a trained critic's magnitude
+        exact, low = q(obs, act), q(obs, act, torch.bfloat16)
+        low1 = q.q1(obs, act, torch.bfloat16)
+    assert low.dtype == low1.dtype == torch.float32 and low.shape == exact.shape
+    err = (low - exact).abs().max() / exact.std()
+    assert 0 < err < 0.05  # really computed at low precision, and close
+    torch.testing.assert_close(low1, low[0])
+    assert (q(obs, act, torch.float32) == exact).all()
+
+
 def test_deterministic_actor_is_bounded():
     torch.manual_seed(0)
     actor = DeterministicActor(3, 2, [8, 8])
     with torch.no_grad():
         actor.net[-1].weight.mul_(100.0)
     assert actor(torch.randn(16, 3)).abs().max() <= 1.0
+
+
+def test_mlp_functional_forward_is_bit_identical_to_its_modules():
+    """The fast forward must not change results: same kernels as ``nn.Sequential``."""
+    from ablate_rl.nets import MLP
+    torch.manual_seed(0)
+    for activation in ("tanh", "relu"):
+        net = MLP(7, [64, 64], 3, activation)
+        for x in (torch.randn(4, 7), torch.randn(5, 4, 7)):
+            assert torch.equal(net(x), net.net(x))
+            g_fast = torch.autograd.grad(net(x).square().sum(), list(net.parameters()))
+            g_ref = torch.autograd.grad(net.net(x).square().sum(), list(net.parameters()))
+            assert all(torch.equal(a, b) for a, b in zip(g_fast, g_ref))

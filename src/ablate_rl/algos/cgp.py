@@ -5,8 +5,7 @@ Q-learning where the maximisation over actions is done by the cross-entropy meth
 trained agent acts with one forward pass. Per gradient step:
 
 * twin critics onto ``y = r + gamma (1 - terminated) max_a min_i Q'_i(s', a)``, the max
-  approximated by CEM over the target twins' minimum (the value CEM found is the target;
-  no second evaluation);
+  approximated by CEM over the target twins' minimum;
 * every ``policy_delay``-th gradient step, the policy ``pi(s)`` (400-300 ReLU, tanh
   output) regresses (MSE) onto ``CEM(Q_1, s)`` for the batch's states;
 * target critics by Polyak averaging (``tau``).
@@ -14,6 +13,16 @@ trained agent acts with one forward pass. Per gradient step:
 Exploration acts with ``clamp(CEM(Q_1, s) + N(0, exploration_noise^2), -1, 1)``;
 evaluation with ``pi(s)``. CEM runs under ``no_grad`` everywhere, so neither the critic
 nor the policy receives gradients through the search.
+
+CEM's 2 x 64 Q evaluations per state are ~95% of CGP's compute. ``cem_precision``
+(default bfloat16) runs the critics' hidden layers of the *search* in that precision
+(AMX/AVX512-BF16 matmuls: ~4x faster than float32 on this project's CPUs); the scalar
+head stays float32 and the TD target is the float32 value of the action CEM chose (the
+search's own value at ``float32``), so
+only the ranking of samples sees bfloat16 rounding (~0.4% per activation). Gradients,
+targets and the policy are float32 throughout. ``float32`` gives the exact search. The
+exploration search (one state, 64 rows) always runs in float32: there the weight casts
+would cost more than they save.
 """
 from __future__ import annotations
 
@@ -24,9 +33,12 @@ import torch
 from ablate_rl.algos.cem import cem
 from ablate_rl.algos.offpolicy import (OffPolicyAgent, OffPolicyConfig, adam, td_target,
                                        twin_min)
-from ablate_rl.config import check, non_negative, whole
+from ablate_rl.config import check, non_negative, one_of, whole
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.techniques.init import initialize
+
+
+CEM_PRECISIONS = {"bfloat16": torch.bfloat16, "float32": torch.float32}
 
 
 @dataclass
@@ -37,6 +49,7 @@ class CGPConfig(OffPolicyConfig):
     cem_elites: int = 6
     cem_iters: int = 2
     policy_delay: int = 1
+    cem_precision: str = "bfloat16"
 
     def __post_init__(self):
         super().__post_init__()
@@ -46,6 +59,7 @@ class CGPConfig(OffPolicyConfig):
               f"a whole number in [1, algo.cem_samples={self.cem_samples}]")
         whole("algo.cem_iters", self.cem_iters)
         whole("algo.policy_delay", self.policy_delay)
+        one_of("algo.cem_precision", self.cem_precision, CEM_PRECISIONS)
 
 
 class CGP(OffPolicyAgent):
@@ -61,30 +75,35 @@ class CGP(OffPolicyAgent):
         initialize(self.policy, techniques.init, "policy")
         self.policy_params = list(self.policy.parameters())
         self.policy_opt = adam(self.policy_params, cfg.lr)
+        self.cem_dtype = CEM_PRECISIONS[cfg.cem_precision]
 
-    def search(self, q_fn, states: torch.Tensor, return_values: bool = False):
+    def search(self, q_fn, states: torch.Tensor, dtype: torch.dtype, return_values: bool = False):
+        """CEM's action for each state, ranking samples by ``q_fn`` evaluated at ``dtype``."""
         cfg = self.cfg
-        return cem(q_fn, states, self.act_dim, cfg.cem_samples, cfg.cem_elites, cfg.cem_iters,
-                   self.gen, return_values=return_values)
+        return cem(lambda s, a: q_fn(s, a, dtype), states, self.act_dim, cfg.cem_samples,
+                   cfg.cem_elites, cfg.cem_iters, self.gen, return_values=return_values)
 
-    def target_q(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return twin_min(self.critic_target(obs, act))
+    def target_q(self, obs: torch.Tensor, act: torch.Tensor, dtype: torch.dtype | None = None
+                 ) -> torch.Tensor:
+        return twin_min(self.critic_target(obs, act, dtype))
 
     def policy_action(self, x: torch.Tensor, explore: bool) -> torch.Tensor:
         if not explore:
             return self.policy(x)
-        a = self.search(self.critic.q1, x)
+        a = self.search(self.critic.q1, x, torch.float32)
         return (a + self.cfg.exploration_noise * self.noise(a.shape)).clamp_(-1.0, 1.0)
 
     def gradient_step(self, b: dict[str, torch.Tensor]) -> dict:
         cfg = self.cfg
         with torch.no_grad():
-            _, next_q = self.search(self.target_q, b["next_obs"], return_values=True)
+            next_a, next_q = self.search(self.target_q, b["next_obs"], self.cem_dtype, return_values=True)
+            if self.cem_dtype != torch.float32:  # ranked at low precision, valued at full
+                next_q = self.target_q(b["next_obs"], next_a)
             y = td_target(b["rewards"], b["terminated"], next_q, cfg.gamma)
         out = self.critic_step(b["obs"], b["actions"], y)
         if self.updates % cfg.policy_delay == 0:
             with torch.no_grad():
-                a_star = self.search(self.critic.q1, b["obs"])
+                a_star = self.search(self.critic.q1, b["obs"], self.cem_dtype)
             policy_loss = (self.policy(b["obs"]) - a_star).pow(2).mean()
             out["policy_grad_norm"] = self.optimize(self.policy_opt, policy_loss, self.policy_params)
             out["policy_loss"] = policy_loss.detach()

@@ -49,14 +49,14 @@ class OnPolicyAgent(Agent):
         if not explore:
             return mean.numpy()
         noise = torch.randn(mean.shape, generator=self.gen)
-        actions = torch.addcmul(mean, self.policy.log_std.exp(), noise)
-        self._pending = (x, actions)
-        return actions.numpy()
+        actions = torch.addcmul(mean, self.policy.log_std.exp(), noise).numpy()
+        self._pending = (x.numpy(), actions)
+        return actions
 
     @torch.inference_mode()
     def observe(self, obs, actions, rewards, next_obs, terminated, truncated) -> None:
         x, a = self._pending
-        next_x = self.normalizer(torch.from_numpy(next_obs))
+        next_x = self.normalizer(torch.from_numpy(next_obs)).numpy()
         self.buffer.add(x, a, rewards, next_x, terminated, truncated)
         self.normalizer.update(torch.from_numpy(obs))
 

@@ -34,35 +34,66 @@ def episode_seed(seed: int, stream: int, index: int, episode: int) -> int:
 
 
 class DMCEnv:
-    """One dm_control task with flat float32 observations and actions in [-1, 1]."""
+    """One dm_control task with flat float32 observations and actions in [-1, 1].
+
+    Observations are flattened in dm_control's own order (the task's observation dict,
+    as ``flat_observation=True`` would) straight into a caller's float32 row: no
+    intermediate arrays per step (``VecEnv`` passes rows of its batch).
+    """
 
     def __init__(self, domain: str, task: str, seed: int, stream: int = 0, index: int = 0):
         from dm_control import suite
 
-        self._env = suite.load(domain, task, task_kwargs={"random": 0},
-                               environment_kwargs={"flat_observation": True})
+        self._env = suite.load(domain, task, task_kwargs={"random": 0})
         spec = self._env.action_spec()
-        self._low, self._high = spec.minimum.astype(np.float64), spec.maximum.astype(np.float64)
-        self._unit = bool(np.all(self._low == -1.0) and np.all(self._high == 1.0))
-        self.obs_dim = int(self._env.observation_spec()["observations"].shape[0])
+        self.low, self.high = spec.minimum.astype(np.float64), spec.maximum.astype(np.float64)
+        self.unit = bool(np.all(self.low == -1.0) and np.all(self.high == 1.0))
+        self._fields: list[tuple[str, slice, bool]] = []  # (key, row slice, needs ravel)
+        i = 0
+        for key, s in self._env.observation_spec().items():
+            n = int(np.prod(s.shape, dtype=int))
+            self._fields.append((key, slice(i, i + n), len(s.shape) > 1))
+            i += n
+        self.obs_dim = i
         self.act_dim = int(spec.shape[0])
         self.seed, self.stream, self.index = seed, stream, index
         self.episode = 0  # index of the *next* episode reset() starts
 
-    def reset(self) -> np.ndarray:
+    def scale(self, action: np.ndarray) -> np.ndarray:
+        """Clip to [-1, 1] and map onto the task's action limits (works on batches too)."""
+        a = np.clip(action, -1.0, 1.0)
+        return a if self.unit else self.low + (a + 1.0) * 0.5 * (self.high - self.low)
+
+    def _write(self, observation, row: np.ndarray) -> None:
+        for key, sl, ravel in self._fields:
+            v = observation[key]
+            row[sl] = v.ravel() if ravel else v
+
+    def reset_into(self, row: np.ndarray) -> None:
         self._env.task.random.seed(episode_seed(self.seed, self.stream, self.index, self.episode))
         self.episode += 1
-        return self._env.reset().observation["observations"].astype(np.float32)
+        self._write(self._env.reset().observation, row)
+
+    def step_into(self, scaled_action: np.ndarray, row: np.ndarray) -> tuple[float, bool, bool]:
+        """Steps with an action already ``scale``d; writes the observation into ``row``.
+
+        Returns ``(reward, terminated, truncated)``.
+        """
+        ts = self._env.step(scaled_action)
+        self._write(ts.observation, row)
+        last = ts.last()
+        terminated = bool(last and ts.discount == 0.0)
+        return float(ts.reward or 0.0), terminated, last and not terminated
+
+    def reset(self) -> np.ndarray:
+        row = np.empty(self.obs_dim, np.float32)
+        self.reset_into(row)
+        return row
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool]:
         """Returns ``(obs, reward, terminated, truncated)``; actions are clipped to [-1, 1]."""
-        a = np.clip(action, -1.0, 1.0)
-        if not self._unit:
-            a = self._low + (a + 1.0) * 0.5 * (self._high - self._low)
-        ts = self._env.step(a)
-        last = ts.last()
-        terminated = bool(last and ts.discount == 0.0)
-        return ts.observation["observations"].astype(np.float32), float(ts.reward or 0.0), terminated, last and not terminated
+        row = np.empty(self.obs_dim, np.float32)
+        return (row, *self.step_into(self.scale(action), row))
 
 
 class VecEnv:
@@ -93,8 +124,8 @@ class VecEnv:
         return self.t == 0
 
     def reset(self) -> np.ndarray:
-        for i, env in enumerate(self.envs):
-            self.obs[i] = env.reset()
+        for env, row in zip(self.envs, self.obs):
+            env.reset_into(row)
         self.episode_return[:] = 0.0
         self.t = 0
         return self.obs
@@ -106,17 +137,18 @@ class VecEnv:
         """
         any_done = False
         out = np.empty_like(self.obs)  # fresh each step: callers may keep the previous one
+        scaled = self.envs[0].scale(actions)  # every env has the same limits
         for i, env in enumerate(self.envs):
-            obs, r, term, trunc = env.step(actions[i])
+            row = out[i]
+            r, term, trunc = env.step_into(scaled[i], row)
             self.reward[i], self.terminated[i], self.truncated[i] = r, term, trunc
             self.episode_return[i] += r
             if term or trunc:
                 any_done = True
-                self.final_obs[i] = obs
+                self.final_obs[i] = row
                 self.completed_returns.append(float(self.episode_return[i]))
                 self.episode_return[i] = 0.0
-                obs = env.reset()
-            out[i] = obs
+                env.reset_into(row)
         self.obs = out
         self.t = 0 if any_done and (self.terminated | self.truncated).all() else self.t + 1
         return self.obs
@@ -137,9 +169,9 @@ class VecEnv:
         """Restore at an episode start: replays each env's last reset from its counter."""
         if state["t"] != 0:
             raise ValueError("VecEnv state can only be restored at an episode start")
-        for i, (env, episode) in enumerate(zip(self.envs, state["episodes"])):
+        for env, episode, row in zip(self.envs, state["episodes"], self.obs):
             env.episode = int(episode) - 1
-            self.obs[i] = env.reset()
+            env.reset_into(row)
         self.episode_return[:] = 0.0
         self.t = 0
         return self.obs

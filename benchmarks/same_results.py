@@ -1,0 +1,108 @@
+"""Does a speed change leave results unchanged? The same short runs on two revisions, compared.
+
+    python benchmarks/same_results.py                  # working tree against HEAD
+    python benchmarks/same_results.py --rev v0.1 --algos ppo td3
+
+Exports ``--rev`` with ``git archive`` into a temporary folder, then runs each algorithm's
+short configuration (below) once with that revision's ``src/`` and once with the working
+tree's, same seed, same machine, one torch thread, and compares every column of
+``eval.csv`` and ``train.csv`` except the wall-clock ones. Prints one line per algorithm:
+``identical`` (bit for bit), or the first differing column with its largest absolute
+difference. Exit status 1 if a run that was expected identical differs.
+
+An optimisation that reorders floating-point work (e.g. a different matmul blocking) can
+differ in the last bits and then drift chaotically; such a change must say so and show
+that learning is unaffected (``benchmarks/learning.py``). CGP's bfloat16 CEM search is
+such a change: pass ``--allow-differ cgp`` when comparing across it.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tarfile
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Short runs that still exercise every phase: acting, updates, evaluation, train logging.
+RUNS = {
+    "ppo": ["env=cartpole_swingup", "steps=8192", "eval.every=4096"],
+    "trpo": ["env=cartpole_swingup", "steps=10000", "eval.every=5000"],
+    "td3": ["env=cartpole_swingup", "steps=2000", "eval.every=1000", "algo.learning_starts=500",
+            "log.train_every=0"],
+    "sac": ["env=cartpole_swingup", "steps=2000", "eval.every=1000", "algo.learning_starts=500",
+            "log.train_every=0"],
+    "cgp": ["env=cartpole_swingup", "steps=1000", "eval.every=500", "algo.learning_starts=500",
+            "log.train_every=0"],
+}
+COMMON = ["seed=3", "eval.episodes=2", "hydra.job.chdir=False"]
+IGNORED = {"wall_time"}
+
+
+def export(rev: str, dest: Path) -> Path:
+    """The tree of ``rev`` (committed files only) under ``dest``."""
+    archive = dest / "rev.tar"
+    subprocess.run(["git", "archive", "--format=tar", "-o", str(archive), rev], cwd=ROOT, check=True)
+    with tarfile.open(archive) as tar:
+        tar.extractall(dest / "tree", filter="data")
+    return dest / "tree"
+
+
+def run(tree: Path, algo: str, out: Path) -> Path:
+    """One run of ``algo`` with ``tree``'s code; returns its run folder."""
+    env = dict(os.environ, PYTHONPATH=str(tree / "src"), MUJOCO_GL="disable", OMP_NUM_THREADS="1")
+    code = ("import sys, ablate_rl; assert ablate_rl.__file__.startswith(sys.argv[1]), ablate_rl.__file__;"
+            "sys.argv = ['ablate_rl'] + sys.argv[2:]; from ablate_rl.__main__ import main; main()")
+    cmd = [sys.executable, "-c", code, str(tree / "src"), f"algo={algo}", *RUNS[algo], *COMMON,
+           f"run_root={out}", "study=same_results"]
+    subprocess.run(cmd, cwd=tree, env=env, check=True, stdout=subprocess.DEVNULL)
+    (folder,) = [p.parent for p in (out / "same_results").glob("*/status.json")]
+    return folder
+
+
+def compare(a: Path, b: Path) -> str | None:
+    """``None`` if every logged value matches bit for bit, else the first difference."""
+    for name in ("eval.csv", "train.csv"):
+        x, y = pd.read_csv(a / name), pd.read_csv(b / name)
+        if list(x.columns) != list(y.columns) or len(x) != len(y):
+            return f"{name}: columns or row count differ ({x.shape} vs {y.shape})"
+        for col in x.columns:
+            if col in IGNORED:
+                continue
+            u, v = x[col].to_numpy(), y[col].to_numpy()
+            same = (u == v) | (pd.isna(u) & pd.isna(v))
+            if not same.all():
+                diff = np.nanmax(np.abs(u.astype(float) - v.astype(float)))
+                return f"{name}:{col} differs from row {int(np.argmin(same))} (max |diff| {diff:.3g})"
+    return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--rev", default="HEAD", help="the revision to compare against (default HEAD)")
+    p.add_argument("--algos", nargs="+", default=list(RUNS), choices=list(RUNS))
+    p.add_argument("--allow-differ", nargs="*", default=[], choices=list(RUNS),
+                   help="algorithms whose results this change is known to alter")
+    args = p.parse_args(argv)
+    failed = False
+    with tempfile.TemporaryDirectory(prefix="same_results_") as tmp:
+        tmp = Path(tmp)
+        old = export(args.rev, tmp)
+        for algo in args.algos:
+            a = run(old, algo, tmp / "old" / algo)
+            b = run(ROOT, algo, tmp / "new" / algo)
+            diff = compare(a, b)
+            expected = algo in args.allow_differ
+            failed |= diff is not None and not expected
+            verdict = "identical" if diff is None else f"DIFFERS: {diff}" + (" (allowed)" if expected else "")
+            print(f"{algo:5s} {args.rev} vs working tree: {verdict}", flush=True)
+    return int(failed)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
