@@ -3,6 +3,7 @@ from pathlib import Path
 
 import pytest
 
+from ablate_rl import study
 from ablate_rl.algos import ALGOS
 from ablate_rl.config import ConfigError
 from ablate_rl.study import CONF_DIR, plan
@@ -86,10 +87,12 @@ BAD = [
 ]
 
 
+@pytest.mark.parametrize("entry", ["cli", "tools"])
 @pytest.mark.parametrize("overrides,words", BAD)
-def test_bad_overrides_fail_in_one_line_naming_key_value_and_allowed(overrides, words):
+def test_bad_overrides_fail_in_one_line_naming_key_value_and_allowed(overrides, words, entry):
+    """The CLI's planner and ``study.compose_run`` (benchmarks, tools) say the same line."""
     with pytest.raises(ConfigError) as e:
-        plan(overrides, multirun=False)
+        plan(overrides, multirun=False) if entry == "cli" else study.compose_run(overrides)
     msg = str(e.value)
     assert "\n" not in msg
     for w in words:

@@ -142,6 +142,10 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
 
 def compose_run(overrides: list[str]):
     """Compose and validate one run's config exactly as the CLI does (for tools and tests)."""
+    try:
+        check_group_choices(OverridesParser.create().parse_overrides(list(overrides)))
+    except HydraException as e:
+        raise ConfigError(f"cannot parse overrides: {_one_line(e)}") from None
     with initialize_config_dir(str(CONF_DIR), version_base="1.3", job_name="ablate_rl"):
         cfg = _compose(list(overrides))
     return _validate(cfg)
