@@ -51,3 +51,15 @@ def test_cem_is_reproducible_with_its_generator():
     a1 = cem(q, s, 2, generator=torch.Generator().manual_seed(3))
     a2 = cem(q, s, 2, generator=torch.Generator().manual_seed(3))
     assert torch.equal(a1, a2)
+
+
+def test_cem_blocks_give_bit_identical_searches():
+    """Evaluating Q in cache-sized blocks is a speed choice only."""
+    from ablate_rl.nets import TwinQ
+    torch.manual_seed(0)
+    q = TwinQ(4, 2, [32, 16]).requires_grad_(False)
+    s = torch.randn(40, 4)
+    with torch.no_grad():
+        whole = cem(q.q1, s, 2, generator=torch.Generator().manual_seed(1), return_values=True, block=10**6)
+        blocks = cem(q.q1, s, 2, generator=torch.Generator().manual_seed(1), return_values=True, block=100)
+    assert all(torch.equal(x, y) for x, y in zip(whole, blocks))
