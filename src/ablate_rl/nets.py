@@ -58,17 +58,21 @@ class MLP(nn.Module):
             if i < len(sizes) - 2:
                 layers.append(ACTIVATIONS[activation]())
         self.net = nn.Sequential(*layers)
-        self._linears = self.linear_layers()
+        # The Parameter objects themselves (every in-place update, load_state_dict,
+        # vector_to_parameters and deepcopy keeps them valid): module attribute lookups
+        # cost ~1 us each, a third of a small forward.
+        self._weights = [(m.weight, m.bias) for m in self.linear_layers()]
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """``self.net(x)``, computed functionally: the same kernels without a module call per
-        layer (half the time of a 64-64 forward on a few rows, where acting is call-bound)."""
+        """``self.net(x)``, computed functionally: the same kernels without a module call or
+        attribute lookup per layer (half the time of a 64-64 forward on a few rows, where
+        acting is call-bound)."""
         if self.members > 1:
             return self.net(x)
-        activation, layers = FUNCTIONAL[self.activation], self._linears
-        for layer in layers[:-1]:
-            x = activation(nn.functional.linear(x, layer.weight, layer.bias))
-        return nn.functional.linear(x, layers[-1].weight, layers[-1].bias)
+        activation, layers = FUNCTIONAL[self.activation], self._weights
+        for w, b in layers[:-1]:
+            x = activation(nn.functional.linear(x, w, b))
+        return nn.functional.linear(x, *layers[-1])
 
     def linear_layers(self) -> list[nn.Module]:
         return [m for m in self.net if isinstance(m, (nn.Linear, EnsembleLinear))]

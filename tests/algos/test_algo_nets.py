@@ -62,3 +62,24 @@ def test_mlp_functional_forward_is_bit_identical_to_its_modules():
             g_fast = torch.autograd.grad(net(x).square().sum(), list(net.parameters()))
             g_ref = torch.autograd.grad(net.net(x).square().sum(), list(net.parameters()))
             assert all(torch.equal(a, b) for a, b in zip(g_fast, g_ref))
+
+
+def test_mlp_fast_forward_follows_every_way_parameters_change():
+    """The cached parameter list must see in-place updates, loads, copies and flat-vector writes."""
+    from ablate_rl.algos.offpolicy import frozen_copy
+    from ablate_rl.nets import MLP
+    torch.manual_seed(0)
+    net, other = MLP(3, [8], 2), MLP(3, [8], 2)
+    x = torch.randn(5, 3)
+    with torch.no_grad():
+        next(net.parameters()).add_(1.0)
+    assert torch.equal(net(x), net.net(x))
+    net.load_state_dict(other.state_dict())
+    assert torch.equal(net(x), other(x))
+    copy = frozen_copy(net)
+    with torch.no_grad():
+        next(net.parameters()).add_(1.0)  # the copy must not follow its source
+    assert torch.equal(copy(x), copy.net(x)) and not torch.equal(copy(x), net(x))
+    torch.nn.utils.vector_to_parameters(torch.zeros(sum(p.numel() for p in net.parameters())),
+                                        net.parameters())
+    assert torch.equal(net(x), torch.zeros(5, 2))
