@@ -154,33 +154,45 @@ class TwinQ(MLP):
                  members: int = 2):
         super().__init__(obs_dim + act_dim, hidden, 1, activation, members=members)
 
-    def forward(self, obs: torch.Tensor, act: torch.Tensor, dtype: torch.dtype | None = None
-                ) -> torch.Tensor:
-        return self._run(torch.cat([obs, act], -1), None, dtype)
+    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        return self._run(torch.cat([obs, act], -1), self._params(None, None), None)
 
-    def q1(self, obs: torch.Tensor, act: torch.Tensor, dtype: torch.dtype | None = None
-           ) -> torch.Tensor:
-        """The first member only, ``(B,)`` (TD3's actor loss, CGP's CEM): half the work."""
-        return self._run(torch.cat([obs, act], -1), 0, dtype)
+    def q1(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+        """The first member only, ``(B,)`` (TD3's actor loss): half the work."""
+        return self._run(torch.cat([obs, act], -1), self._params(0, None), None)
 
-    def _run(self, x: torch.Tensor, member: int | None, dtype: torch.dtype | None) -> torch.Tensor:
-        """``dtype`` (e.g. bfloat16, for CEM's search): the hidden layers run in that precision
-        on cast copies of the weights, the scalar head in the input's (no gradient flows
-        into the casts' sources under ``no_grad``)."""
-        activation = self.INPLACE[self.activation]
+    def evaluator(self, member: int | None = None, dtype: torch.dtype | None = None):
+        """``(obs, act) -> Q`` with the *current* weights fetched (and cast) once, for many
+        evaluations under ``no_grad`` (CEM's blocks). ``member``: one member's ``(B,)``, else
+        all ``(members, B)``. ``dtype`` (e.g. bfloat16): the hidden layers run at that
+        precision, the scalar head at the input's."""
+        params = self._params(member, dtype)
+        return lambda obs, act: self._run(torch.cat([obs, act], -1), params, dtype)
+
+    def _params(self, member: int | None, dtype: torch.dtype | None) -> list:
         layers = self.linear_layers()
+        out = []
+        for i, layer in enumerate(layers):
+            w, b = (layer.weight, layer.bias) if member is None else (layer.weight[member], layer.bias[member])
+            if dtype is not None and i < len(layers) - 1:
+                w, b = w.to(dtype), b.to(dtype)
+            out.append((w, b))
+        return out
+
+    def _run(self, x: torch.Tensor, params: list, dtype: torch.dtype | None) -> torch.Tensor:
+        activation = self.INPLACE[self.activation]
+        ensemble = params[0][0].dim() == 3
         out_dtype = x.dtype
         if dtype is not None:
             x = x.to(dtype)
-        if member is None:
+        if ensemble:
             x = x.expand(self.members, *x.shape)
-        for i, layer in enumerate(layers):
-            w, b = (layer.weight, layer.bias) if member is None else (layer.weight[member], layer.bias[member])
-            if i == len(layers) - 1:
-                x = x.to(out_dtype)
-            w, b = w.to(x.dtype), b.to(x.dtype)  # no-ops at full precision
-            x = torch.baddbmm(b, x, w) if member is None else torch.addmm(b, x, w)
-            if i < len(layers) - 1:
+        for i, (w, b) in enumerate(params):
+            last = i == len(params) - 1
+            if last:
+                x = x.to(out_dtype)  # a no-op at full precision
+            x = torch.baddbmm(b, x, w) if ensemble else torch.addmm(b, x, w)
+            if not last:
                 activation(x)
         return x.squeeze(-1)
 

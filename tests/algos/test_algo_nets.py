@@ -34,13 +34,13 @@ def test_twin_q_low_precision_hidden_layers_stay_close_to_float32():
     obs, act = torch.randn(256, 5), torch.rand(256, 2) * 2 - 1
     with torch.no_grad():
         q.net[-1].bias.add_(50.0)  # Q values of a trained critic's magnitude
-        exact, low = q(obs, act), q(obs, act, torch.bfloat16)
-        low1 = q.q1(obs, act, torch.bfloat16)
+        exact, low = q(obs, act), q.evaluator(dtype=torch.bfloat16)(obs, act)
+        low1 = q.evaluator(0, torch.bfloat16)(obs, act)
     assert low.dtype == low1.dtype == torch.float32 and low.shape == exact.shape
     err = (low - exact).abs().max() / exact.std()
     assert 0 < err < 0.05  # really computed at low precision, and close
     torch.testing.assert_close(low1, low[0])
-    assert (q(obs, act, torch.float32) == exact).all()
+    assert torch.equal(q.evaluator()(obs, act), exact) and torch.allclose(q.evaluator(1)(obs, act), exact[1])
 
 
 def test_deterministic_actor_is_bounded():

@@ -38,7 +38,7 @@ from ablate_rl.nets import DeterministicActor
 from ablate_rl.techniques.init import initialize
 
 
-CEM_PRECISIONS = {"bfloat16": torch.bfloat16, "float32": torch.float32}
+CEM_PRECISIONS = {"bfloat16": torch.bfloat16, "float32": None}  # None: the weights' own
 
 
 @dataclass
@@ -77,33 +77,34 @@ class CGP(OffPolicyAgent):
         self.policy_opt = adam(self.policy_params, cfg.lr)
         self.cem_dtype = CEM_PRECISIONS[cfg.cem_precision]
 
-    def search(self, q_fn, states: torch.Tensor, dtype: torch.dtype, return_values: bool = False):
-        """CEM's action for each state, ranking samples by ``q_fn`` evaluated at ``dtype``."""
+    def search(self, q_fn, states: torch.Tensor, return_values: bool = False):
+        """CEM's action for each state (and the value CEM found) under ``q_fn``."""
         cfg = self.cfg
-        return cem(lambda s, a: q_fn(s, a, dtype), states, self.act_dim, cfg.cem_samples,
-                   cfg.cem_elites, cfg.cem_iters, self.gen, return_values=return_values)
+        return cem(q_fn, states, self.act_dim, cfg.cem_samples, cfg.cem_elites, cfg.cem_iters,
+                   self.gen, return_values=return_values)
 
-    def target_q(self, obs: torch.Tensor, act: torch.Tensor, dtype: torch.dtype | None = None
-                 ) -> torch.Tensor:
-        return twin_min(self.critic_target(obs, act, dtype))
+    def target_q(self, dtype: torch.dtype | None = None):
+        """``(obs, act) -> min_i Q'_i`` at ``dtype``, with the target weights as they are now."""
+        q = self.critic_target.evaluator(dtype=dtype)
+        return lambda obs, act: twin_min(q(obs, act))
 
     def policy_action(self, x: torch.Tensor, explore: bool) -> torch.Tensor:
         if not explore:
             return self.policy(x)
-        a = self.search(self.critic.q1, x, torch.float32)
+        a = self.search(self.critic.evaluator(0), x)
         return (a + self.cfg.exploration_noise * self.noise(a.shape)).clamp_(-1.0, 1.0)
 
     def gradient_step(self, b: dict[str, torch.Tensor]) -> dict:
         cfg = self.cfg
         with torch.no_grad():
-            next_a, next_q = self.search(self.target_q, b["next_obs"], self.cem_dtype, return_values=True)
-            if self.cem_dtype != torch.float32:  # ranked at low precision, valued at full
-                next_q = self.target_q(b["next_obs"], next_a)
+            next_a, next_q = self.search(self.target_q(self.cem_dtype), b["next_obs"], return_values=True)
+            if self.cem_dtype is not None:  # ranked at low precision, valued at full
+                next_q = self.target_q()(b["next_obs"], next_a)
             y = td_target(b["rewards"], b["terminated"], next_q, cfg.gamma)
         out = self.critic_step(b["obs"], b["actions"], y)
         if self.updates % cfg.policy_delay == 0:
             with torch.no_grad():
-                a_star = self.search(self.critic.q1, b["obs"], self.cem_dtype)
+                a_star = self.search(self.critic.evaluator(0, self.cem_dtype), b["obs"])
             policy_loss = (self.policy(b["obs"]) - a_star).pow(2).mean()
             out["policy_grad_norm"] = self.optimize(self.policy_opt, policy_loss, self.policy_params)
             out["policy_loss"] = policy_loss.detach()
