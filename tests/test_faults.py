@@ -50,3 +50,51 @@ def test_a_locked_run_in_a_study_is_skipped_and_the_rest_runs(tmp_path):
     assert proc.returncode == 0
     (other,) = run_dirs(tmp_path)  # seed 1 ran; the locked folder was left untouched
     assert "seed=1" in other.name and not (done / "status.json").exists()
+
+
+def test_killing_a_local_multirun_stops_its_workers_at_a_checkpoint(tmp_path):
+    """SIGKILL of the launcher: its loky workers notice, checkpoint, say interrupted, exit.
+
+    (Two workers: joblib runs a single worker's jobs in the launcher's own process.)"""
+    import os
+    import time
+
+    args = [sys.executable, "-m", "ablate_rl", "-m", "hydra/launcher=local", "seed=0,1", "steps=400000",
+            "eval.every=200000", "eval.episodes=1", "progress=false"]
+    env = {**os.environ, "MUJOCO_GL": "disable", "ABLATE_RL_WORKERS": "2"}
+    launcher = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+    workers: dict = {}
+    try:
+        deadline = time.monotonic() + 120
+        while len(workers) < 2:
+            assert time.monotonic() < deadline and launcher.poll() is None, "the jobs never started"
+            for run in run_dirs(tmp_path):
+                if (run / "train.csv").exists():
+                    workers[run / "status.json"] = json.loads((run / "status.json").read_text())["pid"]
+            time.sleep(0.2)
+        assert launcher.pid not in workers.values()
+        launcher.kill()
+        launcher.wait()
+        deadline = time.monotonic() + 60
+        for path, worker in workers.items():
+            while json.loads(path.read_text())["state"] != "interrupted":
+                assert time.monotonic() < deadline, path.read_text()
+                time.sleep(0.2)
+            status = json.loads(path.read_text())
+            assert "SIGTERM" in status["error"] and status["checkpoint_step"] == status["step"] > 0
+            for _ in range(100):  # and the worker really exits
+                try:
+                    os.kill(worker, 0)
+                except ProcessLookupError:
+                    break
+                time.sleep(0.1)
+            else:
+                raise AssertionError(f"worker {worker} still runs after its launcher died")
+    finally:
+        launcher.kill()
+        for worker in workers.values():
+            try:
+                os.kill(worker, signal.SIGKILL)
+            except ProcessLookupError:
+                pass

@@ -43,6 +43,8 @@ def main(argv: list[str] | None = None) -> None:
         if multirun:
             launch.write_study_json()
             print(launch.summary(), flush=True)
+    if multirun:  # the local launcher's workers stop if this process dies (loop.follow_launcher)
+        os.environ["ABLATE_RL_LAUNCHER_PID"] = str(os.getpid())
     from ablate_rl.app import hydra_main
 
     sys.argv = [sys.argv[0]] + argv

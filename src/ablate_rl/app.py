@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import logging
+import os
 import sys
 
 import hydra
@@ -17,9 +18,10 @@ def hydra_main(cfg: DictConfig) -> str:
     import torch
 
     from ablate_rl.config import validate
-    from ablate_rl.loop import Run, RunLocked
+    from ablate_rl.loop import Run, RunLocked, follow_launcher, orphaned
 
     run = validate(cfg)
+    follow_launcher()
     torch.set_num_threads(run.threads)
     hc = HydraConfig.get()
     interactive = sys.stderr.isatty() and hc.mode == RunMode.RUN
@@ -40,4 +42,6 @@ def hydra_main(cfg: DictConfig) -> str:
             sys.exit(1)
         return "failed"
     print(f"[{state}] {out}", flush=True)
+    if orphaned.is_set():  # the launcher died: nobody will collect this worker
+        os._exit(0)
     return state

@@ -19,6 +19,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -74,6 +75,39 @@ def evaluate(agent, envs: VecEnv, index: int) -> np.ndarray:
         done |= envs.terminated | envs.truncated
     envs.drain_returns()
     return returns
+
+
+LAUNCHER_PID = "ABLATE_RL_LAUNCHER_PID"  # set by ``python -m ablate_rl -m`` for its workers
+
+
+orphaned = threading.Event()
+
+
+def follow_launcher(poll_s: float = 1.0) -> bool:
+    """In a worker process of a local multirun: stop when the launcher that started it dies.
+
+    Killing the launcher of a joblib multirun (``kill``, ``timeout``, a job manager) leaves
+    its loky workers training on, holding their run locks. A daemon thread polls the
+    parent pid and, once the launcher is gone, sends this process SIGTERM: the run
+    checkpoints at its next episode boundary and says ``interrupted``, and relaunching
+    the study resumes it. Only a direct child of the launcher watches (not the launcher
+    itself under the basic launcher, not SLURM jobs). Returns whether it watches; once
+    the launcher is gone ``orphaned`` is set, and the task exits the worker after its run.
+    """
+    launcher = os.environ.get(LAUNCHER_PID)
+    if not launcher or os.getppid() != int(launcher):
+        return False
+    if any(t.name == "follow-launcher" for t in threading.enumerate()):
+        return True  # a reused worker already watches
+
+    def watch():
+        while os.getppid() == int(launcher):
+            time.sleep(poll_s)
+        orphaned.set()
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="follow-launcher", daemon=True).start()
+    return True
 
 
 class StopRequest:
