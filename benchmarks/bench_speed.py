@@ -33,6 +33,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")  # no renderer: dm_control skips p
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import sys  # noqa: E402
 from dataclasses import asdict, dataclass, field, replace  # noqa: E402
 from functools import partial  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -298,6 +299,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help=f"of: {' '.join(ALGOS)} (SB3 has ppo, td3, sac)")
     p.add_argument("--sb3-ppo-envs", type=int, default=1, metavar="N",
                    help="envs of SB3's PPO (n_steps = batch / N; default 1: n_steps 2048); ours: algo.num_envs=4")
+    p.add_argument("--set", nargs="+", default=[], metavar="ALGO:KEY=VALUE",
+                   help="extra config overrides of one algorithm, ours and SB3's alike "
+                        "(e.g. ppo:algo.num_envs=8)")
     p.add_argument("--json", type=Path, default=ROOT / "benchmarks/results/speed.json", metavar="PATH",
                    help="every round's numbers, medians, targets, machine (default: %(default)s)")
     p.add_argument("--markdown", type=Path, default=ROOT / "benchmarks/results/speed.md", metavar="PATH",
@@ -313,6 +317,14 @@ def main(argv=None) -> None:
         sizes = replace(sizes, rounds=args.rounds)
     if args.study_steps:
         sizes = replace(sizes, study_steps=args.study_steps)
+    if args.set:
+        extra = {a: list(o) for a, o in sizes.overrides.items()}
+        for item in args.set:
+            algo, sep, override = item.partition(":")
+            if algo not in ALGOS or not sep or "=" not in override:
+                sys.exit(f"--set {item!r}: expected ALGO:KEY=VALUE with ALGO one of {', '.join(ALGOS)}")
+            extra.setdefault(algo, []).append(override)
+        sizes = replace(sizes, overrides={a: tuple(o) for a, o in extra.items()})
     measured = variants(args.only, args.tasks, args.algos, sizes, args.sb3_ppo_envs)
     info = {"machine": machine(), "quick": args.quick, "sizes": asdict(sizes), "argv": vars(args)}
     print(f"{len(measured)} variants x {sizes.rounds} rounds; {info['machine']['cpu']}, "

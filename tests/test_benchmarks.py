@@ -1,0 +1,24 @@
+"""The benchmark tools' own logic (the benchmarks themselves are not timed tests)."""
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import same_results  # noqa: E402
+
+
+def _run(folder: Path, ret: float, wall: float) -> Path:
+    folder.mkdir()
+    pd.DataFrame({"step": [0, 10], "return_mean": [1.0, ret], "wall_time": [0.0, wall]}).to_csv(
+        folder / "eval.csv", index=False)
+    pd.DataFrame({"step": [10], "loss": [float("nan")], "wall_time": [wall]}).to_csv(
+        folder / "train.csv", index=False)
+    return folder
+
+
+def test_same_results_ignores_wall_clock_and_nan_but_catches_the_last_bit(tmp_path):
+    a = _run(tmp_path / "a", 2.0, 1.0)
+    assert same_results.compare(a, _run(tmp_path / "b", 2.0, 9.0)) is None
+    diff = same_results.compare(a, _run(tmp_path / "c", 2.0 + 2 ** -50, 1.0))
+    assert diff is not None and "eval.csv:return_mean" in diff and "row 1" in diff
