@@ -1,0 +1,101 @@
+"""Does CGP's bfloat16 search find actions as good as the float32 one? Measured on trained critics.
+
+    python benchmarks/cem_precision.py runs/learning/algo=cgp,*      # run folders with model.pt
+
+For each trained CGP run: collect states by running its policy (with exploration noise)
+in the task, then search ``argmax_a Q`` with CEM at float32 and at bfloat16 over the
+same states, with ``--repeats`` generator seeds each, and score every chosen action by
+its *float32* Q. Prints, per run and per search (TD target: the target twins' minimum;
+policy target: ``Q_1``):
+
+* ``bf16 - fp32``: mean Q of the bfloat16 search's actions minus the float32 search's,
+  averaged over seeds (negative: bfloat16 finds worse actions);
+* ``seed noise``: the same difference between two float32 searches with different seeds,
+  i.e. how much CEM's own sampling moves the result;
+* the mean Q the float32 search reaches, for scale.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+
+from ablate_rl.algos.cem import cem
+from ablate_rl.algos.offpolicy import twin_min
+from ablate_rl.build import build
+from ablate_rl.study import compose_run
+
+
+def load(run_dir: Path):
+    """The run's agent with its final weights, and its envs."""
+    overrides = yaml.safe_load((run_dir / ".hydra" / "overrides.yaml").read_text())
+    run = compose_run([o for o in overrides if not o.startswith(("hydra", "study="))])
+    built = build(run)
+    built.agent.load_state_dict(torch.load(run_dir / "model.pt", weights_only=True)["agent"])
+    return built
+
+
+@torch.no_grad()
+def states(built, n: int) -> torch.Tensor:
+    agent, envs = built.agent, built.envs
+    obs, out = envs.reset(), []
+    while len(out) < n:
+        x = agent.normalizer(torch.from_numpy(obs))
+        out.append(x)
+        a = (agent.policy(x) + 0.3 * torch.randn(x.shape[0], envs.act_dim)).clamp(-1, 1)
+        obs = envs.step(a.numpy())
+    return torch.cat(out)[:n]
+
+
+@torch.no_grad()
+def compare(built, s: torch.Tensor, repeats: int) -> dict[str, dict[str, float]]:
+    agent, cfg = built.agent, built.agent.cfg
+    searches = {"TD target (min Q'_i)": (agent.critic_target, None),
+                "policy target (Q_1)": (agent.critic, 0)}
+    out = {}
+    for name, (critic, member) in searches.items():
+        exact = critic.evaluator(member)
+
+        def score(a):
+            q = exact(s, a)
+            return float((twin_min(q) if member is None else q).mean())
+
+        def search(dtype, seed):
+            q = critic.evaluator(member, dtype)
+            fn = (lambda o, a: twin_min(q(o, a))) if member is None else q
+            return cem(fn, s, agent.act_dim, cfg.cem_samples, cfg.cem_elites, cfg.cem_iters,
+                       torch.Generator().manual_seed(seed))
+
+        fp32 = [score(search(None, i)) for i in range(repeats + 1)]
+        bf16 = [score(search(torch.bfloat16, i)) for i in range(repeats)]
+        out[name] = {"bf16 - fp32": float(np.mean(np.subtract(bf16, fp32[:repeats]))),
+                     "seed noise": float(np.mean(np.abs(np.subtract(fp32[1:], fp32[:-1])))),
+                     "fp32 mean Q": float(np.mean(fp32))}
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", nargs="+", type=Path, help="CGP run folders (with model.pt)")
+    p.add_argument("--states", type=int, default=2000)
+    p.add_argument("--repeats", type=int, default=5, help="CEM generator seeds per precision")
+    args = p.parse_args(argv)
+    torch.set_num_threads(1)
+    runs = [r for r in args.runs if (r / "model.pt").exists()]
+    if not runs:
+        sys.exit("no finished CGP run (model.pt) among the given folders")
+    print("| run | search | bf16 − fp32 (mean Q) | CEM seed noise | fp32 mean Q |\n|---|---|---:|---:|---:|")
+    for run_dir in runs:
+        torch.manual_seed(0)
+        built = load(run_dir)
+        for name, r in compare(built, states(built, args.states), args.repeats).items():
+            print(f"| {run_dir.name} | {name} | {r["bf16 - fp32"]:+.3g} | {r["seed noise"]:.3g} | "
+                  f"{r['fp32 mean Q']:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
