@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> None:
         torch.manual_seed(0)
         built = load(run_dir)
         for name, r in compare(built, states(built, args.states), args.repeats).items():
-            print(f"| {run_dir.name} | {name} | {r["bf16 - fp32"]:+.3g} | {r["seed noise"]:.3g} | "
+            print(f"| {run_dir.name} | {name} | {r['bf16 - fp32']:+.3g} | {r['seed noise']:.3g} | "
                   f"{r['fp32 mean Q']:.2f} |", flush=True)
 
 
