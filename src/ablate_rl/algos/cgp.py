@@ -26,6 +26,7 @@ would cost more than they save.
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import torch
@@ -36,6 +37,13 @@ from ablate_rl.algos.offpolicy import (OffPolicyAgent, OffPolicyConfig, adam, td
 from ablate_rl.config import check, non_negative, one_of, whole
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.techniques.init import initialize
+
+
+def native_bfloat16() -> bool:
+    """Whether this CPU multiplies bfloat16 in hardware (torch's own probes; True if unknown)."""
+    probes = [getattr(torch.cpu, n, None) for n in ("_is_avx512_bf16_supported", "_is_amx_tile_supported")]
+    probes = [p for p in probes if p is not None]
+    return not probes or any(p() for p in probes)
 
 
 CEM_PRECISIONS = {"bfloat16": torch.bfloat16, "float32": None}  # None: the weights' own
@@ -76,6 +84,10 @@ class CGP(OffPolicyAgent):
         self.policy_params = list(self.policy.parameters())
         self.policy_opt = adam(self.policy_params, cfg.lr)
         self.cem_dtype = CEM_PRECISIONS[cfg.cem_precision]
+        if self.cem_dtype is torch.bfloat16 and not native_bfloat16():
+            logging.getLogger(__name__).warning(
+                "algo.cem_precision=bfloat16 on a CPU without AVX512-BF16/AMX: bfloat16 matmuls are "
+                "emulated here and may be slower than float32 (set algo.cem_precision=float32)")
 
     def search(self, q_fn, states: torch.Tensor, return_values: bool = False):
         """CEM's action for each state (and the value CEM found) under ``q_fn``."""
