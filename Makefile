@@ -8,7 +8,7 @@ S      ?= td3_init
 SMOKE  ?= 0
 LAUNCHER ?= local
 
-.PHONY: install test test-fast demo figures sweep bench learning clean-runs
+.PHONY: install test test-fast demo figures sweep bench same-results learning clean-runs
 
 install: $(VENV)/.installed
 
@@ -47,6 +47,9 @@ sweep: install           ## make sweep S=<study> [SMOKE=1] [LAUNCHER=local|slurm
 bench: install
 	$(PIP) install -q -e '.[dev,bench]' $(QUIET)
 	$(PY) benchmarks/bench_speed.py
+
+same-results: install   ## a speed change must not change results: PPO/TRPO/TD3/SAC/CGP vs REV (default HEAD)
+	$(PY) benchmarks/same_results.py --rev $(or $(REV),HEAD)
 
 learning: install        ## the learning benchmark (CPU-hours): figures in docs/
 	$(PY) benchmarks/learning.py
