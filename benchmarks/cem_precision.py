@@ -8,10 +8,11 @@ same states, with ``--repeats`` generator seeds each, and score every chosen act
 its *float32* Q. Prints, per run and per search (TD target: the target twins' minimum;
 policy target: ``Q_1``):
 
-* ``bf16 - fp32``: mean Q of the bfloat16 search's actions minus the float32 search's,
-  averaged over seeds (negative: bfloat16 finds worse actions);
-* ``seed noise``: the same difference between two float32 searches with different seeds,
-  i.e. how much CEM's own sampling moves the result;
+* ``bf16 - fp32``: mean over states of Q(bfloat16 search's action) - Q(float32 search's
+  action), same generator seed, averaged over seeds: the bias (negative: worse actions);
+* ``|bf16 - fp32|``: the same, per state in absolute value;
+* ``seed noise``: per state, |Q(action) of two float32 searches with different seeds|:
+  how much CEM's own sampling moves each result, the scale to judge the two above by;
 * the mean Q the float32 search reaches, for scale.
 """
 from __future__ import annotations
@@ -60,9 +61,9 @@ def compare(built, s: torch.Tensor, repeats: int) -> dict[str, dict[str, float]]
     for name, (critic, member) in searches.items():
         exact = critic.evaluator(member)
 
-        def score(a):
+        def score(a):  # the float32 Q of each state's chosen action
             q = exact(s, a)
-            return float((twin_min(q) if member is None else q).mean())
+            return twin_min(q) if member is None else q
 
         def search(dtype, seed):
             q = critic.evaluator(member, dtype)
@@ -72,9 +73,10 @@ def compare(built, s: torch.Tensor, repeats: int) -> dict[str, dict[str, float]]
 
         fp32 = [score(search(None, i)) for i in range(repeats + 1)]
         bf16 = [score(search(torch.bfloat16, i)) for i in range(repeats)]
-        out[name] = {"bf16 - fp32": float(np.mean(np.subtract(bf16, fp32[:repeats]))),
-                     "seed noise": float(np.mean(np.abs(np.subtract(fp32[1:], fp32[:-1])))),
-                     "fp32 mean Q": float(np.mean(fp32))}
+        out[name] = {"bf16 - fp32": float(np.mean([(b - f).mean() for b, f in zip(bf16, fp32)])),
+                     "|bf16 - fp32|": float(np.mean([(b - f).abs().mean() for b, f in zip(bf16, fp32)])),
+                     "seed noise": float(np.mean([(x - y).abs().mean() for x, y in zip(fp32[1:], fp32)])),
+                     "fp32 mean Q": float(torch.stack(fp32).mean())}
     return out
 
 
@@ -88,12 +90,13 @@ def main(argv: list[str] | None = None) -> None:
     runs = [r for r in args.runs if (r / "model.pt").exists()]
     if not runs:
         sys.exit("no finished CGP run (model.pt) among the given folders")
-    print("| run | search | bf16 − fp32 (mean Q) | CEM seed noise | fp32 mean Q |\n|---|---|---:|---:|---:|")
+    print("| run | search | bf16 − fp32 (mean) | mean abs per state | CEM seed noise per state | fp32 mean Q |\n"
+          "|---|---|---:|---:|---:|---:|")
     for run_dir in runs:
         torch.manual_seed(0)
         built = load(run_dir)
         for name, r in compare(built, states(built, args.states), args.repeats).items():
-            print(f"| {run_dir.name} | {name} | {r['bf16 - fp32']:+.3g} | {r['seed noise']:.3g} | "
+            print(f"| {run_dir.name} | {name} | {r['bf16 - fp32']:+.3g} | {r['|bf16 - fp32|']:.3g} | {r['seed noise']:.3g} | "
                   f"{r['fp32 mean Q']:.2f} |", flush=True)
 
 
