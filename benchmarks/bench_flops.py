@@ -2,7 +2,8 @@
 
 A lower bound on the time of an env step: the dense layers' multiply-adds only (no
 activations, losses, optimiser steps, env physics or Python), at the rate this core
-reaches on a 100x400x300 float32 matmul (TD3's hidden layer on a minibatch of 100).
+reaches on a 100x400x300 float32 matmul (TD3's hidden layer on a minibatch of 100); CGP's
+bfloat16 searches at the rate of a 1024x400x300 bfloat16 matmul (one CEM block).
 
 Counting, per linear layer of ``i`` inputs and ``o`` outputs on ``B`` rows: forward
 ``2 B i o``; backward ``2 B i o`` for the weight gradient plus ``2 B i o`` for the input
@@ -55,13 +56,15 @@ def sac(obs: int, act: int, cfg) -> float:
     return target + 2 * trained(critic, b) + trained(actor, b) + 2 * through(critic, b)
 
 
+def cgp_search(obs: int, act: int, cfg) -> float:
+    """CGP's training searches per gradient step (TD target over twins, policy target over Q_1)."""
+    critic, searched = layers(obs + act, cfg.hidden, 1), cfg.cem_iters * cfg.cem_samples * cfg.batch_size
+    return 2 * forward(critic, searched) + forward(critic, searched) / cfg.policy_delay
+
+
 def cgp(obs: int, act: int, cfg) -> float:
-    """One gradient step: CEM over the target twins, critic fit, CEM over Q_1, policy regression."""
     actor, critic, b = layers(obs, cfg.hidden, act), layers(obs + act, cfg.hidden, 1), cfg.batch_size
-    searched = cfg.cem_iters * cfg.cem_samples * b
-    target = 2 * forward(critic, searched)
-    policy = (forward(critic, searched) + trained(actor, b)) / cfg.policy_delay
-    return target + 2 * trained(critic, b) + policy
+    return cgp_search(obs, act, cfg) + 2 * trained(critic, b) + trained(actor, b) / cfg.policy_delay
 
 
 def batch(obs: int, act: int, cfg) -> float:
@@ -107,9 +110,17 @@ def per_env_step(algo: str, obs: int, act_dim: int, cfg) -> float:
     return act(algo, obs, act_dim, cfg) + update
 
 
-def matmul_gflops(repeats: int, m: int = 100, k: int = 400, n: int = 300) -> dict[str, float]:
-    """This core's float32 rate on an ``(m, k) @ (k, n)`` matmul, one torch thread."""
-    a, b, out = torch.randn(m, k), torch.randn(k, n), torch.empty(m, n)
+def low_precision_per_env_step(algo: str, obs: int, act_dim: int, cfg) -> float:
+    """The part of ``per_env_step`` computed in bfloat16: CGP's training searches."""
+    if algo != "cgp" or getattr(cfg, "cem_precision", "float32") != "bfloat16":
+        return 0.0
+    return cgp_search(obs, act_dim, cfg) * cfg.gradient_steps / cfg.update_every
+
+
+def matmul_gflops(repeats: int, m: int = 100, k: int = 400, n: int = 300,
+                  dtype: torch.dtype = torch.float32) -> dict[str, float]:
+    """This core's rate on an ``(m, k) @ (k, n)`` matmul in ``dtype``, one torch thread."""
+    a, b, out = (torch.randn(*shape).to(dtype) for shape in ((m, k), (k, n), (m, n)))
     for _ in range(10):
         torch.mm(a, b, out=out)
     clock = Clock()

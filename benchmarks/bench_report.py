@@ -87,7 +87,12 @@ class Report:
         gflops, cfg = self.get("flops/matmul", "gflops"), self.configs.get((algo, task))
         if gflops is None or cfg is None or task not in self.dims:
             return None
-        return 1e3 * bench_flops.per_env_step(algo, *self.dims[task], cfg) / (gflops * 1e9)
+        total = bench_flops.per_env_step(algo, *self.dims[task], cfg)
+        low = bench_flops.low_precision_per_env_step(algo, *self.dims[task], cfg)
+        low_gflops = self.get("flops/matmul_bf16", "gflops")
+        if low and not low_gflops:
+            return None
+        return 1e3 * ((total - low) / (gflops * 1e9) + (low / (low_gflops * 1e9) if low else 0.0))
 
     def ratio(self, algo: str, task: str, versus: str):
         ours = self.get(f"algos/{algo}/{task}", "rollout_steps_per_s" if versus == "raw" else "steps_per_s")
@@ -125,6 +130,9 @@ class Report:
                  f"method: docs/performance_method.md"]
         if gflops:
             lines.append(f"- matmul 100x400x300 float32: {gflops:.1f} GFLOP/s (one thread)")
+        low = self.get("flops/matmul_bf16", "gflops")
+        if low:
+            lines.append(f"- matmul 1024x400x300 bfloat16: {low:.1f} GFLOP/s (one thread; CGP's searches)")
         if self.info["quick"]:
             lines.insert(0, "- **--quick: smoke-test sizes, these are not results**")
         return "\n".join(lines) + "\n"

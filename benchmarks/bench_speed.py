@@ -275,6 +275,8 @@ def variants(only, tasks, algos, sizes: Sizes, sb3_ppo_envs: int) -> list[Varian
                 for t in tasks for a in algos if a in ("ppo", "td3", "sac")]
     if "flops" in only:
         out.append(("flops/matmul", partial(bench_flops.matmul_gflops, sizes.matmul_repeats)))
+        out.append(("flops/matmul_bf16", partial(bench_flops.matmul_gflops, max(1, sizes.matmul_repeats // 10),
+                                                 1024, 400, 300, torch.bfloat16)))
     if "study" in only:
         study = partial(bench_jobs.study, runs=sizes.study_runs, steps=sizes.study_steps, task=sizes.study_task,
                         overrides=list(sizes.study_overrides) + sizes.algo_overrides("ppo"))
