@@ -155,15 +155,15 @@ class TwinQ(MLP):
         super().__init__(obs_dim + act_dim, hidden, 1, activation, members=members)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
-        return self._run(torch.cat([obs, act], -1), self._params(None, None), None)
+        return self.evaluator()(obs, act)
 
     def q1(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         """The first member only, ``(B,)`` (TD3's actor loss): half the work."""
-        return self._run(torch.cat([obs, act], -1), self._params(0, None), None)
+        return self.evaluator(0)(obs, act)
 
     def evaluator(self, member: int | None = None, dtype: torch.dtype | None = None):
         """``(obs, act) -> Q`` with the *current* weights fetched (and cast) once, for many
-        evaluations under ``no_grad`` (CEM's blocks). ``member``: one member's ``(B,)``, else
+        evaluations (CEM's blocks; ``forward`` and ``q1`` are one-off evaluators). ``member``: one member's ``(B,)``, else
         all ``(members, B)``. ``dtype`` (e.g. bfloat16): the hidden layers run at that
         precision, the scalar head at the input's."""
         params = self._params(member, dtype)

@@ -18,8 +18,8 @@ CEM's 2 x 64 Q evaluations per state are ~95% of CGP's compute. ``cem_precision`
 (default bfloat16) runs the critics' hidden layers of the *search* in that precision
 (AMX/AVX512-BF16 matmuls: ~4x faster than float32 on this project's CPUs); the scalar
 head stays float32 and the TD target is the float32 value of the action CEM chose (the
-search's own value at ``float32``), so
-only the ranking of samples sees bfloat16 rounding (~0.4% per activation). Gradients,
+search's own value at ``float32``), so only the ranking of samples sees bfloat16 rounding
+(~0.4% per activation; its measured cost is in docs/algorithms.md). Gradients,
 targets and the policy are float32 throughout. ``float32`` gives the exact search. The
 exploration search (one state, 64 rows) always runs in float32: there the weight casts
 would cost more than they save.
