@@ -29,17 +29,27 @@ import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Short runs that still exercise every phase: acting, updates, evaluation, train logging.
+#: Short runs that still exercise every phase: acting, updates, evaluation, train logging;
+#: the ``*_arms`` cases switch on every technique each algorithm honours (their code paths
+#: differ from the defaults': KL terms, clipping, schedules, normalisation).
 RUNS = {
-    "ppo": ["env=cartpole_swingup", "steps=8192", "eval.every=4096"],
-    "trpo": ["env=cartpole_swingup", "steps=10000", "eval.every=5000"],
-    "td3": ["env=cartpole_swingup", "steps=2000", "eval.every=1000", "algo.learning_starts=500",
+    "ppo": ["algo=ppo", "env=cartpole_swingup", "steps=8192", "eval.every=4096"],
+    "ppo_arms": ["algo=ppo", "env=cartpole_swingup", "steps=8192", "eval.every=4096",
+                 "adaptive=[lrs,an,grad_clip,kl_cutoff]", "normalization=obs", "algo.ent_coef=0.01"],
+    "ppo_kl_stop": ["algo=ppo", "env=cartpole_swingup", "steps=8192", "eval.every=4096",
+                    "adaptive=[kl_stop]", "adaptive.kl_stop.threshold=0.002"],
+    "trpo": ["algo=trpo", "env=cartpole_swingup", "steps=10000", "eval.every=5000"],
+    "td3": ["algo=td3", "env=cartpole_swingup", "steps=2000", "eval.every=1000", "algo.learning_starts=500",
             "log.train_every=0"],
-    "sac": ["env=cartpole_swingup", "steps=2000", "eval.every=1000", "algo.learning_starts=500",
+    "td3_arms": ["algo=td3", "env=cartpole_swingup", "steps=2000", "eval.every=1000",
+                 "algo.learning_starts=500", "log.train_every=0", "adaptive=[lrs,grad_clip]",
+                 "normalization=obs"],
+    "sac": ["algo=sac", "env=cartpole_swingup", "steps=2000", "eval.every=1000", "algo.learning_starts=500",
             "log.train_every=0"],
-    "cgp": ["env=cartpole_swingup", "steps=1000", "eval.every=500", "algo.learning_starts=500",
+    "cgp": ["algo=cgp", "env=cartpole_swingup", "steps=1000", "eval.every=500", "algo.learning_starts=500",
             "log.train_every=0"],
 }
+DEFAULT = ["ppo", "trpo", "td3", "sac", "cgp"]
 COMMON = ["seed=3", "eval.episodes=2", "hydra.job.chdir=False"]
 IGNORED = {"wall_time"}
 
@@ -53,12 +63,12 @@ def export(rev: str, dest: Path) -> Path:
     return dest / "tree"
 
 
-def run(tree: Path, algo: str, out: Path) -> Path:
-    """One run of ``algo`` with ``tree``'s code; returns its run folder."""
+def run(tree: Path, case: str, out: Path) -> Path:
+    """One run of ``case`` with ``tree``'s code; returns its run folder."""
     env = dict(os.environ, PYTHONPATH=str(tree / "src"), MUJOCO_GL="disable", OMP_NUM_THREADS="1")
     code = ("import sys, ablate_rl; assert ablate_rl.__file__.startswith(sys.argv[1]), ablate_rl.__file__;"
             "sys.argv = ['ablate_rl'] + sys.argv[2:]; from ablate_rl.__main__ import main; main()")
-    cmd = [sys.executable, "-c", code, str(tree / "src"), f"algo={algo}", *RUNS[algo], *COMMON,
+    cmd = [sys.executable, "-c", code, str(tree / "src"), *RUNS[case], *COMMON,
            f"run_root={out}", "study=same_results"]
     subprocess.run(cmd, cwd=tree, env=env, check=True, stdout=subprocess.DEVNULL)
     (folder,) = [p.parent for p in (out / "same_results").glob("*/status.json")]
@@ -85,22 +95,23 @@ def compare(a: Path, b: Path) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--rev", default="HEAD", help="the revision to compare against (default HEAD)")
-    p.add_argument("--algos", nargs="+", default=list(RUNS), choices=list(RUNS))
+    p.add_argument("--algos", nargs="+", default=DEFAULT, choices=[*RUNS, "all"],
+                   help="cases to run (an algorithm's defaults, or *_arms / ppo_kl_stop); all: every case")
     p.add_argument("--allow-differ", nargs="*", default=[], choices=list(RUNS),
-                   help="algorithms whose results this change is known to alter")
+                   help="cases whose results this change is known to alter")
     args = p.parse_args(argv)
     failed = False
     with tempfile.TemporaryDirectory(prefix="same_results_") as tmp:
         tmp = Path(tmp)
         old = export(args.rev, tmp)
-        for algo in args.algos:
+        for algo in list(RUNS) if "all" in args.algos else args.algos:
             a = run(old, algo, tmp / "old" / algo)
             b = run(ROOT, algo, tmp / "new" / algo)
             diff = compare(a, b)
             expected = algo in args.allow_differ
             failed |= diff is not None and not expected
             verdict = "identical" if diff is None else f"DIFFERS: {diff}" + (" (allowed)" if expected else "")
-            print(f"{algo:5s} {args.rev} vs working tree: {verdict}", flush=True)
+            print(f"{algo:11s} {args.rev} vs working tree: {verdict}", flush=True)
     return int(failed)
 
 

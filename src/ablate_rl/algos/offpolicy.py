@@ -29,7 +29,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass, field
-from typing import ClassVar, Iterable
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -39,6 +39,7 @@ from ablate_rl.algos.base import Agent
 from ablate_rl.buffers import ReplayBuffer
 from ablate_rl.config import check, check_network, positive, unit_interval, whole
 from ablate_rl.nets import TwinQ
+from ablate_rl.optim import adam
 from ablate_rl.techniques.init import initialize
 
 
@@ -73,15 +74,6 @@ def soft_update(target: list[torch.Tensor], source: list[torch.Tensor], tau: flo
 def frozen_copy(net: nn.Module) -> nn.Module:
     """A deep copy that takes no gradients (a target network starts equal to its source)."""
     return copy.deepcopy(net).requires_grad_(False)
-
-
-def adam(params: Iterable[torch.Tensor], lr: float) -> torch.optim.Adam:
-    """Fused Adam (one kernel per step; 2.5x faster than foreach on CPU for 400-300 nets)."""
-    params = list(params)
-    try:
-        return torch.optim.Adam(params, lr=lr, fused=True)
-    except RuntimeError:  # torch < 2.4 has no fused CPU kernel
-        return torch.optim.Adam(params, lr=lr, foreach=True)
 
 
 # -- config ---------------------------------------------------------------------------------

@@ -16,6 +16,7 @@ import torch
 from ablate_rl.config import OnPolicyConfig, check, non_negative, positive, whole
 from ablate_rl.algos.onpolicy import OnPolicyAgent, explained_variance
 from ablate_rl.nets import gaussian_kl
+from ablate_rl.optim import adam
 from ablate_rl.techniques.adaptive import approx_kl
 
 
@@ -24,7 +25,9 @@ def clipped_surrogate(logp: torch.Tensor, logp_old: torch.Tensor, adv: torch.Ten
     """PPO's ``L_clip`` (to maximise) and the fraction of clipped ratios."""
     ratio = torch.exp(logp - logp_old)
     surrogate = torch.min(ratio * adv, torch.clamp(ratio, 1.0 - clip, 1.0 + clip) * adv).mean()
-    return surrogate, ((ratio - 1.0).abs() > clip).float().mean()
+    with torch.no_grad():
+        clipped = ((ratio - 1.0).abs() > clip).float().mean()
+    return surrogate, clipped
 
 
 @dataclass
@@ -60,8 +63,7 @@ class PPO(OnPolicyAgent):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         # One Adam over both nets: Adam is per-parameter, so this equals two optimisers, and one
         # backward of (value loss + policy loss) gives each net exactly its own gradient.
-        self.opt = torch.optim.Adam([*self.policy.parameters(), *self.value.parameters()], lr=cfg.lr,
-                                    weight_decay=cfg.weight_decay, fused=True)
+        self.opt = adam([*self.policy.parameters(), *self.value.parameters()], cfg.lr, cfg.weight_decay)
         self.lr_schedule = techniques.lrs(cfg.lr)
 
     def update(self, step: int) -> dict[str, float]:
@@ -73,28 +75,39 @@ class PPO(OnPolicyAgent):
         with torch.no_grad():
             old_mean, old_log_std = self.policy(b.obs)
 
-        n = b.obs.shape[0]
+        n, mb = b.obs.shape[0], cfg.minibatch_size
         policy_active, policy_steps, kl_stopped = True, 0, 0.0
         sums = torch.zeros(5)  # policy_loss, entropy, clip_fraction, value_loss, grad_norm
         value_steps = 0
         value_params, policy_params = list(self.value.parameters()), list(self.policy.parameters())
         value_grad_norm = 0.0
+        needs_kl = tech.kl_stop.enabled or tech.kl_cutoff.enabled
         for _ in range(cfg.epochs):
-            for idx in torch.randperm(n, generator=self.gen).split(cfg.minibatch_size):
-                value_loss = (self.value(b.obs[idx]).squeeze(-1) - b.returns[idx]).pow(2).mean()
+            # One gather per epoch; the minibatches are then contiguous slices of it (the same
+            # rows as indexing each minibatch by its slice of the permutation).
+            perm = torch.randperm(n, generator=self.gen)
+            obs, actions, logp_old, adv_p, returns = (t[perm] for t in (b.obs, b.actions, b.logp, adv, b.returns))
+            for i in range(0, n, mb):
+                mb_obs, mb_logp_old = obs[i:i + mb], logp_old[i:i + mb]
+                value_loss = (self.value(mb_obs).squeeze(-1) - returns[i:i + mb]).pow(2).mean()
                 loss = value_loss
                 if policy_active:
-                    logp, entropy = self.policy.log_prob(b.obs[idx], b.actions[idx])
-                    kl = approx_kl(b.logp[idx], logp)
-                    if tech.kl_stop(float(kl.detach())):
+                    logp, entropy = self.policy.log_prob(mb_obs, actions[i:i + mb])
+                    kl = approx_kl(mb_logp_old, logp) if needs_kl else None
+                    if tech.kl_stop.enabled and tech.kl_stop(float(kl.detach())):
                         policy_active, kl_stopped = False, 1.0  # the value net trains on
                     else:
-                        surrogate, clip_frac = clipped_surrogate(logp, b.logp[idx], adv[idx], cfg.clip)
-                        policy_loss = -surrogate - cfg.ent_coef * entropy.mean() + tech.kl_cutoff(kl)
+                        surrogate, clip_frac = clipped_surrogate(logp, mb_logp_old, adv_p[i:i + mb], cfg.clip)
+                        policy_loss = -surrogate  # terms that are off are left out of the graph
+                        if cfg.ent_coef:
+                            policy_loss = policy_loss - cfg.ent_coef * entropy.mean()
+                        if tech.kl_cutoff.enabled:
+                            policy_loss = policy_loss + tech.kl_cutoff(kl)
                         loss = loss + policy_loss
                 self.opt.zero_grad(set_to_none=True)
                 loss.backward()  # policy params keep grad None after KL-stopping: Adam skips them
-                value_grad_norm = tech.grad_clip(value_params)
+                if tech.grad_clip.enabled:
+                    value_grad_norm = tech.grad_clip(value_params)
                 if policy_active:
                     sums[4] += tech.grad_clip(policy_params)
                     sums[:3] += torch.stack([policy_loss.detach(), entropy.detach().mean(), clip_frac])
@@ -102,6 +115,8 @@ class PPO(OnPolicyAgent):
                 self.opt.step()
                 sums[3] += value_loss.detach()
                 value_steps += 1
+        if not tech.grad_clip.enabled:  # only the last minibatch's norm is logged: measure it once
+            value_grad_norm = tech.grad_clip(value_params)
         self.buffer.clear()
         self.updates += 1
 

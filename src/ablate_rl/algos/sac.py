@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from ablate_rl.algos.offpolicy import (OffPolicyAgent, OffPolicyConfig, adam, td_target,
-                                       twin_min)
+from ablate_rl.algos.offpolicy import OffPolicyAgent, OffPolicyConfig, td_target, twin_min
 from ablate_rl.config import positive
 from ablate_rl.nets import TanhGaussianActor
+from ablate_rl.optim import adam
 from ablate_rl.techniques.init import initialize
 
 

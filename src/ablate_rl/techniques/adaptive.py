@@ -81,11 +81,15 @@ def global_grad_norm(params: Iterable[torch.nn.Parameter]) -> torch.Tensor:
 class NoGradClip:
     """grad_clip off: measures the global gradient norm, changes nothing."""
 
+    enabled = False  # (every identity version says so: a hot loop may skip work it would waste)
+
     def __call__(self, params: Iterable[torch.nn.Parameter]) -> float:
         return float(global_grad_norm(params))
 
 
 class GradClip(NoGradClip):
+    enabled = True
+
     def __init__(self, max_norm: float = 0.5):
         self.max_norm = max_norm
 
@@ -94,11 +98,15 @@ class GradClip(NoGradClip):
 
 
 class NoKLStop:
+    enabled = False
+
     def __call__(self, approx_kl: float) -> bool:
         return False
 
 
 class KLStop(NoKLStop):
+    enabled = True
+
     def __init__(self, threshold: float = 0.01):
         self.threshold = threshold
 
@@ -107,11 +115,15 @@ class KLStop(NoKLStop):
 
 
 class NoKLCutoff:
+    enabled = False
+
     def __call__(self, approx_kl: torch.Tensor) -> torch.Tensor:
         return approx_kl.new_zeros(())
 
 
 class KLCutoff(NoKLCutoff):
+    enabled = True
+
     def __init__(self, threshold: float = 0.01, coef: float = 100.0):
         self.threshold, self.coef = threshold, coef
 

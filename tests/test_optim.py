@@ -1,0 +1,97 @@
+"""LeanAdam against torch's own fused Adam: the same bits, step after step."""
+import copy
+
+import pytest
+import torch
+
+from ablate_rl.optim import LeanAdam, adam
+
+
+def _nets(seed: int):
+    torch.manual_seed(seed)
+    return torch.nn.Sequential(torch.nn.Linear(5, 16), torch.nn.Tanh(), torch.nn.Linear(16, 3))
+
+
+def _grads(net, step: int, skip_first_layer: bool):
+    g = torch.Generator().manual_seed(100 + step)
+    for i, p in enumerate(net.parameters()):
+        p.grad = None if (skip_first_layer and i < 2) else torch.randn(p.shape, generator=g)
+
+
+@pytest.mark.parametrize("weight_decay", [0.0, 0.1])
+def test_lean_adam_is_bit_identical_to_torch_fused_adam(weight_decay):
+    ref_net, lean_net = _nets(0), _nets(0)
+    ref = torch.optim.Adam(ref_net.parameters(), lr=1e-2, weight_decay=weight_decay, fused=True)
+    lean = LeanAdam(lean_net.parameters(), lr=1e-2, weight_decay=weight_decay)
+    for step in range(12):
+        skip = step in (0, 4, 5)  # a subset without gradients, also on the very first step
+        for net in (ref_net, lean_net):
+            _grads(net, step, skip)
+        if step == 7:  # a schedule changes the rate between steps
+            for opt in (ref, lean):
+                opt.param_groups[0]["lr"] = 3e-3
+        ref.step()
+        lean.step()
+        for a, b in zip(ref_net.parameters(), lean_net.parameters()):
+            assert torch.equal(a, b)
+    for s_ref, s_lean in zip(ref.state.values(), lean.state.values()):
+        for k in ("exp_avg", "exp_avg_sq", "step"):
+            assert torch.equal(s_ref[k], s_lean[k])
+
+
+def test_lean_adam_resumes_from_a_state_dict_like_torch():
+    ref_net, lean_net = _nets(1), _nets(1)
+    ref = torch.optim.Adam(ref_net.parameters(), lr=1e-2, fused=True)
+    lean = LeanAdam(lean_net.parameters(), lr=1e-2)
+    for step in range(3):
+        for net in (ref_net, lean_net):
+            _grads(net, step, False)
+        ref.step()
+        lean.step()
+    # a fresh optimiser loads the saved state (a resumed run), then both go on
+    saved = copy.deepcopy(lean.state_dict())
+    lean = LeanAdam(lean_net.parameters(), lr=1e-2)
+    lean.load_state_dict(saved)
+    for step in range(3, 6):
+        for net in (ref_net, lean_net):
+            _grads(net, step, False)
+        ref.step()
+        lean.step()
+    for a, b in zip(ref_net.parameters(), lean_net.parameters()):
+        assert torch.equal(a, b)
+
+
+def test_lean_adam_zero_grad_clears_every_gradient():
+    net = _nets(2)
+    opt = adam(net.parameters(), lr=1e-3)
+    _grads(net, 0, False)
+    opt.zero_grad()
+    assert all(p.grad is None for p in net.parameters())
+    _grads(net, 0, False)
+    opt.zero_grad(set_to_none=False)
+    assert all(torch.count_nonzero(p.grad) == 0 for p in net.parameters())
+
+
+def test_lean_adam_takes_torchs_path_for_what_it_does_not_cover():
+    net = _nets(3)
+    opt = LeanAdam(net.parameters(), lr=1e-3)
+    _grads(net, 0, False)
+    loss_calls = []
+    opt.step(closure=lambda: loss_calls.append(1) or torch.zeros(()))
+    assert loss_calls == [1]  # the closure ran: torch's own step
+
+
+def test_lean_adam_skips_torchs_step_once_state_exists(monkeypatch):
+    net = _nets(4)
+    opt = LeanAdam(net.parameters(), lr=1e-3)
+    _grads(net, 0, False)
+    opt.step()  # creates the state through torch's own step
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("torch's Adam.step ran")
+
+    monkeypatch.setattr(torch.optim.Adam, "step", forbidden)
+    before = [p.detach().clone() for p in net.parameters()]
+    _grads(net, 1, False)
+    opt.step()
+    assert all(not torch.equal(a, p) for a, p in zip(before, net.parameters()))
