@@ -144,6 +144,8 @@ def raw_env(task: str, steps: int) -> dict[str, float]:
     """``dm_control`` itself: ``suite.load`` defaults (dict observations), reset at the time limit."""
     from dm_control import suite
 
+    torch.set_flush_denormal(False)  # as shipped (``ours`` turns flushing on: variants share a process)
+
     from ablate_rl.envs import TASKS
 
     env = suite.load(*TASKS[task], task_kwargs={"random": 0})
@@ -161,6 +163,8 @@ def vec_env(task: str, steps: int) -> dict[str, float]:
     """This project's ``VecEnv`` of one env (flat float32 obs, clipping, auto-reset, returns)."""
     from ablate_rl.envs import make_vec_env
 
+    torch.set_flush_denormal(True)  # as in a run (``build``)
+
     envs = make_vec_env(task, 1, 0, 0)
     envs.reset()
     return timed_loop(envs.step, random_actions(-1, 1, steps, (1, envs.act_dim)))
@@ -169,6 +173,8 @@ def vec_env(task: str, steps: int) -> dict[str, float]:
 def gym_env(task: str, steps: int) -> dict[str, float]:
     """``sb3_dmc.DMCGym``, reset by the caller as SB3's ``DummyVecEnv`` does."""
     from sb3_dmc import DMCGym
+
+    torch.set_flush_denormal(False)
 
     env = DMCGym(task)
     env.reset(seed=0)
@@ -229,6 +235,7 @@ def ours(algo: str, task: str, sizes: Sizes) -> dict[str, float]:
 def sb3(algo: str, task: str, sizes: Sizes, n_envs: int = 1) -> dict[str, float]:
     from sb3_dmc import PhaseCallback, make_model
 
+    torch.set_flush_denormal(False)  # SB3 as shipped
     run = compose(algo, task, sizes)
     model = make_model(run, n_envs)
     warm = warmup_steps(run, sizes)

@@ -44,6 +44,9 @@ RUNS = {
     "td3_arms": ["algo=td3", "env=cartpole_swingup", "steps=2000", "eval.every=1000",
                  "algo.learning_starts=500", "log.train_every=0", "adaptive=[lrs,grad_clip]",
                  "normalization=obs"],
+    # long enough for Adam's moments to decay into denormals (~28% of the critic's by 30k steps)
+    "td3_long": ["algo=td3", "env=cartpole_swingup", "steps=12000", "eval.every=6000",
+                 "algo.learning_starts=1000", "log.train_every=0"],
     "sac": ["algo=sac", "env=cartpole_swingup", "steps=2000", "eval.every=1000", "algo.learning_starts=500",
             "log.train_every=0"],
     "cgp": ["algo=cgp", "env=cartpole_swingup", "steps=1000", "eval.every=500", "algo.learning_starts=500",

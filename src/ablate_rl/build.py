@@ -44,6 +44,11 @@ class Built:
 
 def build(run: RunConfig) -> Built:
     torch.manual_seed(run.seed)  # network initialisation draws from the global generator
+    # Denormal floats (below 1.2e-38) cost ~100 cycles each on x86. Adam's moments of dead
+    # ReLU units decay into that range and stay there for thousands of steps: 28% of a TD3
+    # critic's Adam state after 30k steps, which nearly halves its update speed. Flushing
+    # them to zero changes no value above that range (docs/performance.md#denormals).
+    torch.set_flush_denormal(True)
     n = num_envs(run)
     envs = make_vec_env(run.env, n, run.seed, TRAIN_STREAM)
     eval_envs = make_vec_env(run.env, run.eval.episodes, run.seed, EVAL_STREAM)

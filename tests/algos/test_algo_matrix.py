@@ -24,6 +24,20 @@ def test_default_config_builds(algo):
     assert build(run).agent.name == algo
 
 
+def test_build_flushes_denormals_to_zero():
+    """Denormals cost ~100 cycles each on x86 (Adam's decayed moments): a built run flushes them."""
+    import torch
+
+    try:
+        torch.set_flush_denormal(False)
+        assert float(torch.tensor([1e-30]) * 1e-10) > 0  # a denormal, kept
+        build(compose_run(["algo=td3", *SMALL]))
+        assert float(torch.tensor([1e-30]) * 1e-10) == 0.0
+        assert float(torch.tensor([1e-30]) * 1e-5) > 0  # a normal float is untouched
+    finally:
+        torch.set_flush_denormal(False)
+
+
 @pytest.mark.parametrize("algo", sorted(ALGOS))
 @pytest.mark.parametrize("technique", [*NAMES, "normalization=obs"])
 def test_algo_technique_pair_builds_or_is_rejected(algo, technique):
