@@ -18,4 +18,4 @@ algo:
   ent_coef: 0.0          # the table's 0.1 is reproducible with algo.ent_coef=0.1
   weight_decay: 0.0      # the table's alternative: 1e-4
   init_std: 1.0          # std starts at the action limits' scale
-  num_envs: 4            # envs stepped in lockstep per process (batched forward)
+  num_envs: 8            # envs stepped in lockstep per process (batched forward)

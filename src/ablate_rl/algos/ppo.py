@@ -41,6 +41,7 @@ class PPOConfig(OnPolicyConfig):
     clip: float = 0.2
     ent_coef: float = 0.0
     weight_decay: float = 0.0
+    num_envs: int = 8
 
     def __post_init__(self):
         super().__post_init__()
