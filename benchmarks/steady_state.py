@@ -12,7 +12,9 @@ update rounds from it in fresh processes, alternated round by round:
 * ``ours ieee``: the saved state, denormals kept (this project before it flushed them);
 * ``ours ftz``:  the same state with ``torch.set_flush_denormal(True)``, as ``build`` sets;
 * ``sb3`` (``--sb3``): Stable-Baselines3 trained for the same env steps with the same
-  hyper-parameters (its own state, IEEE mode as shipped), timing ``model.train``.
+  hyper-parameters (its own state, IEEE mode as shipped), timing ``model.train``;
+* ``sb3 ftz`` (``--sb3``): the same SB3 state with denormals flushed: how much of the
+  difference is the flag alone (SB3 users can set it too).
 
 Printed: the denormal share of each Adam state, the median ms per gradient step of each side,
 and the ratios. The training jobs run two at a time (they are not timed); the timed
@@ -97,6 +99,7 @@ model.load_replay_buffer(path + ".buffer")
 from stable_baselines3.common.logger import Logger
 model.set_logger(Logger(folder=None, output_formats=[]))
 torch.set_num_threads(1)
+torch.set_flush_denormal(sys.argv[5] == "ftz")
 g, b = run.algo.gradient_steps, run.algo.batch_size
 model.train(gradient_steps=g, batch_size=b)
 t = time.perf_counter()
@@ -123,28 +126,38 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--updates", type=int, default=40, help="update rounds timed per process")
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--sb3", action="store_true", help="also Stable-Baselines3 (TD3, SAC)")
+    p.add_argument("--keep", type=Path, help="keep the trained states here and reuse them on the next call")
     args = p.parse_args(argv)
     sb3_algos = [a for a in args.algos if args.sb3 and a in ("td3", "sac")]
 
     with tempfile.TemporaryDirectory(prefix="steady_state_") as tmp:
-        ckpt = {a: f"{tmp}/{a}.pt" for a in args.algos}
-        sb3_path = {a: f"{tmp}/{a}_sb3" for a in sb3_algos}
+        where = args.keep or Path(tmp)
+        where.mkdir(parents=True, exist_ok=True)
+        tag = f"{args.task}_{args.train_steps}"
+        ckpt = {a: f"{where}/{a}_{tag}.pt" for a in args.algos}
+        sb3_path = {a: f"{where}/{a}_{tag}_sb3" for a in sb3_algos}
         jobs = [("ours", a, TRAIN_OURS, ckpt[a]) for a in args.algos]
         jobs += [("sb3", a, TRAIN_SB3, sb3_path[a]) for a in sb3_algos]
-        print(f"training {len(jobs)} job(s) for {args.train_steps} env steps, two at a time ...", flush=True)
-        with ThreadPoolExecutor(2) as pool:
-            trained = list(pool.map(lambda j: child(j[2], j[1], args.task, j[3], args.train_steps), jobs))
-        share = {(side, a): r["denormal_share"] for (side, a, _, _), r in zip(jobs, trained)}
+        todo = [j for j in jobs if not Path(j[3] + ".json").exists()]
+        print(f"training {len(todo)} job(s) for {args.train_steps} env steps, two at a time ...", flush=True)
 
-        sides = [("ours ieee", TIME_OURS, "ieee"), ("ours ftz", TIME_OURS, "ftz"), ("sb3", TIME_SB3, "")]
+        def train(job):
+            Path(job[3] + ".json").write_text(json.dumps(child(job[2], job[1], args.task, job[3], args.train_steps)))
+
+        with ThreadPoolExecutor(2) as pool:
+            list(pool.map(train, todo))
+        share = {(side, a): json.loads(Path(p + ".json").read_text())["denormal_share"] for side, a, _, p in jobs}
+
+        sides = [("ours ieee", TIME_OURS, "ieee"), ("ours ftz", TIME_OURS, "ftz"), ("sb3", TIME_SB3, "ieee"),
+                 ("sb3 ftz", TIME_SB3, "ftz")]
         times: dict[tuple[str, str], list[float]] = {}
         for r in range(args.rounds):
             for algo in args.algos:
-                order = sides[r % 3:] + sides[:r % 3]
+                order = sides[r % len(sides):] + sides[:r % len(sides)]
                 for name, code, mode in order:
-                    if name == "sb3" and algo not in sb3_algos:
+                    if name.startswith("sb3") and algo not in sb3_algos:
                         continue
-                    path = sb3_path[algo] if name == "sb3" else ckpt[algo]
+                    path = sb3_path[algo] if name.startswith("sb3") else ckpt[algo]
                     ms = child(code, algo, args.task, path, args.updates, mode)["ms_per_gradient_step"]
                     times.setdefault((name, algo), []).append(ms)
                     print(f"round {r + 1} {algo} {name}: {ms:.3f} ms per gradient step", flush=True)
@@ -156,9 +169,10 @@ def main(argv: list[str] | None = None) -> None:
     for algo in args.algos:
         med = {name: statistics.median(times[(name, algo)]) for name, _, _ in sides if (name, algo) in times}
         for name in med:
-            d = share.get(("sb3" if name == "sb3" else "ours", algo))
-            ratio = f"{med['ours ieee'] / med['ours ftz']:.2f}x" if name == "ours ieee" else ""
-            vs = f"{med['sb3'] / med['ours ftz']:.2f}x" if name == "sb3" else ""
+            d = share.get(("sb3" if name.startswith("sb3") else "ours", algo))
+            ieee = {"ours ieee": "ours ftz", "sb3": "sb3 ftz"}.get(name)
+            ratio = f"{med[name] / med[ieee]:.2f}x" if ieee in med else ""
+            vs = f"{med[name] / med['ours ftz']:.2f}x" if name.startswith("sb3") else ""
             print(f"| {algo} | {name} | {d:.1%} | {med[name]:.3f} | {ratio} | {vs} |")
     print(json.dumps({f"{n}/{a}": v for (n, a), v in times.items()}))
 
