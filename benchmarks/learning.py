@@ -131,7 +131,8 @@ def plot(curve: pd.DataFrame, figures: Path, steps: int) -> list[Path]:
             a = a.sort_values("step")
             ax.plot(a["step"], a["mean"], color=colours[algo], label=f"{algo} (n={a['seeds'].max()})")
             ax.fill_between(a["step"], a["lo"], a["hi"], color=colours[algo], alpha=0.2, linewidth=0)
-        ax.set(title=task, xlabel="env steps", ylabel="evaluation return", ylim=(0, 1000))
+        # DMC returns lie in [0, 1000]: the headroom keeps a plateau at 1000 off the frame
+        ax.set(title=task, xlabel="env steps", ylabel="evaluation return", ylim=(0, 1040))
         ax.legend(loc="upper left")
         ax.grid(alpha=0.3)
         fig.tight_layout()
