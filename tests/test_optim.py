@@ -95,3 +95,21 @@ def test_lean_adam_skips_torchs_step_once_state_exists(monkeypatch):
     _grads(net, 1, False)
     opt.step()
     assert all(not torch.equal(a, p) for a, p in zip(before, net.parameters()))
+
+
+def test_lean_adam_covers_a_param_group_added_later():
+    ref_net, lean_net = _nets(5), _nets(5)
+    ref_params, lean_params = list(ref_net.parameters()), list(lean_net.parameters())
+    ref = torch.optim.Adam(ref_params[:2], lr=1e-2, fused=True)
+    lean = LeanAdam(lean_params[:2], lr=1e-2)
+    ref.add_param_group({"params": ref_params[2:], "lr": 3e-3})
+    lean.add_param_group({"params": lean_params[2:], "lr": 3e-3})
+    for step in range(4):
+        for net in (ref_net, lean_net):
+            _grads(net, step, False)
+        ref.step()
+        lean.step()
+    for a, b in zip(ref_params, lean_params):
+        assert torch.equal(a, b)
+    lean.zero_grad()
+    assert all(p.grad is None for p in lean_params)

@@ -1,15 +1,17 @@
-"""The optimiser every algorithm uses: torch's fused Adam, stepped without its per-call Python.
+"""Adam for PPO, TD3, SAC and CGP: torch's fused kernel, stepped without its per-call Python.
 
-``torch.optim.Adam(fused=True).step()`` costs ~185 us on this CPU for a 64-64 policy and
-value net, of which the fused kernel is ~25 us: the rest is ``_init_group``'s per-parameter
-loop, device/dtype regrouping and profiler hooks, repeated on every minibatch (PPO takes
-320 optimiser steps per 2048 env steps). ``LeanAdam`` keeps torch's optimiser, its state
-and its ``state_dict`` unchanged and, once every stepped parameter has state, issues the
-same two calls torch's fused path ends in (``_foreach_add_`` on the step counts, then
-``_fused_adam_``) on cached state lists. The result is bit-identical to
-``torch.optim.Adam(fused=True)`` (tests/test_optim.py); anything the lean path does not
-cover (a closure, AMSGrad, ``maximize``, a tensor learning rate, mixed devices or
-dtypes, a parameter without state yet) takes torch's own ``step``.
+``torch.optim.Adam(fused=True).step()`` costs ~71 us on this CPU for PPO's 64-64 policy and
+value nets (13 tensors), of which the fused kernel and the step-count increments are ~40 us:
+the rest is ``_init_group``'s per-parameter loop, device/dtype regrouping and profiler
+hooks, repeated on every minibatch (PPO takes 320 optimiser steps per 2048 env steps).
+``LeanAdam`` keeps torch's optimiser, its state and its ``state_dict`` unchanged and, once
+every stepped parameter has state, issues the same two calls torch's fused path ends in
+(``_foreach_add_`` on the step counts, then ``_fused_adam_``) on cached state lists
+(~46 us). The result is bit-identical to ``torch.optim.Adam(fused=True)``
+(tests/test_optim.py); anything the lean path does not cover (a closure, AMSGrad,
+``maximize``, a tensor learning rate, mixed devices or dtypes, a parameter without state
+yet) takes torch's own ``step``. TRPO's value net keeps torch's foreach Adam: the fused
+kernel rounds differently, so switching would change TRPO's results.
 """
 from __future__ import annotations
 
@@ -22,13 +24,17 @@ class LeanAdam(torch.optim.Adam):
     """``torch.optim.Adam(..., fused=True)`` with a lean ``step`` and ``zero_grad``."""
 
     def __init__(self, params: Iterable[torch.Tensor], lr: float, weight_decay: float = 0.0):
+        self._state_lists: dict[tuple, tuple[list, list, list]] = {}
         super().__init__(params, lr=lr, weight_decay=weight_decay, fused=True)
+
+    def add_param_group(self, param_group: dict) -> None:
+        super().add_param_group(param_group)
         self._params = [p for g in self.param_groups for p in g["params"]]
         devices = {(p.device, p.dtype) for p in self._params}
         self._lean = len(devices) == 1 and all(
             not g["amsgrad"] and not g["maximize"] and not g["differentiable"] and not g["capturable"]
             and not g.get("decoupled_weight_decay", False) for g in self.param_groups)
-        self._state_lists: dict[tuple, tuple[list, list, list]] = {}
+        self._state_lists.clear()
 
     def zero_grad(self, set_to_none: bool = True) -> None:
         if not set_to_none:
