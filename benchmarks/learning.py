@@ -133,7 +133,7 @@ def plot(curve: pd.DataFrame, figures: Path, steps: int) -> list[Path]:
             ax.fill_between(a["step"], a["lo"], a["hi"], color=colours[algo], alpha=0.2, linewidth=0)
         # DMC returns lie in [0, 1000]: the headroom keeps a plateau at 1000 off the frame
         ax.set(title=task, xlabel="env steps", ylabel="evaluation return", ylim=(0, 1040))
-        ax.legend(loc="upper left")
+        ax.legend(loc="best")  # the corner the curves and bands cover least
         ax.grid(alpha=0.3)
         fig.tight_layout()
         path = figures / f"learning_{task}_{steps // 1000}k.png"
