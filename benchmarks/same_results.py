@@ -66,12 +66,12 @@ def export(rev: str, dest: Path) -> Path:
     return dest / "tree"
 
 
-def run(tree: Path, case: str, out: Path) -> Path:
-    """One run of ``case`` with ``tree``'s code; returns its run folder."""
+def run(tree: Path, case: str, out: Path, extra: list[str] = ()) -> Path:
+    """One run of ``case`` (plus ``extra`` overrides) with ``tree``'s code; returns its run folder."""
     env = dict(os.environ, PYTHONPATH=str(tree / "src"), MUJOCO_GL="disable", OMP_NUM_THREADS="1")
     code = ("import sys, ablate_rl; assert ablate_rl.__file__.startswith(sys.argv[1]), ablate_rl.__file__;"
             "sys.argv = ['ablate_rl'] + sys.argv[2:]; from ablate_rl.__main__ import main; main()")
-    cmd = [sys.executable, "-c", code, str(tree / "src"), *RUNS[case], *COMMON,
+    cmd = [sys.executable, "-c", code, str(tree / "src"), *RUNS[case], *COMMON, *extra,
            f"run_root={out}", "study=same_results"]
     subprocess.run(cmd, cwd=tree, env=env, check=True, stdout=subprocess.DEVNULL)
     (folder,) = [p.parent for p in (out / "same_results").glob("*/status.json")]
@@ -102,14 +102,16 @@ def main(argv: list[str] | None = None) -> int:
                    help="cases to run (an algorithm's defaults, or *_arms / ppo_kl_stop); all: every case")
     p.add_argument("--allow-differ", nargs="*", default=[], choices=list(RUNS),
                    help="cases whose results this change is known to alter")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="overrides for both sides (e.g. algo.num_envs=4 across a change of that default)")
     args = p.parse_args(argv)
     failed = False
     with tempfile.TemporaryDirectory(prefix="same_results_") as tmp:
         tmp = Path(tmp)
         old = export(args.rev, tmp)
         for algo in list(RUNS) if "all" in args.algos else args.algos:
-            a = run(old, algo, tmp / "old" / algo)
-            b = run(ROOT, algo, tmp / "new" / algo)
+            a = run(old, algo, tmp / "old" / algo, args.set)
+            b = run(ROOT, algo, tmp / "new" / algo, args.set)
             diff = compare(a, b)
             expected = algo in args.allow_differ
             failed |= diff is not None and not expected

@@ -85,7 +85,9 @@ model = make_model(run)
 model.learn(total_timesteps=n)
 model.save(path)
 model.save_replay_buffer(path + ".buffer")
-opts = [model.actor.optimizer, model.critic.optimizer] + ([model.ent_coef_optimizer] if getattr(model, "ent_coef_optimizer", None) else [])
+opts = [model.actor.optimizer, model.critic.optimizer]
+if getattr(model, "ent_coef_optimizer", None) is not None:  # SAC's temperature
+    opts.append(model.ent_coef_optimizer)
 print(json.dumps({"denormal_share": denormal_share(opts)}))
 """
 
@@ -142,11 +144,14 @@ def main(argv: list[str] | None = None) -> None:
         print(f"training {len(todo)} job(s) for {args.train_steps} env steps, two at a time ...", flush=True)
 
         def train(job):
-            Path(job[3] + ".json").write_text(json.dumps(child(job[2], job[1], args.task, job[3], args.train_steps)))
+            _, algo, code, path = job
+            result = child(code, algo, args.task, path, args.train_steps)
+            Path(path + ".json").write_text(json.dumps(result))
 
         with ThreadPoolExecutor(2) as pool:
             list(pool.map(train, todo))
-        share = {(side, a): json.loads(Path(p + ".json").read_text())["denormal_share"] for side, a, _, p in jobs}
+        share = {(side, a): json.loads(Path(p + ".json").read_text())["denormal_share"]
+                 for side, a, _, p in jobs}
 
         sides = [("ours ieee", TIME_OURS, "ieee"), ("ours ftz", TIME_OURS, "ftz"), ("sb3", TIME_SB3, "ieee"),
                  ("sb3 ftz", TIME_SB3, "ftz")]

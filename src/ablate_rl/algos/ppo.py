@@ -87,7 +87,8 @@ class PPO(OnPolicyAgent):
             # One gather per epoch; the minibatches are then contiguous slices of it (the same
             # rows as indexing each minibatch by its slice of the permutation).
             perm = torch.randperm(n, generator=self.gen)
-            obs, actions, logp_old, adv_p, returns = (t[perm] for t in (b.obs, b.actions, b.logp, adv, b.returns))
+            obs, actions, logp_old, adv_p, returns = (t[perm] for t in
+                                                      (b.obs, b.actions, b.logp, adv, b.returns))
             for i in range(0, n, mb):
                 mb_obs, mb_logp_old = obs[i:i + mb], logp_old[i:i + mb]
                 value_loss = (self.value(mb_obs).squeeze(-1) - returns[i:i + mb]).pow(2).mean()
