@@ -8,7 +8,7 @@ S      ?= td3_init
 SMOKE  ?= 0
 LAUNCHER ?= local
 
-.PHONY: install test test-fast demo figures sweep bench same-results learning clean-runs
+.PHONY: install test test-fast demo figures sweep bench bench-steady same-results learning clean-runs
 
 install: $(VENV)/.installed
 
@@ -47,6 +47,10 @@ sweep: install           ## make sweep S=<study> [SMOKE=1] [LAUNCHER=local|slurm
 bench: install
 	$(PIP) install -q -e '.[dev,bench]' $(QUIET)
 	$(PY) benchmarks/bench_speed.py
+
+bench-steady: install    ## TD3/SAC updates in a trained state (30k steps), ours vs SB3, denormals flushed or not (~25 min)
+	$(PIP) install -q -e '.[dev,bench]' $(QUIET)
+	$(PY) benchmarks/steady_state.py --algos td3 sac --sb3 --keep runs/steady_state
 
 same-results: install   ## a speed change must not change results: PPO/TRPO/TD3/SAC/CGP vs REV (default HEAD)
 	$(PY) benchmarks/same_results.py --rev $(or $(REV),HEAD)
