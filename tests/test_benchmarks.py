@@ -22,3 +22,13 @@ def test_same_results_ignores_wall_clock_and_nan_but_catches_the_last_bit(tmp_pa
     assert same_results.compare(a, _run(tmp_path / "b", 2.0, 9.0)) is None
     diff = same_results.compare(a, _run(tmp_path / "c", 2.0 + 2 ** -50, 1.0))
     assert diff is not None and "eval.csv:return_mean" in diff and "row 1" in diff
+
+
+def test_steady_state_trains_saves_and_times_both_denormal_modes(tmp_path, capsys):
+    import steady_state
+
+    steady_state.main(["--algos", "td3", "--train-steps", "1050", "--updates", "1", "--rounds", "1",
+                       "--keep", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "| td3 | ours ieee |" in out and "| td3 | ours ftz |" in out
+    assert (tmp_path / "td3_cartpole_swingup_1050.pt.json").exists()  # a second call only times
