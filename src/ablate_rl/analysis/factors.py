@@ -12,7 +12,7 @@ from ablate_rl.contract import NON_FACTOR_KEYS  # noqa: F401  (the analysis's na
 #: config groups whose selected option is `cfg[group].name` (the run contract's keys)
 GROUP_KEYS = ("algo", "env", "init", "normalization", "adaptive")
 #: arm keys never include the task or the seed
-NOT_ARM_KEYS = {"env", "seed"}
+NOT_ARM_KEYS = {"env", "env.name", "env.suite", "seed"}  # env.name, env.suite: env=dmc, env=gym
 STATES = (*C.RECORDED_STATES, C.UNKNOWN)
 NO_ADAPTIVE = "none"
 
