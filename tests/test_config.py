@@ -47,10 +47,18 @@ def test_any_suite_task_by_name_is_the_same_run_whichever_option_names_it():
     assert by_dmc.env == by_name.env == "finger_spin" and config_hash(by_dmc) == config_hash(by_name)
 
 
-@pytest.mark.parametrize("option", options("adaptive"))
+def honouring(option: str) -> str:
+    """The first algorithm that honours technique ``option``."""
+    from ablate_rl.techniques import registry
+
+    return next(a for a, cls in ALGOS.items() if option in registry.supported(cls.HOOKS))
+
+
+@pytest.mark.parametrize("option", study.group_options("adaptive"))
 def test_every_adaptive_option_composes_alone_and_in_lists(option):
-    assert list(compose_run([f"adaptive={option}"]).adaptive) == [option]
-    assert list(compose_run([f"adaptive=[lrs,{option}]"]).adaptive)[-1] == option
+    algo = f"algo={honouring(option)}"
+    assert list(compose_run([f"adaptive={option}", algo]).adaptive) == [option]
+    assert list(compose_run([f"adaptive=[lrs,{option}]", algo]).adaptive)[-1] == option
 
 
 def test_adaptive_list_forms():

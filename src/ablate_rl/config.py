@@ -8,46 +8,16 @@ the key, the bad value and what is allowed, raised before anything is built.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Optional
+from typing import Any, Optional
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
+from ablate_rl.checks import (ConfigError, check, check_network, finite, non_negative, one_of,  # noqa: F401
+                              positive, unit_interval, whole)
 from ablate_rl.names import unsafe
-
-
-class ConfigError(ValueError):
-    """A bad configuration value; the message is the one line the user sees."""
-
-
-def check(ok: bool, key: str, value: Any, allowed: str) -> None:
-    if not ok:
-        raise ConfigError(f"{key}={value!r} is not allowed: {allowed}")
-
-
-def finite(key: str, value: float, allowed: str) -> None:
-    check(math.isfinite(value), key, value, f"a finite {allowed.removeprefix('a ')}")
-
-
-def positive(key: str, value: float) -> None:
-    finite(key, value, "a number > 0")
-    check(value > 0, key, value, "a number > 0")
-
-
-def non_negative(key: str, value: float) -> None:
-    finite(key, value, "a number >= 0")
-    check(value >= 0, key, value, "a number >= 0")
-
-
-def whole(key: str, value: int, low: int = 1) -> None:
-    check(value >= low, key, value, f"a whole number >= {low}")
-
-
-def unit_interval(key: str, value: float) -> None:
-    check(0 < value <= 1, key, value, "a number in (0, 1]")
 
 
 SEED_MAX = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
@@ -63,10 +33,6 @@ def cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
         return os.cpu_count() or 1
-
-
-def one_of(key: str, value: Any, allowed: Iterable) -> None:
-    check(value in allowed, key, value, f"one of {', '.join(map(str, allowed))}")
 
 
 @dataclass
@@ -113,60 +79,6 @@ class NormalizationConfig:
         positive("normalization.clip", self.clip)
         positive("normalization.eps", self.eps)
 
-
-@dataclass
-class LRSConfig:
-    final_fraction: float = 0.0
-
-    def __post_init__(self):
-        check(0 <= self.final_fraction <= 1, "adaptive.lrs.final_fraction", self.final_fraction,
-              "a number in [0, 1]")
-
-
-@dataclass
-class ANConfig:
-    eps: float = 1e-8
-
-    def __post_init__(self):
-        positive("adaptive.an.eps", self.eps)
-
-
-@dataclass
-class GradClipConfig:
-    max_norm: float = 0.5
-
-    def __post_init__(self):
-        positive("adaptive.grad_clip.max_norm", self.max_norm)
-
-
-@dataclass
-class KLStopConfig:
-    threshold: float = 0.01
-    scope: str = "batch"  # where the KL is estimated: the whole batch, or the current minibatch
-    check_every: int = 1  # scope=batch: check before every N-th policy minibatch step
-    margin: float = 1.0  # stop once KL > margin * threshold (Spinning Up uses 1.5)
-
-    def __post_init__(self):
-        positive("adaptive.kl_stop.threshold", self.threshold)
-        one_of("adaptive.kl_stop.scope", self.scope, ("batch", "minibatch"))
-        whole("adaptive.kl_stop.check_every", self.check_every)
-        check(self.scope == "batch" or self.check_every == 1, "adaptive.kl_stop.check_every",
-              self.check_every, "1 with adaptive.kl_stop.scope=minibatch (it checks every minibatch)")
-        positive("adaptive.kl_stop.margin", self.margin)
-
-
-@dataclass
-class KLCutoffConfig:
-    threshold: float = 0.01
-    coef: float = 100.0
-
-    def __post_init__(self):
-        positive("adaptive.kl_cutoff.threshold", self.threshold)
-        non_negative("adaptive.kl_cutoff.coef", self.coef)
-
-
-ADAPTIVE_SCHEMAS = {"lrs": LRSConfig, "an": ANConfig, "grad_clip": GradClipConfig,
-                    "kl_stop": KLStopConfig, "kl_cutoff": KLCutoffConfig}
 
 TOP_LEVEL = {"study", "run_root", "seed", "steps", "threads", "eval", "checkpoint", "log",
              "progress", "algo", "env", "init", "normalization", "adaptive", "sweep_info"}
@@ -238,6 +150,7 @@ def validate(cfg: DictConfig) -> RunConfig:
     """Turn a composed config into a ``RunConfig``, or raise a one-line ``ConfigError``."""
     from ablate_rl.algos import ALGOS  # lazily: keeps `import ablate_rl.config` torch-free
     from ablate_rl.envs.tasks import task_of
+    from ablate_rl.techniques import registry
     from ablate_rl.techniques.init import InitScheme
 
     unknown = set(cfg.keys()) - TOP_LEVEL
@@ -246,11 +159,12 @@ def validate(cfg: DictConfig) -> RunConfig:
     algo_name = cfg.algo.get("name") if isinstance(cfg.get("algo"), DictConfig) else None
     check(algo_name in ALGOS, "algo", algo_name, f"one of {', '.join(ALGOS)}")
     env_name = task_of(cfg.get("env"))
+    techniques = registry.load()
     adaptive_node = cfg.get("adaptive") or {}
     adaptive = {}
     for name in adaptive_node:
-        check(name in ADAPTIVE_SCHEMAS, "adaptive", name, f"one of {', '.join(ADAPTIVE_SCHEMAS)}")
-        adaptive[name] = typed(ADAPTIVE_SCHEMAS[name], adaptive_node[name], f"adaptive.{name}")
+        check(name in techniques, "adaptive", name, f"one of {', '.join(techniques)}")
+        adaptive[name] = typed(techniques[name].config, adaptive_node[name], f"adaptive.{name}")
     scalars = typed(Scalars, {k: cfg[k] for k in dataclasses.asdict(Scalars()) if k in cfg}, "run")
     try:
         run = RunConfig(
@@ -275,13 +189,19 @@ def validate(cfg: DictConfig) -> RunConfig:
 def check_compatible(run: RunConfig) -> None:
     """Reject arms that would silently do nothing for the selected algorithm."""
     from ablate_rl.algos import ALGOS
+    from ablate_rl.techniques import registry
 
     agent = ALGOS[run.algo.name]
+    uses = registry.supported(agent.HOOKS)
     for name in run.adaptive:
-        check(name in agent.USES, "adaptive", name,
+        check(name in uses, "adaptive", name,
               f"algo={run.algo.name} does not use it; it supports adaptive="
-              f"[{', '.join(sorted(agent.USES))}]" if agent.USES else
+              f"[{', '.join(sorted(uses))}]" if uses else
               f"algo={run.algo.name} uses no adaptive technique (adaptive=[])")
+    hooks = [h for name in run.adaptive for h in registry.TECHNIQUES[name].hooks if h in registry.SINGLE]
+    clash = sorted({h for h in hooks if hooks.count(h) > 1})
+    check(not clash, "adaptive", sorted(run.adaptive),
+          f"at most one technique of {', '.join(clash)} (each replaces the same computation)")
     if run.normalization.name != "none":
         check(agent.NORMALIZES, "normalization", run.normalization.name,
               f"algo={run.algo.name} supports normalization=none only")
@@ -289,32 +209,3 @@ def check_compatible(run: RunConfig) -> None:
 
 def to_dict(run: RunConfig) -> dict:
     return dataclasses.asdict(run)
-
-
-def check_network(key: str, hidden: list, activation: str) -> None:
-    check(len(hidden) >= 1 and all(int(h) >= 1 for h in hidden), f"{key}.hidden", list(hidden),
-          "a non-empty list of layer widths >= 1")
-    one_of(f"{key}.activation", activation, ("tanh", "relu"))
-
-
-@dataclass
-class OnPolicyConfig:
-    """Fields shared by the Gaussian policy-gradient methods (PPO, TRPO)."""
-
-    name: str = "???"
-    hidden: list[int] = field(default_factory=lambda: [64, 64])
-    activation: str = "tanh"
-    gamma: float = 0.99
-    lam: float = 0.95
-    batch_size: int = 2048
-    init_std: float = 1.0
-    num_envs: int = 4
-
-    def __post_init__(self):
-        check_network("algo", self.hidden, self.activation)
-        unit_interval("algo.gamma", self.gamma)
-        unit_interval("algo.lam", self.lam)
-        whole("algo.batch_size", self.batch_size)
-        positive("algo.init_std", self.init_std)
-        check(self.num_envs >= 1 and self.batch_size % self.num_envs == 0, "algo.num_envs",
-              self.num_envs, f"a whole number >= 1 dividing algo.batch_size={self.batch_size}")
