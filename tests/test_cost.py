@@ -1,6 +1,7 @@
 """The cost estimate: its model against hand-computed cases, the dry run, and a real calibration."""
 import json
 import math
+import time
 
 import pytest
 
@@ -18,10 +19,17 @@ def test_makespan_longest_first_against_hand_computed_cases():
 def test_run_seconds_follows_the_stated_model():
     rates = cost.Rates({"td3": 0.004}, {"walker_run": 0.001}, {"walker_run": 0.0015}, startup_s=30, source="x")
     got = rates.run_seconds("td3", "walker_run", 100_000, 10_000, 10)
-    assert got == pytest.approx(30 + 100_000 * 0.005 + (10 + 2) * 10 * 1000 * 0.0015)
+    assert got == pytest.approx(30 + 100_000 * 0.005 + 11 * 10 * 1000 * 0.0015)  # evals at 0, 10k, ..., 100k
     table = cost.Rates().run_seconds("sac", "walker_run", 100_000, 10_000, 10)  # no calibration: the table
     assert table == pytest.approx(slurm.STARTUP_S + 100_000 / slurm.TRAIN_STEPS_PER_S["sac"]
-                                  + 12 * 10 * 1000 / slurm.EVAL_STEPS_PER_S)
+                                  + 11 * 10 * 1000 / slurm.EVAL_STEPS_PER_S)
+
+
+def test_eval_count_against_hand_counted_schedules():
+    assert slurm.eval_count(100_000, 10_000) == 11   # 0, 10k, ..., 100k
+    assert slurm.eval_count(20_000, 3_000) == 8      # 0, 3k, ..., 18k, and the end
+    assert slurm.eval_count(150_000, 25_000) == 7
+    assert slurm.eval_count(4, 4) == 2
 
 
 def test_a_task_without_a_calibrated_rate_costs_as_the_slowest_and_the_estimate_says_so():
@@ -60,6 +68,7 @@ def test_finished_runs_cost_nothing_and_every_multirun_says_its_cost(tmp_path):
 
 def test_a_calibration_measures_caches_and_is_used(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(cost, "measure_startup", lambda: 7.0)  # a real one: the slow test below
     assert "built-in table" in cost.load_rates().source
     rates = cost.calibrate(["ppo"], ["cartpole_balance"], seconds=0.5, progress=lambda line: None)
     assert 0 < rates.env_s["cartpole_balance"] < 0.01 and rates.agent_s["ppo"] >= 0
@@ -67,8 +76,22 @@ def test_a_calibration_measures_caches_and_is_used(tmp_path, monkeypatch):
     cost.save_rates(rates)
     loaded = cost.load_rates()
     assert loaded.agent_s == rates.agent_s and "calibrated on" in loaded.source
+    assert loaded.startup_s == rates.startup_s == 7.0
     data = json.loads(cost.cache_path().read_text())
     assert list(data) == [cost.machine_key()]
+
+
+@pytest.mark.slow
+def test_the_start_up_is_a_real_run_minus_its_loop_and_the_loop_evaluates_as_counted(tmp_path):
+    t0 = time.perf_counter()
+    startup = cost.measure_startup()
+    assert 0 < startup < time.perf_counter() - t0
+    tiny = [a for a in TINY if not a.startswith("seed")]
+    cli([*tiny, "seed=0"], tmp_path)
+    (run,) = run_dirs(tmp_path)
+    rows = (run / "eval.csv").read_text().splitlines()[1:]
+    run_cfg = compose_run(tiny)
+    assert len(rows) == slurm.eval_count(run_cfg.steps, run_cfg.eval.every)
 
 
 @pytest.mark.slow

@@ -3,7 +3,8 @@
 A run's time is modelled as ``startup + steps * (agent_s[algo] + env_s[env]) + evals * episodes
 * 1000 * eval_s[env]``: the agent's per-env-step cost (acting and updates, in a trained-shape
 state: off-policy algorithms are timed after ``learning_starts``) plus the simulator's own step
-cost, which differs several-fold between tasks and is most of an on-policy run. Both are
+cost, which differs several-fold between tasks and is most of an on-policy run; ``startup`` is
+what a run costs besides its loop, and ``evals`` is ``slurm.eval_count``. All are
 measured on the machine at hand by ``python -m ablate_rl.cost --calibrate`` (about a minute
 per algorithm at most; CGP's float32 search is the slowest) and cached per CPU model and
 library versions. Without a calibration the built-in table of ``slurm.TRAIN_STEPS_PER_S``
@@ -60,8 +61,7 @@ class Rates:
         else:
             train = steps / slurm.TRAIN_STEPS_PER_S.get(algo, slurm.DEFAULT_STEPS_PER_S)
         eval_step = self.eval_env_s.get(env, max(self.eval_env_s.values(), default=1.0 / slurm.EVAL_STEPS_PER_S))
-        evals = steps // max(eval_every, 1) + 2
-        return self.startup_s + train + evals * episodes * EPISODE_STEPS * eval_step
+        return self.startup_s + train + slurm.eval_count(steps, eval_every) * episodes * EPISODE_STEPS * eval_step
 
 
 def load_rates() -> Rates:
@@ -137,7 +137,28 @@ def measure_agent(algo: str, seconds: float = 20.0, env: str = CALIBRATION_ENV) 
                 return (time.perf_counter() - t0) / (step - timed_from)
 
 
+def measure_startup() -> float:
+    """Seconds of a run besides its training loop: a real 4-step run in a fresh process, timed
+    from outside, minus the loop's own ``wall_time`` (imports, composing, building, saving)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    from ablate_rl import contract as C
+
+    with tempfile.TemporaryDirectory() as root:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "ablate_rl", "algo=ppo", "env=cartpole_balance", "steps=4",
+                        "eval.every=4", "eval.episodes=1", f"run_root={root}", "study=startup"],
+                       check=True, capture_output=True)
+        total = time.perf_counter() - t0
+        (status,) = Path(root).glob(f"startup/*/{C.STATUS}")
+        return max(total - float(json.loads(status.read_text())["wall_time"]), 0.0)
+
+
 def calibrate(algos: list[str], envs: list[str], seconds: float = 20.0, progress=print) -> Rates:
+    startup_s = measure_startup()
+    progress(f"  start-up of a run: {startup_s:.1f} s")
     env_s = {}
     for env in dict.fromkeys([CALIBRATION_ENV, *envs]):
         env_s[env] = measure_env(env)
@@ -151,7 +172,7 @@ def calibrate(algos: list[str], envs: list[str], seconds: float = 20.0, progress
     source = (f"calibrated on {cpu['model']} (native bf16: {cpu['native_bf16']}) "
               f"on {time.strftime('%Y-%m-%d')}; python -m ablate_rl.cost --calibrate to redo")
     # evaluation acts deterministically with no updates: the env step dominates; 1.5x for acting
-    return Rates(agent_s, env_s, {e: 1.5 * s for e, s in env_s.items()}, source=source)
+    return Rates(agent_s, env_s, {e: 1.5 * s for e, s in env_s.items()}, startup_s, source)
 
 
 # -- estimates -----------------------------------------------------------------------------------
@@ -263,7 +284,7 @@ def main(argv: list[str] | None = None) -> int:
         rates.agent_s.update(new.agent_s)
         rates.env_s.update(new.env_s)
         rates.eval_env_s.update(new.eval_env_s)
-        rates.source = new.source
+        rates.startup_s, rates.source = new.startup_s, new.source
         print(f"wrote {save_rates(rates)}")
     rates = load_rates()
     print(f"rates ({rates.source}):")

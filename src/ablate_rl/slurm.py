@@ -14,7 +14,7 @@ time-out costs up to ``checkpoint.every`` steps and a trip through the queue). I
 * ``train_s = steps / TRAIN_STEPS_PER_S[algo]``: env steps per second of one run on one
   core, updates included, a little below what walker_run did on a shared 2-core x86 VM
   (docs/slurm.md has the table and how to re-measure);
-* ``eval_s = (steps // every + 2) * episodes * EPISODE_STEPS / EVAL_STEPS_PER_S``:
+* ``eval_s = eval_count(steps, every) * episodes * EPISODE_STEPS / EVAL_STEPS_PER_S``:
   the offline evaluations (deterministic policy, 1000-step DMC episodes).
 
 Importing this module registers the resolver (``replace=True``: importing twice is fine).
@@ -46,6 +46,12 @@ MIN_MINUTES = 5             # submitit signals USR2 signal_delay_s (120 s) befor
 ROUND_MIN = 5               # round limits up: fewer distinct limits, friendlier to backfill
 
 
+def eval_count(steps: int, every: int) -> int:
+    """Evaluations of a run: at step 0, at the first step past each multiple of ``every``, and at
+    the end unless the last multiple is the end (``loop.Run``)."""
+    return -(-int(steps) // max(int(every), 1)) + 1
+
+
 def estimate_seconds(steps: int, algo: str, eval_every: int | None = None,
                      eval_episodes: int | None = None) -> float:
     """Expected wall time of one run, in seconds, before the safety factor."""
@@ -53,8 +59,7 @@ def estimate_seconds(steps: int, algo: str, eval_every: int | None = None,
     rate = TRAIN_STEPS_PER_S.get(str(algo), DEFAULT_STEPS_PER_S)
     seconds = STARTUP_S + steps / rate
     if eval_every and eval_episodes:
-        evals = steps // int(eval_every) + 2
-        seconds += evals * int(eval_episodes) * EPISODE_STEPS / EVAL_STEPS_PER_S
+        seconds += eval_count(steps, eval_every) * int(eval_episodes) * EPISODE_STEPS / EVAL_STEPS_PER_S
     return seconds
 
 
