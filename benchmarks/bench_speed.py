@@ -34,10 +34,10 @@ os.environ.setdefault("MUJOCO_GL", "disable")  # no renderer: dm_control skips p
 import argparse  # noqa: E402
 import json  # noqa: E402
 import sys  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from dataclasses import asdict, dataclass, field, replace  # noqa: E402
 from functools import partial  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Callable  # noqa: E402
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
@@ -45,9 +45,8 @@ import torch  # noqa: E402
 import bench_flops  # noqa: E402
 import bench_jobs  # noqa: E402
 import bench_report  # noqa: E402
-from bench_timing import Clock, Variant, machine, medians, round_robin  # noqa: E402
-
 from ablate_rl.envs import TASKS  # noqa: E402
+from bench_timing import Clock, Variant, machine, medians, round_robin  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SECTIONS = ("env", "algos", "sb3", "flops", "study", "jobs")

@@ -20,10 +20,10 @@ import sys
 import tempfile
 import time
 from collections import defaultdict
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterator
 
 
 class Clock:
@@ -49,7 +49,7 @@ class Clock:
         self.switch(None)
 
     @contextmanager
-    def span(self, phase: str) -> Iterator["Clock"]:
+    def span(self, phase: str) -> Iterator[Clock]:
         start = time.perf_counter()
         try:
             yield self
@@ -71,7 +71,7 @@ class Child:
     def maxrss_mib(self) -> float:
         return self.maxrss_kib / 1024.0
 
-    def check(self, what: str) -> "Child":
+    def check(self, what: str) -> Child:
         if self.returncode != 0:
             raise RuntimeError(f"{what} exited with {self.returncode}:\n{self.output[-3000:]}")
         return self

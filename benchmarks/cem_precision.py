@@ -61,11 +61,12 @@ def compare(built, s: torch.Tensor, repeats: int) -> dict[str, dict[str, float]]
     for name, (critic, member) in searches.items():
         exact = critic.evaluator(member)
 
-        def score(a):  # the float32 Q of each state's chosen action
+        # this iteration's critic, member and evaluator bound as defaults
+        def score(a, exact=exact, member=member):  # the float32 Q of each state's chosen action
             q = exact(s, a)
             return twin_min(q) if member is None else q
 
-        def search(dtype, seed):
+        def search(dtype, seed, critic=critic, member=member):
             q = critic.evaluator(member, dtype)
             fn = (lambda o, a: twin_min(q(o, a))) if member is None else q
             return cem(fn, s, agent.act_dim, cfg.cem_samples, cfg.cem_elites, cfg.cem_iters,
@@ -96,8 +97,8 @@ def main(argv: list[str] | None = None) -> None:
         torch.manual_seed(0)
         built = load(run_dir)
         for name, r in compare(built, states(built, args.states), args.repeats).items():
-            print(f"| {run_dir.name} | {name} | {r['bf16 - fp32']:+.3g} | {r['|bf16 - fp32|']:.3g} | {r['seed noise']:.3g} | "
-                  f"{r['fp32 mean Q']:.2f} |", flush=True)
+            print(f"| {run_dir.name} | {name} | {r['bf16 - fp32']:+.3g} | {r['|bf16 - fp32|']:.3g} | "
+                  f"{r['seed noise']:.3g} | {r['fp32 mean Q']:.2f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -37,7 +37,8 @@ def test_grad_clip_returns_norm_before_clipping_and_clips_to_max_norm():
     total = math.sqrt(float(a.grad.pow(2).sum() + b.grad.pow(2).sum()))
     assert total == pytest.approx(0.5, rel=1e-5)
     np.testing.assert_allclose(a.grad.numpy(), [0.3, 0.0], rtol=1e-5)
-    a.grad = torch.tensor([3.0, 0.0]); b.grad = torch.tensor([4.0])
+    a.grad = torch.tensor([3.0, 0.0])
+    b.grad = torch.tensor([4.0])
     assert adaptive.NoGradClip()([a, b]) == pytest.approx(5.0)
     np.testing.assert_allclose(a.grad.numpy(), [3.0, 0.0])  # untouched
 

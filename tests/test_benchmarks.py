@@ -1,9 +1,9 @@
-import pytest
 """The benchmark tools' own logic (the benchmarks themselves are not timed tests)."""
 import sys
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 import same_results  # noqa: E402

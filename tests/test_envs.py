@@ -55,7 +55,7 @@ def test_vec_env_autoreset_final_obs_and_episode_seeds():
     envs = make_vec_env("cartpole_balance", 2, seed=3, stream=0)
     first = envs.reset().copy()
     assert not np.allclose(first[0], first[1])  # each env its own initial state
-    for t in range(1000):
+    for _ in range(1000):
         obs = envs.step(np.zeros((2, 1), np.float32))
     assert envs.truncated.all() and not envs.terminated.any() and envs.at_episode_start
     nxt = envs.next_obs_for_bootstrap()

@@ -116,8 +116,11 @@ def test_unfinished_run_uses_newest_intact_checkpoint(ppo_run, tmp_path, capsys)
     run = copy_run(ppo_run, tmp_path)
     policy = evaluate.load_policy(run)
     (run / "model.pt").unlink()
-    state = lambda step: {"config_hash": json.loads((run / "status.json").read_text())["config_hash"],  # noqa: E731
-                          "agent": policy.agent.checkpoint_state(), "loop": {"step": step}}
+
+    def state(step):
+        return {"config_hash": json.loads((run / "status.json").read_text())["config_hash"],
+                "agent": policy.agent.checkpoint_state(), "loop": {"step": step}}
+
     checkpoint.save(run, state(1024), 1024)
     checkpoint.save(run, state(2048), 2048)
     loaded = evaluate.load_policy(run)

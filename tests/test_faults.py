@@ -1,4 +1,3 @@
-import pytest
 """Fault injection: a full disk, a failing job inside a study, a locked folder."""
 import json
 import resource
@@ -6,6 +5,7 @@ import signal
 import subprocess
 import sys
 
+import pytest
 from filelock import FileLock
 
 from helpers import TINY, cli, run_dirs

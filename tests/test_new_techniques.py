@@ -12,7 +12,6 @@ from ablate_rl.techniques.critic_layer_norm import CriticLayerNorm
 from ablate_rl.techniques.reward_scale import RewardScale
 from ablate_rl.techniques.value_clip import ValueClip
 
-
 # -- reward scaling ---------------------------------------------------------------------------
 
 def reference_scaled(rewards: np.ndarray, dones: np.ndarray, gamma: float, eps: float) -> np.ndarray:
@@ -51,8 +50,8 @@ def test_reward_scale_resumes_from_its_state_exactly():
 
 def test_reward_scale_state_is_in_the_agent_checkpoint():
     run = compose_run(["algo=td3", "adaptive=[reward_scale]", "steps=1000", "eval.every=1000"])
-    from ablate_rl.build import make_techniques
     from ablate_rl.algos import ALGOS
+    from ablate_rl.build import make_techniques
 
     agent = ALGOS["td3"](5, 1, run.algo, make_techniques(run), 1000, 1, 0)
     obs, act = np.zeros((1, 5), np.float32), np.zeros((1, 1), np.float32)

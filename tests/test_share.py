@@ -1,7 +1,8 @@
-import pytest
 """Runs shared across studies: an identical, finished run of another study is linked, not retrained."""
 import json
 import os
+
+import pytest
 
 from ablate_rl.analysis.load import load_runs
 from helpers import TINY, cli

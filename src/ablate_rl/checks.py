@@ -3,7 +3,8 @@ own configs). It imports nothing of the package, so any module may use it."""
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 
 class ConfigError(ValueError):

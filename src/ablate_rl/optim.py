@@ -15,7 +15,7 @@ kernel rounds differently, so switching would change TRPO's results.
 """
 from __future__ import annotations
 
-from typing import Iterable
+from collections.abc import Iterable
 
 import torch
 

@@ -13,11 +13,9 @@ import pytest
 import yaml
 from scipy import stats
 
-from ablate_rl.analysis import artefacts
+from ablate_rl.analysis import artefacts, outcomes, synthetic
 from ablate_rl.analysis import claims as cl
 from ablate_rl.analysis import contrast as ct
-from ablate_rl.analysis import outcomes
-from ablate_rl.analysis import synthetic
 from ablate_rl.analysis import verdicts as verdicts_module
 from ablate_rl.analysis.__main__ import main
 from ablate_rl.analysis.load import load_runs
@@ -344,7 +342,7 @@ def test_flags_name_identical_seeds_few_seeds_and_mixed_grids(tmp_path):
             shutil.rmtree(root / "s" / synthetic.job_dirname({"algo": "td3", "init": "kaiming", "env": env, "seed": s}))
     run = root / "s" / synthetic.job_dirname({"algo": "td3", "init": "orthogonal", "env": ENVS[0], "seed": 0})
     lines = (run / "eval.csv").read_text().splitlines()  # orthogonal: one run evaluated at other steps
-    shifted = [lines[0]] + [",".join([str(int(l.split(",")[0]) + 500), *l.split(",")[1:]]) for l in lines[1:]]
+    shifted = [lines[0]] + [",".join([str(int(line.split(",")[0]) + 500), *line.split(",")[1:]]) for line in lines[1:]]
     (run / "eval.csv").write_text("\n".join(shifted) + "\n")
     rows = verdicts(root, [claim(id="a", a="lecun", b="kaiming"), claim(id="b", a="orthogonal", b="lecun")])
     assert "lecun: identical across seeds" in rows.loc["a", "flags"]

@@ -20,8 +20,18 @@ import pandas as pd
 import pytest
 from filelock import FileLock
 
-from slurm_helpers import (Launch, job_logs, job_name, node_cpus, run_dirs, sacct_records,
-                           slurm_job, status, unique_study, wait_sacct_state)
+from slurm_helpers import (
+    Launch,
+    job_logs,
+    job_name,
+    node_cpus,
+    run_dirs,
+    sacct_records,
+    slurm_job,
+    status,
+    unique_study,
+    wait_sacct_state,
+)
 
 # two envs: episode boundaries (checkpoint opportunities) every 2000 env steps
 RESUMABLE = ["eval.episodes=2", "algo.num_envs=2", "algo.batch_size=512", "algo.minibatch_size=128",

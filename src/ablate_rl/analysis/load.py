@@ -302,7 +302,6 @@ def _row_checks(records: list[dict], frame: pd.DataFrame) -> None:
     """Rows no statistic may use: non-finite returns, repeated steps, steps beyond the budget."""
     if not len(frame) or "step" not in frame:
         return
-    step = frame["step"]
     ret = frame["return_mean"].to_numpy(dtype=float) if "return_mean" in frame else None
     bad_return = frame.loc[~np.isfinite(ret), RUN].value_counts() if ret is not None else pd.Series(dtype=int)
     repeated = frame.loc[frame.duplicated([RUN, "step"]), RUN].value_counts()

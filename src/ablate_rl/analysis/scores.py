@@ -91,7 +91,7 @@ def regrid(frame: pd.DataFrame, metric: str, grid, x: str = "step") -> pd.DataFr
     first and last step, never extrapolated), so that every step averages the same runs."""
     grid = np.asarray(grid, dtype=float)
     parts = []
-    for run, sub in frame.sort_values([x]).groupby("run", sort=False):
+    for _, sub in frame.sort_values([x]).groupby("run", sort=False):
         steps, values = sub[x].to_numpy(float), sub[metric].to_numpy(float)
         inside = grid[(grid >= steps.min()) & (grid <= steps.max())]
         meta = sub.iloc[[0] * len(inside)].drop(columns=[x, metric]).reset_index(drop=True)

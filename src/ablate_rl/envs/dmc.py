@@ -30,7 +30,7 @@ TASKS: dict[str, tuple[str, str]] = {
 }
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def suite_tasks() -> dict[str, tuple[str, str]]:
     """Every dm_control suite task: ``<domain>_<task>`` -> (domain, task), in suite order."""
     from dm_control import suite

@@ -29,7 +29,7 @@ def _gymnasium():
     return gymnasium
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def problem(env_id: str) -> str | None:
     """Why ``env_id`` cannot run under the contract (one line), or None when it can."""
     gymnasium = _gymnasium()

@@ -26,10 +26,9 @@ minibatch (differentiated through).
 """
 from __future__ import annotations
 
-import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import partial
-from typing import Iterable
 
 import torch
 

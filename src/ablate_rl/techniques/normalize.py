@@ -48,7 +48,7 @@ class ObsNormalizer(nn.Module):
         self._scale.copy_(torch.rsqrt(self.var + self.eps))
 
     @torch.no_grad()
-    def merge(self, other: "ObsNormalizer") -> None:
+    def merge(self, other: ObsNormalizer) -> None:
         """Combine another stream's statistics into this one (exact)."""
         if other.count == 0:
             return

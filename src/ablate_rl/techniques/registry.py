@@ -24,8 +24,9 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, Optional
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 
@@ -41,7 +42,7 @@ class Technique:
     config: type                  # its config dataclass: the one source of its defaults
     hooks: frozenset[str]         # the hooks it needs
     build: Callable[[Any], Any]   # config -> the object agents use
-    off: Optional[Callable[[], Any]] = None  # the identity object of a slot; None: a pipeline
+    off: Callable[[], Any] | None = None  # the identity object of a slot; None: a pipeline
 
 
 TECHNIQUES: dict[str, Technique] = {}
