@@ -14,7 +14,7 @@ S      ?= td3_init
 SMOKE  ?= 0
 LAUNCHER ?= local
 
-.PHONY: install lock test test-slow test-all test-latest reproduce demo figures sweep bench bench-steady same-results learning clean-runs
+.PHONY: install lock lint test test-slow test-all test-latest reproduce demo figures sweep bench bench-steady same-results learning clean-runs
 
 install: $(VENV)/.installed
 
@@ -37,6 +37,11 @@ lock: | $(UV)            ## regenerate requirements.lock from pyproject.toml's r
 
 test-latest: | $(UV)     ## canary, not in CI: the newest releases pyproject.toml allows, in a throwaway venv
 	bash ci/test-latest.sh $(UV) $(FIND_LINKS) "$(addprefix --extra ,$(LOCK_EXTRAS))"
+
+lint: install            ## ruff (lint + format check) and mypy, configured in pyproject.toml; the pre-commit hooks run the same
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 
 test: install            ## the default suite (~6 min on 2 cores): everything but the slow real runs and SLURM
 	$(PY) -m pytest -q -m "not slow and not slurm"
