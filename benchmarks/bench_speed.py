@@ -1,8 +1,8 @@
-"""Speed benchmark (issue 7): this project against raw dm_control and Stable-Baselines3.
+"""Speed benchmark: this project against raw dm_control and Stable-Baselines3 (docs/performance.md).
 
 One process, one torch thread, one run: every selected variant is measured once per round,
 round-robin (order rotated each round), for ``--rounds`` rounds; the tables give medians,
-ratios and the issue's targets as pass/miss. Sections (``--only``):
+ratios and the speed targets (``bench_report.TARGETS``) as pass/miss. Sections (``--only``):
 
 * ``env``    raw ``dm_control`` steps/s with random actions (all six tasks), and through this
              project's ``VecEnv`` and through SB3's gymnasium wrapper (``--tasks``);
@@ -17,7 +17,7 @@ ratios and the issue's targets as pass/miss. Sections (``--only``):
 * ``jobs``   per-run peak RSS and start-up time of real CLI runs, and peak RSS with the replay
              buffer filled.
 
-    python benchmarks/bench_speed.py                      # the real run (tens of minutes; quiet machine)
+    python benchmarks/bench_speed.py                      # the real run (duration: docs/performance_method.md; quiet machine)
     python benchmarks/bench_speed.py --quick              # smoke: tiny sizes, one round
     python benchmarks/bench_speed.py --only algos sb3 flops --tasks walker_run --rounds 5
 

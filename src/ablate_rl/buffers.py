@@ -40,7 +40,7 @@ class RolloutBuffer:
         shapes = {"obs": ((t, n, obs_dim), np.float32), "actions": ((t, n, act_dim), np.float32),
                   "rewards": ((t, n), np.float32), "next_obs": ((t, n, obs_dim), np.float32),
                   "terminated": ((t, n), np.bool_), "truncated": ((t, n), np.bool_)}
-        self._rows = [np.zeros(shape, dtype) for shape, dtype in shapes.values()]
+        self._rows: list[np.ndarray] = [np.zeros(shape, dtype) for shape, dtype in shapes.values()]
         for f, a in zip(self.FIELDS, self._rows):
             setattr(self, f, torch.from_numpy(a))
         self.capacity, self.pos = t, 0

@@ -14,6 +14,7 @@ import hashlib
 import os
 import warnings
 from pathlib import Path
+from typing import cast
 
 import torch
 
@@ -44,7 +45,7 @@ def save(run_dir: Path, state: dict, step: int) -> None:
                       f"{str(e).splitlines()[0]}; the previous checkpoint is intact") from e
     record = {"file": f"{LATEST}.pt", "size": tmp.stat().st_size, "sha256": _sha256(tmp), "step": step}
     if _verified(run_dir, LATEST) is not None:  # the record first: prev.json always describes prev.pt
-        prev = read_json(run_dir / f"{LATEST}.json")
+        prev = cast(dict, read_json(run_dir / f"{LATEST}.json"))  # not None: _verified just read it
         (run_dir / f"{PREVIOUS}.pt").unlink(missing_ok=True)
         write_json(run_dir / f"{PREVIOUS}.json", {**prev, "file": f"{PREVIOUS}.pt"})
         os.replace(run_dir / f"{LATEST}.pt", run_dir / f"{PREVIOUS}.pt")

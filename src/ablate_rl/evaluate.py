@@ -22,8 +22,15 @@ import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
+
+    from ablate_rl.algos.base import Agent
+    from ablate_rl.config import RunConfig
 
 EVALUATE_STREAM = 2  # next to build.TRAIN_STREAM = 0 and build.EVAL_STREAM = 1
 CONFIDENCE = 0.95
@@ -35,8 +42,8 @@ class EvaluateError(RuntimeError):
 
 @dataclass
 class Policy:
-    run: object  # RunConfig
-    agent: object  # Agent
+    run: RunConfig
+    agent: Agent
     source: str  # the file the weights came from
     step: int | None  # env steps trained (None where the file does not say)
 
@@ -55,7 +62,7 @@ def load_config(run_dir: Path):
     if not path.exists():
         raise EvaluateError(f"{run_dir} is not a run folder: {path} is missing")
     try:
-        return validate(OmegaConf.load(path))
+        return validate(cast("DictConfig", OmegaConf.load(path)))  # a run's config.yaml is a mapping
     except (ConfigError, OSError, ValueError) as e:
         raise EvaluateError(f"{path}: {_first_line(e)}") from None
 
@@ -193,7 +200,7 @@ def record(policy: Policy, path: Path, seed: int, every: int, width: int = 320, 
                                 "(or write a .gif)") from None
         with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
             for f in frames:
-                writer.append_data(f)
+                writer.append_data(f)  # type: ignore[attr-defined]  # imageio types v2's get_writer as its base class
     return {"video": str(path), "frames": len(frames), "every": every, "fps": fps, "steps": t,
             "return": total, "size": f"{width}x{height}"}
 

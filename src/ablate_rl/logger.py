@@ -119,7 +119,7 @@ class CSVLog:
             self.columns = list(row)
             self._writer = csv.DictWriter(self._file, self.columns)
             self._writer.writeheader()
-        extra = set(row) - set(self.columns)
+        extra = set(row) - set(self._writer.fieldnames)  # the header: self.columns
         if extra:
             raise KeyError(f"{self.path.name}: new columns {sorted(extra)} after the header was written")
         self._writer.writerow({k: _fmt(v) for k, v in row.items()})
@@ -157,5 +157,5 @@ class MetricMean:
 
     def pop(self) -> dict[str, float]:
         out = {k: (self.sums[k] / self.counts[k] if self.counts[k] else math.nan) for k in self.sums}
-        self.__init__()
+        self.sums, self.counts, self.updates = {}, {}, 0
         return out

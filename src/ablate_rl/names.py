@@ -21,7 +21,7 @@ def slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.+=,\-]", "_", str(name)).lstrip(".-") or "_"
 
 
-def inside(path: Path, root: Path) -> bool:
+def inside(path: str | Path, root: str | Path) -> bool:
     """Whether ``path`` (links resolved) lies in ``root`` (links resolved)."""
     real, top = os.path.realpath(path), os.path.realpath(root)
     return real == top or real.startswith(top.rstrip(os.sep) + os.sep)

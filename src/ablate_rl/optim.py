@@ -1,17 +1,17 @@
 """Adam for PPO, TD3, SAC and CGP: torch's fused kernel, stepped without its per-call Python.
 
-``torch.optim.Adam(fused=True).step()`` costs ~71 us on this CPU for PPO's 64-64 policy and
-value nets (13 tensors), of which the fused kernel and the step-count increments are ~40 us:
-the rest is ``_init_group``'s per-parameter loop, device/dtype regrouping and profiler
-hooks, repeated on every minibatch (PPO takes 320 optimiser steps per 2048 env steps).
-``LeanAdam`` keeps torch's optimiser, its state and its ``state_dict`` unchanged and, once
-every stepped parameter has state, issues the same two calls torch's fused path ends in
-(``_foreach_add_`` on the step counts, then ``_fused_adam_``) on cached state lists
-(~46 us). The result is bit-identical to ``torch.optim.Adam(fused=True)``
-(tests/test_optim.py); anything the lean path does not cover (a closure, AMSGrad,
-``maximize``, a tensor learning rate, mixed devices or dtypes, a parameter without state
-yet) takes torch's own ``step``. TRPO's value net keeps torch's foreach Adam: the fused
-kernel rounds differently, so switching would change TRPO's results.
+For PPO's small nets a large share of ``torch.optim.Adam(fused=True).step()`` is Python
+around the kernel: ``_init_group``'s per-parameter loop, device/dtype regrouping and
+profiler hooks, repeated on every minibatch (PPO takes 320 optimiser steps per 2048 env
+steps; the measurements are in docs/performance.md, "LeanAdam"). ``LeanAdam`` keeps
+torch's optimiser, its state and its ``state_dict`` unchanged and, once every stepped
+parameter has state, issues the same two calls torch's fused path ends in
+(``_foreach_add_`` on the step counts, then ``_fused_adam_``) on cached state lists. The
+result is bit-identical to ``torch.optim.Adam(fused=True)`` (tests/test_optim.py);
+anything the lean path does not cover (a closure, AMSGrad, ``maximize``, a tensor learning
+rate, mixed devices or dtypes, a parameter without state yet) takes torch's own ``step``.
+TRPO's value net keeps torch's foreach Adam: the fused kernel rounds differently, so
+switching would change TRPO's results.
 """
 from __future__ import annotations
 

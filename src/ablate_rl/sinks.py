@@ -118,7 +118,7 @@ class Sinks:
 
 def open_sinks(cfg, run_dir: Path, eval_log, train_log) -> Sinks:
     """Open the sinks ``cfg.log`` selects; replays the CSVs' rows first (see the module doc)."""
-    sinks = []
+    sinks: list[TensorBoardSink | WandbSink] = []
     if cfg.log.tensorboard:
         sinks.append(TensorBoardSink(run_dir))
     if cfg.log.wandb:

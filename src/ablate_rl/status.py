@@ -73,6 +73,8 @@ def progress(run_dir: Path, status: dict) -> tuple[int, float]:
     step, wall = int(status.get("step") or 0), float(status.get("wall_time") or 0.0)
     for name in ("eval.csv", "train.csv"):
         row = tail_row(run_dir / name)
+        if row is None:
+            continue
         try:
             s, w = int(float(row["step"])), float(row["wall_time"])
         except (TypeError, KeyError, ValueError):

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pandas as pd
@@ -156,7 +157,8 @@ def build_initdist(ctx: Context, recipe: Recipe) -> Artefact:
 
 
 def _baseline(ctx: Context, recipe: Recipe, order: list[str]) -> tuple[str, list[str]]:
-    spec = recipe.baseline if recipe.baseline is not None else ctx.runset.studies.get(recipe.study, {}).get("baseline")
+    study = cast(str, recipe.study)  # every kind but initdist names a study (recipes.make_recipe)
+    spec = recipe.baseline if recipe.baseline is not None else ctx.runset.studies.get(study, {}).get("baseline")
     runs = ctx.runset.runs[ctx.runset.runs["study"] == recipe.study]
     runs = runs.assign(arm=runs[recipe.hue]) if recipe.hue != "arm" else runs
     found = resolve_baseline(runs, spec, order)
@@ -169,7 +171,7 @@ def _per_run_scores(ctx: Context, recipe: Recipe) -> tuple[pd.DataFrame, list[st
     """Per-run final and auc of the recipe's arms; diverged and failed runs enter by the
     survivorship rule (`outcomes.run_outcomes`)."""
     rows, order = study_rows(ctx, recipe)
-    per_run = outcomes.run_outcomes(ctx.runset, recipe.study, recipe.metric or "return_mean", "floor",
+    per_run = outcomes.run_outcomes(ctx.runset, cast(str, recipe.study), recipe.metric or "return_mean", "floor",
                                     recipe.score_range[0], recipe.last_frac, recipe.last_k, ctx.states)
     if recipe.hue != "arm":
         hue = dict(zip(ctx.runset.runs["run"], ctx.runset.runs[recipe.hue].astype(str)))

@@ -9,9 +9,10 @@ The rules are in docs/analysis.md.
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pandas as pd
@@ -238,7 +239,8 @@ def evaluate_one(runset: RunSet, claim: Claim, settings: Settings, rule: str = "
         which = claim.a if a is None else claim.b
         row["reason"] = f"arm {_fmt_arm(which)!r} not in study `{claim.study}` (arms: {arms})"
         return row
-    values = metric_values(runset, claim.study, claim.metric, rule, settings.kl_threshold, use_cache, memo)
+    study = cast(str, claim.study)  # a claim without a study has no runs (returned above)
+    values = metric_values(runset, study, claim.metric, rule, settings.kl_threshold, use_cache, memo)
     present = sorted(values["env"].astype(str).unique())
     tasks = [t for t in (claim.tasks or present) if t in present]
     margin = claim.min_effect if claim.min_effect is not None else settings.min_effect.get(claim.metric, 0.0)
@@ -249,18 +251,20 @@ def evaluate_one(runset: RunSet, claim: Claim, settings: Settings, rule: str = "
                          f"with data: {present})")
         return row
     low, high = c.ci(1 - settings.alpha)
-    arms_used = [a] if c.one_sample else [a, b]
+    b_arm = None if c.one_sample else cast(str, b)  # b is a number exactly when the contrast is one-sample
+    arms_used = [a] if b_arm is None else [a, b_arm]
     sub = values[values["arm"].isin(arms_used) & values["env"].isin(used)]
     arm_flags = flags(sub, "value", evals=runset.evals[runset.evals["run"].isin(set(sub["run"]))])
     row.update(verdict="", reason="", diff=c.diff, ci_low=low, ci_high=high, se=c.se, df=c.df,
                two_sd=("" if c.one_sample else f"{c.two_sd}/{c.tasks}"),
                p=ct.test_p(c, claim.expect, margin), p_against=ct.against_p(c, claim.expect, margin),
                n_a=c.n_a, n_b=c.n_b, tasks=",".join(used), n_tasks=c.tasks, sd=c.sd,
-               mean_a=_task_mean(values, a, used), mean_b=float(b) if c.one_sample else _task_mean(values, b, used),
+               mean_a=_task_mean(values, a, used),
+               mean_b=float(b) if b_arm is None else _task_mean(values, b_arm, used),
                flags="; ".join([*(f"{arm}: {f}" for arm in arms_used for f in arm_flags.get(arm, [])),
                                 *_failed_flags(runs[runs["env"].isin(used)], arms_used)]),
                _contrast=c)
-    row.update(divergence(runs[runs["env"].isin(used)], a, None if c.one_sample else b))
+    row.update(divergence(runs[runs["env"].isin(used)], a, b_arm))
     return row
 
 
@@ -336,10 +340,11 @@ def _composite(claim: Claim, done: dict[str, dict]) -> dict:
 
 
 def evaluate(runset: RunSet, claims: list[Claim], settings: Settings, *, rule: str = "floor",
-             search: list[Path] = (), use_cache: bool = True) -> pd.DataFrame:
+             search: Sequence[Path] = (), use_cache: bool = True) -> pd.DataFrame:
     """One row per claim, in file order (composites after their parts are known)."""
     by_id = {c.id: c for c in claims}
-    rows, memo = [], {}
+    rows: list[dict | None] = []
+    memo: dict = {}
     for claim in claims:
         if claim.all_of:
             rows.append(None)

@@ -11,6 +11,7 @@ The interval and the two-sided p-value come from the same t statistic, so they a
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from scipy import stats
@@ -79,7 +80,7 @@ def contrast(a_tasks, b_tasks=None, constant: float | None = None) -> Contrast:
     pairs = []
     for t, a in enumerate(a_tasks):
         ca = _components([a])
-        cb = [(float(constant), 0.0, 0)] if one_sample else _components([b_tasks[t]])
+        cb = [(float(cast(float, constant)), 0.0, 0)] if one_sample else _components([b_tasks[t]])
         if ca and cb:
             pairs.append((ca[0], cb[0]))
     T = len(pairs)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import io
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pandas as pd
@@ -99,7 +100,7 @@ def read_logs(paths: list[Path | None], usecols=None) -> tuple[pd.DataFrame, lis
                     frame[RUN] = i
                     frames.append(frame)
                 except Exception as error:
-                    issues[i].append(f"{Path(paths[i]).name}: unparseable ({type(error).__name__})")
+                    issues[i].append(f"{Path(cast(Path, paths[i])).name}: unparseable ({type(error).__name__})")
     frame = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame({RUN: np.array([], dtype=int)})
     _numeric(frame, paths, issues)
     return frame, issues, headers
@@ -110,7 +111,8 @@ def _numeric(frame: pd.DataFrame, paths, issues: list[list[str]]) -> None:
     for col in [c for c in frame.columns if c != RUN and not pd.api.types.is_numeric_dtype(frame[c])]:
         numbers = pd.to_numeric(frame[col], errors="coerce")
         bad = numbers.isna() & frame[col].notna() & (frame[col].astype(str).str.strip().str.lower() != "nan")
-        for i, n in frame.loc[bad, RUN].value_counts().sort_index().items():
-            issues[int(i)].append(f"{Path(paths[int(i)]).name}: {n} non-numeric value(s) in {col} "
+        for label, n in frame.loc[bad, RUN].value_counts().sort_index().items():
+            i = int(cast(int, label))  # RUN holds ints (pandas types index labels as Hashable)
+            issues[i].append(f"{Path(paths[i]).name}: {n} non-numeric value(s) in {col} "
                                   f"(read as NaN)")
         frame[col] = numbers

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -418,7 +419,7 @@ def _progress(items, enabled: bool, desc: str):
 
 
 def build(root: Path, run_dirs: list[Path], study_files: list[Path], progress: bool = False,
-          refused: list[str] = ()) -> RunSet:
+          refused: Sequence[str] = ()) -> RunSet:
     """Read every run folder (no cache); `refused` are lines about folders not read (links out)."""
     records = [read_run(d, root) for d in _progress(run_dirs, progress, "reading runs")]
     studies = _read_studies(study_files)

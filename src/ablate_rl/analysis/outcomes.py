@@ -75,7 +75,7 @@ def divergence(runs: pd.DataFrame, a: str, b: str | None = None) -> dict:
         if arm is not None:
             sub = ended[ended["arm"].astype(str) == arm]
             counts[arm] = (int(sub["state"].isin(ENDED_BADLY).sum()), len(sub))
-    out = {"div_a": counts[a][0], "ended_a": counts[a][1]}
+    out: dict[str, float] = {"div_a": counts[a][0], "ended_a": counts[a][1]}
     if b is not None:
         out.update(div_b=counts[b][0], ended_b=counts[b][1])
         (x, n), (y, m) = counts[a], counts[b]

@@ -24,7 +24,7 @@ COLOURS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#000000", "#56B4E9", "#D
 LINESTYLES = ("-", "--", ":", "-.")
 
 
-def palette(names) -> dict[str, tuple]:
+def palette(names) -> dict[str, str]:
     """One distinct colourblind-safe colour per name, stable in the given order (cycling
     beyond eight; `styles` then tells the arms apart by line style)."""
     names = list(dict.fromkeys(names))
@@ -43,10 +43,11 @@ def styles(names) -> dict[str, tuple[str, str]]:
     glance; other labels get distinct colours (and line styles past eight)."""
     names = list(dict.fromkeys(names))
     parsed = [_factors(n) for n in names]
-    if names and all(p is not None and len(p) == 2 for p in parsed):
-        first = palette([p[0][1] for p in parsed])
-        second = {v: LINESTYLES[i % len(LINESTYLES)] for i, v in enumerate(dict.fromkeys(p[1][1] for p in parsed))}
-        return {n: (first[p[0][1]], second[p[1][1]]) for n, p in zip(names, parsed)}
+    pairs = [p for p in parsed if p is not None and len(p) == 2]
+    if names and len(pairs) == len(parsed):
+        first = palette([p[0][1] for p in pairs])
+        second = {v: LINESTYLES[i % len(LINESTYLES)] for i, v in enumerate(dict.fromkeys(p[1][1] for p in pairs))}
+        return {n: (first[p[0][1]], second[p[1][1]]) for n, p in zip(names, pairs)}
     colours = palette(names)
     return {n: (colours[n], LINESTYLES[(i // len(COLOURS)) % len(LINESTYLES)]) for i, n in enumerate(names)}
 
@@ -182,9 +183,9 @@ def plot_aggregate(point: dict, interval: dict, profiles: tuple, improvement: tu
     look = styles(order)
     colours = {a: c for a, (c, _) in look.items()}
     n = 3 if improvement else 2
-    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, max(3.6, 0.55 * len(order) + 2.4)), layout="constrained",
+    fig, grid = plt.subplots(1, n, figsize=(5.2 * n, max(3.6, 0.55 * len(order) + 2.4)), layout="constrained",
                              squeeze=False)
-    axes = list(axes.ravel())
+    axes = list(grid.ravel())
     _interval_panel(axes[0], order, point, interval, colours, [labels[a] for a in order], metric)
     ax = axes[1]
     prof_point, prof_interval = profiles

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -17,8 +18,9 @@ from .factors import GROUP_KEYS
 _Dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 EVAL_HEADER = "step,return_mean,return_std,return_min,return_max,episodes,wall_time"
 DEFAULTS = {"algo": "ppo", "env": "cartpole_balance", "init": "default", "normalization": "none", "adaptive": []}
-ADAPTIVE_PARAMS = {"lrs": {"schedule": "linear"}, "an": {"eps": 1e-8}, "grad_clip": {"max_norm": 0.5},
-                   "kl_stop": {"target": 0.01}, "kl_cutoff": {"target": 0.01, "coef": 100.0}}
+ADAPTIVE_PARAMS: dict[str, dict[str, Any]] = {"lrs": {"schedule": "linear"}, "an": {"eps": 1e-8},
+                                              "grad_clip": {"max_norm": 0.5}, "kl_stop": {"target": 0.01},
+                                              "kl_cutoff": {"target": 0.01, "coef": 100.0}}
 
 
 def override_text(key: str, value) -> str:
@@ -38,7 +40,7 @@ def job_config(study: str, seed: int, steps: int, eval_every: int, overrides: Ma
     choice = {**DEFAULTS, **{k: v for k, v in overrides.items() if k in GROUP_KEYS}}
     adaptive = choice["adaptive"] if isinstance(choice["adaptive"], (list, tuple)) else [choice["adaptive"]]
     domain, _, task = str(choice["env"]).partition("_")
-    cfg = {
+    cfg: dict[str, Any] = {
         "study": study, "seed": seed, "steps": steps, "run_root": "runs",
         "eval": {"every": eval_every, "episodes": 10},
         "algo": {"name": choice["algo"], "lr": 3e-4, "gamma": 0.99, "gae_lambda": 0.95, "hidden": [64, 64],
@@ -51,7 +53,7 @@ def job_config(study: str, seed: int, steps: int, eval_every: int, overrides: Ma
     }
     for key, value in overrides.items():
         if "." in key:
-            node = cfg
+            node: dict[str, Any] = cfg
             *parents, leaf = key.split(".")
             for part in parents:
                 node = node.setdefault(part, {})

@@ -1,6 +1,7 @@
 """claims.csv and claims.md: one row per claim of the paper, with the numbers behind its verdict."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -105,7 +106,7 @@ survivorship rule (docs/analysis.md). Verdicts: *supported*, *contradicted*, *no
 
 
 def write_claims(runset: RunSet, claims: list[Claim], settings: Settings, out_dir: Path,
-                 search: list[Path] = (), use_cache: bool = True) -> tuple[list[Path], str]:
+                 search: Sequence[Path] = (), use_cache: bool = True) -> tuple[list[Path], str]:
     """Evaluate every claim; write claims.csv and claims.md; return the paths and the
     Markdown table (report.md opens with it)."""
     out_dir = Path(out_dir)

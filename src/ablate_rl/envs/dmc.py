@@ -49,6 +49,15 @@ class SingleEnv:
 
     obs_dim: int
 
+    def scale(self, action: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def reset_into(self, row: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def step_into(self, scaled_action: np.ndarray, row: np.ndarray) -> tuple[float, bool, bool]:
+        raise NotImplementedError
+
     def reset(self) -> np.ndarray:
         row = np.empty(self.obs_dim, np.float32)
         self.reset_into(row)

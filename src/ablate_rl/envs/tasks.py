@@ -55,7 +55,8 @@ def task_of(env: object) -> str:
     ``{suite: gym, name: Pendulum-v1}`` is ``gym:Pendulum-v1``.
     """
     check(isinstance(env, DictConfig), "env", None, f"a task: {problem(None)}")
-    unknown = sorted(set(env.keys()) - ENV_KEYS)
+    assert isinstance(env, DictConfig)  # for the type checker: check raised otherwise
+    unknown = sorted({str(key) for key in env.keys()} - ENV_KEYS)
     check(not unknown, f"env.{unknown[0]}" if unknown else "", "(new key)",
           f"not a key of env; allowed: {', '.join(sorted(ENV_KEYS))}")
     suite = env.get("suite", "dmc")

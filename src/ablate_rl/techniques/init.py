@@ -50,7 +50,7 @@ class InitScheme:
                 raise ValueError(f"init.{key}={getattr(self, key)}; allowed: a number > 0")
 
 
-def _weights(layer: nn.Module) -> list[torch.Tensor]:
+def _weights(layer: nn.Linear | EnsembleLinear) -> list[torch.Tensor]:
     return layer.member_weights() if isinstance(layer, EnsembleLinear) else [layer.weight]
 
 
@@ -78,7 +78,7 @@ def init_weight(w: torch.Tensor, scheme: str, gain: float) -> None:
 
 
 @torch.no_grad()
-def _init_layer(layer: nn.Module, scheme: str, gain: float) -> None:
+def _init_layer(layer: nn.Linear | EnsembleLinear, scheme: str, gain: float) -> None:
     for w in _weights(layer):
         init_weight(w, scheme, gain)
     if scheme != "default":
@@ -88,7 +88,7 @@ def _init_layer(layer: nn.Module, scheme: str, gain: float) -> None:
 def hidden_gain(scheme: str, activation: str) -> float:
     if scheme in ("default", "naive", "lecun"):
         return 1.0
-    return nn.init.calculate_gain(activation)
+    return nn.init.calculate_gain(activation)  # type: ignore[arg-type]  # torch wants a Literal; checks.check_network allows tanh, relu
 
 
 def initialize(net: MLP, scheme: InitScheme, role: str) -> MLP:

@@ -17,6 +17,13 @@ from torch import nn
 class ObsNormalizer(nn.Module):
     """``clip((x - mean) / sqrt(var + eps), -clip, clip)`` with running statistics."""
 
+    # buffers (register_buffer), declared for the type checker
+    count: torch.Tensor
+    mean: torch.Tensor
+    m2: torch.Tensor
+    _scale: torch.Tensor
+    _shift: torch.Tensor
+
     def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-8):
         super().__init__()
         self.clip, self.eps = float(clip), float(eps)
