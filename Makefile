@@ -24,7 +24,7 @@ $(UV):
 
 # Exactly the lock (uv pip sync removes anything else), then this package itself, editable.
 # --compile-bytecode: uv writes no .pyc by default, and where PYTHONDONTWRITEBYTECODE is set
-# (CI) every process would compile torch from source: `import torch` 8 s instead of 1.5 s.
+# (CI) every process would compile torch from source (the cost: docs/development.md).
 $(VENV)/.installed: requirements.lock pyproject.toml | $(UV)
 	$(UV) pip sync -q --compile-bytecode --python $(PY) --find-links $(FIND_LINKS) requirements.lock
 	$(UV) pip install -q --python $(PY) --no-deps -e .
@@ -43,10 +43,10 @@ lint: install            ## ruff (lint + format check) and mypy, configured in p
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 
-test: install            ## the default suite (~6 min on 2 cores): everything but the slow real runs and SLURM
+test: install            ## the default suite: everything but the slow real runs and SLURM (durations: docs/development.md)
 	$(PY) -m pytest -q -m "not slow and not slurm"
 
-test-slow: install       ## the rest (~30 min): real multi-process runs, kills, full disks, tuning; SLURM (skips unless a cluster is up: ci/slurm/start.sh)
+test-slow: install       ## the rest: real multi-process runs, kills, full disks, tuning; SLURM (skips unless a cluster is up: ci/slurm/start.sh)
 	$(PY) -m pytest -q -m "slow or slurm"
 
 test-all: install        ## both, in one pytest run (what .ci/run checks, in two steps)
@@ -84,7 +84,7 @@ reproduce: install       ## make reproduce [REPRODUCE="<studies>"]: a failed stu
 bench: install
 	$(PY) benchmarks/bench_speed.py
 
-bench-steady: install    ## TD3/SAC updates in a trained state (30k steps), ours vs SB3, denormals flushed or not (~25 min)
+bench-steady: install    ## TD3/SAC updates in a trained state (30k steps), ours vs SB3, denormals flushed or not (docs/performance_method.md)
 	$(PY) benchmarks/steady_state.py --algos td3 sac --sb3 --keep runs/steady_state
 
 same-results: install   ## a speed change must not change results: PPO/TRPO/TD3/SAC/CGP vs REV (default HEAD)

@@ -15,10 +15,9 @@ are skipped on relaunch, so an interrupted benchmark resumes. Then it plots lear
 algorithm) into ``<docs>/figures/learning_<task>.png`` and writes the final returns next to
 published references into the ``learning`` section of ``<docs>/learning.md``.
 
-Cost on one (shared) CPU core, ms per env step from tiny runs: TRPO ~0.3, TD3 ~5-9,
-SAC ~8-17, CGP ~45 with its bfloat16 search (~130 at algo.cem_precision=float32; two CEM
-searches of 2 x 64 samples per gradient step), so CGP at 1M steps takes about 13 h per seed;
-run it on its own with ``--algos cgp --steps ...``.
+The off-policy algorithms cost far more per env step than the on-policy ones, CGP most
+(its two CEM searches per gradient step; the costs are in docs/learning.md): run CGP on
+its own with ``--algos cgp --steps ...``.
 
 Only overrides that define the job are passed (``eval.every`` only when given; the
 off-policy runs add ``log.train_every=1000``, which is not part of a run's identity), so
