@@ -17,7 +17,7 @@ ratios and the speed targets (``bench_report.TARGETS``) as pass/miss. Sections (
 * ``jobs``   per-run peak RSS and start-up time of real CLI runs, and peak RSS with the replay
              buffer filled.
 
-    python benchmarks/bench_speed.py                      # the real run (duration: docs/performance_method.md; quiet machine)
+    python benchmarks/bench_speed.py                      # the real run (a quiet machine; docs/performance_method.md)
     python benchmarks/bench_speed.py --quick              # smoke: tiny sizes, one round
     python benchmarks/bench_speed.py --only algos sb3 flops --tasks walker_run --rounds 5
 
