@@ -7,7 +7,7 @@ improvement (Wilson score at the DeLong effective n, `aggregate.improvement_inte
 and how often each excludes the null value when the effect is null (false positives);
 plus the coverage of a curve band (Student-t interval of one arm's mean at one step).
 
-    python benchmarks/calibration.py [--reps 10000] [--out docs/calibration.md]
+    python benchmarks/calibration.py [--reps 10000] [--out FILE.md]   # the table: docs/analysis.md, "Calibration"
 
 Exit status 1 when a difference or probability interval misses its target
 (coverage >= 94%, false-positive rate <= 5.5%).
