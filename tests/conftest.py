@@ -16,18 +16,14 @@ def tmp_runs(tmp_path, monkeypatch):
 
 
 @pytest.fixture
-def scratch_sweep():
-    """Writes study files into sweeps/ (through conf/sweep) for one test, and removes them after."""
-    from ablate_rl.study import CONF_DIR
-
-    paths = []
+def scratch_sweep(tmp_runs):
+    """Writes study files into the user's config folder (conf/sweep/ of a scratch working directory)."""
+    from ablate_rl.study import USER_CONF
 
     def write(name: str, text: str) -> str:
-        path = CONF_DIR / "sweep" / f"{name}.yaml"
+        path = tmp_runs / USER_CONF / "sweep" / f"{name}.yaml"
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
-        paths.append(path)
         return name
 
-    yield write
-    for p in paths:
-        p.unlink(missing_ok=True)
+    return write

@@ -1,18 +1,15 @@
 """The run contract's names agree with the config files and with the code that uses them."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import yaml
 
 from ablate_rl import contract as C
 from ablate_rl.analysis import factors
-
-ROOT = Path(__file__).resolve().parents[1]
+from ablate_rl.study import CONF_DIR
 
 
 def test_folder_exclusions_are_those_of_the_config_file():
-    cfg = yaml.safe_load((ROOT / "conf" / "config.yaml").read_text())
+    cfg = yaml.safe_load((CONF_DIR / "config.yaml").read_text())
     keys = cfg["hydra"]["job"]["config"]["override_dirname"]["exclude_keys"]
     assert tuple(keys) == C.FOLDER_EXCLUDED
 

@@ -16,7 +16,6 @@ import yaml
 pytest.importorskip("optuna")
 
 from ablate_rl import tune  # noqa: E402
-from ablate_rl.study import CONF_DIR  # noqa: E402
 from tests.helpers import TINY, cli, run_dirs  # noqa: E402
 
 
@@ -30,7 +29,7 @@ def test_param_spaces_parse_and_reject_in_one_line():
 
 
 def test_objective_is_mean_or_iqm_over_seeds():
-    t = tune.Tuner("x", [], [], 5, "iqm", "basic", CONF_DIR / "tuned" / "x.yaml")
+    t = tune.Tuner("x", [], [], 5, "iqm", "basic", tune.tuned_path("x"))
     scores = [0.0, 10.0, 20.0, 30.0, 1000.0]
     assert t.aggregate(scores) == pytest.approx(np.mean([10.0, 20.0, 30.0]))  # trim_mean(., 0.25) of 5 drops 1 each side
     t.objective = "mean"
@@ -88,7 +87,7 @@ def test_tuning_killed_and_resumed_writes_an_override_file_a_study_uses(tmp_path
     import optuna
 
     name = f"test_{uuid.uuid4().hex[:8]}"
-    override = CONF_DIR / "tuned" / f"{name}.yaml"
+    override = tmp_path / "conf" / "tuned" / f"{name}.yaml"  # the user's config folder of the cwd
     study_dir = tmp_path / "runs" / f"tune_{name}"
     try:
         with open(tmp_path / "first.log", "w") as out:

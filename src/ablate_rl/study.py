@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 from hydra import compose, initialize_config_dir
-from hydra._internal.config_loader_impl import get_overrides_dirname
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from omegaconf import OmegaConf
@@ -25,10 +25,25 @@ from omegaconf.errors import OmegaConfBaseException
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
 from ablate_rl import contract as C
 from ablate_rl.config import ConfigError, validate
+from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
 from ablate_rl.logger import read_json, write_json
 from ablate_rl.techniques import registry
 
-CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
+#: The configs that ship with the package: Hydra's primary config folder.
+CONF_DIR = Path(__file__).resolve().parent / "conf"
+#: The user's own config folder, relative to the working directory, next on Hydra's search path
+#: (``hydra.searchpath`` in conf/config.yaml names it): its files add options to the shipped
+#: groups, e.g. ``conf/tuned/NAME.yaml`` from ``python -m ablate_rl.tune`` or a study of one's own
+#: in ``conf/sweep/``; a shipped file of the same name wins.
+USER_CONF = Path("conf")
+# Hydra warns about a search-path folder that does not exist; the user's is optional.
+warnings.filterwarnings("ignore", re.escape(f"provider=hydra.searchpath in main, path={USER_CONF} is not "
+                                             f"available"), UserWarning)
+
+
+def conf_dirs() -> list[Path]:
+    """The config folders Hydra searches, in its order."""
+    return [CONF_DIR, USER_CONF]
 
 
 def job_dir_name(override_dirname: str) -> str:
@@ -148,10 +163,10 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
         try:
             expanded = parser.parse_overrides(lines)
             check_group_choices(expanded)
-            batches = BasicSweeper.split_arguments(expanded, None)
+            grid = expand_sweep(expanded)
         except HydraException as e:
             raise ConfigError(f"cannot expand the sweep: {_one_line(e)}") from None
-        job_overrides = batches[0] if multirun else [fixed]
+        job_overrides = grid if multirun else [fixed]
         if not job_overrides:
             raise ConfigError(f"the sweep {' '.join(overrides)!r} expands to no job (an empty range() or list?)")
         root = Path(str(base.hydra.sweep.dir)) if multirun else Path(base.run_root) / str(base.study)
@@ -169,7 +184,7 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
 def _job_dir(parser, job: list[str], exclude: list[str], root: Path) -> str:
     """The job's folder name exactly as Hydra will make it; refused when it would leave ``root``."""
     task_overrides = [o for o in parser.parse_overrides(job) if not o.is_hydra_override()]
-    name = job_dir_name(get_overrides_dirname(task_overrides, exclude, ",", "="))
+    name = job_dir_name(overrides_dirname(task_overrides, exclude))
     if "/" in name or name in (".", "..") or "\0" in name:
         raise ConfigError(f"the run folder name {name!r} would leave {root}: override values that become "
                           f"folder names may not hold '/'")
@@ -309,14 +324,15 @@ def _validate(cfg) -> None:
 def group_options(group: str) -> list[str]:
     """The options of a config group: its files, and for techniques the registered ones."""
     stored = registry.load() if group == registry.GROUP else {}
-    return sorted({p.stem for p in (CONF_DIR / group).glob("*.yaml")} | set(stored))
+    return sorted({p.stem for d in conf_dirs() for p in (d / group).glob("*.yaml")} | set(stored))
 
 
 def check_group_choices(overrides) -> None:
     """``group=option`` names an existing option file (Hydra's own error spans many lines)."""
     for o in overrides:
         group = o.key_or_group
-        if "." in group or not ((CONF_DIR / group).is_dir() or group == registry.GROUP) or o.is_delete():
+        is_group = any((d / group).is_dir() for d in conf_dirs()) or group == registry.GROUP
+        if "." in group or not is_group or o.is_delete():
             continue
         values = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.get_value_element_as_str()]
         allowed = group_options(group)

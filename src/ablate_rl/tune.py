@@ -13,7 +13,8 @@ Optuna keeps the study in sqlite (``runs/tune_NAME/optuna.db``): a tuner that is
 and started again with the same command continues, re-running the trials the kill left
 unfinished (their runs resume from their checkpoints) until ``--trials`` have finished.
 After every trial the best values so far are written as an override file,
-``conf/tuned/NAME.yaml``, that a study selects per arm with ``+tuned=NAME``.
+``conf/tuned/NAME.yaml`` in the working directory (the user's config folder, ``study.USER_CONF``,
+never the installed package), that a study launched from there selects per arm with ``+tuned=NAME``.
 """
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ablate_rl.study import CONF_DIR
+from ablate_rl.study import USER_CONF
 
 DIVERGED_SCORE = 0.0  # the lowest DMC return: a setting that diverges is as bad as one that does nothing
 SEED_OFFSET = 1000  # tuning seeds never coincide with a study's seeds 0, 1, ...
@@ -325,7 +326,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--pruner", choices=("median", "none"), default="median")
     p.add_argument("--sampler-seed", type=int, default=0)
     p.add_argument("--run-root", default="runs", help="where runs/tune_NAME/ goes (default runs)")
-    p.add_argument("--out", type=Path, default=None, help="the override file (default conf/tuned/NAME.yaml)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="the override file (default conf/tuned/NAME.yaml of the working directory)")
     args = p.parse_args(argv)
     args.arm = arm
     if args.trials < 1 or args.seeds < 1:
@@ -333,6 +335,11 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     if not args.name.replace("_", "").replace("-", "").isalnum():
         p.error(f"name {args.name!r} is not allowed: letters, digits, - and _")
     return args
+
+
+def tuned_path(name: str) -> Path:
+    """Where ``+tuned=NAME`` finds its file: the user's config folder of the working directory."""
+    return USER_CONF / "tuned" / f"{name}.yaml"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -346,7 +353,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         params = [parse_param(t) for t in args.param]
         tuner = Tuner(args.name, params, [*args.arm, f"run_root={args.run_root}"], args.seeds, args.objective,
-                      args.launcher, args.out or CONF_DIR / "tuned" / f"{args.name}.yaml")
+                      args.launcher, args.out or tuned_path(args.name))
         probe = {p.key: (p.choices[0] if p.kind == "choice" else int(p.low) if p.kind == "int" else p.low)
                  for p in params}
         launch = tuner.plan(probe)  # the arm and the space's corner compose and validate before any trial
@@ -392,8 +399,9 @@ def main(argv: list[str] | None = None) -> int:
         print("error: no trial completed; nothing to write", file=sys.stderr)
         return 1
     best = study.best_trial
-    use = f"; a study selects it with +tuned={path.stem}" if path.parent == CONF_DIR / "tuned" else \
-        " (copy it into conf/tuned/ to select it with +tuned=...)"
+    here = path.resolve() == tuned_path(path.stem).resolve()
+    use = f"; a study launched from here selects it with +tuned={path.stem}" if here else \
+        " (copy it into conf/tuned/ of the launch's working directory to select it with +tuned=...)"
     print(f"best: trial {best.number} {best.params} = {best.value:.2f} ({args.objective} over {args.seeds} "
           f"seeds)\nwrote {path}{use}", flush=True)
     return 0

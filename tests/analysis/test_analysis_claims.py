@@ -19,9 +19,10 @@ from ablate_rl.analysis import contrast as ct
 from ablate_rl.analysis import outcomes
 from ablate_rl.analysis import synthetic
 from ablate_rl.analysis import verdicts as verdicts_module
-from ablate_rl.analysis.__main__ import main
+from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS, main
 from ablate_rl.analysis.load import load_runs
 from ablate_rl.analysis.recipes import make_recipe
+from ablate_rl.study import CONF_DIR
 
 REPO = Path(__file__).resolve().parents[2]
 ENVS = ("cartpole_balance", "cheetah_run")
@@ -224,8 +225,8 @@ def _labels(values: list[str]) -> set[str]:
 
 
 def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
-    parsed, _ = cl.load_claims(REPO / "analysis" / "claims.yaml")
-    sweeps = dict(_sweep_arms(p) for p in (REPO / "sweeps").glob("*.yaml"))
+    parsed, _ = cl.load_claims(DEFAULT_CLAIMS)
+    sweeps = dict(_sweep_arms(p) for p in (CONF_DIR / "sweep").glob("*.yaml"))
     for c in parsed:
         if c.all_of or c.metric in cl.INITDIST_METRICS:
             continue
@@ -238,7 +239,7 @@ def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
             else:
                 (values,) = factors.values()
                 assert spec in _labels(values), (c.id, spec, values)
-        tasks = yaml.safe_load((REPO / "sweeps" / f"{c.study}.yaml").read_text())["hydra"]["sweeper"]["params"]["env"]
+        tasks = yaml.safe_load((CONF_DIR / "sweep" / f"{c.study}.yaml").read_text())["hydra"]["sweeper"]["params"]["env"]
         assert set(c.tasks or ()) <= set(tasks.split(",")), c.id
     ids = " ".join(c.id for c in parsed)
     for needed in ("initdist.", "td3_init.", "td3_warmstart.warmstart_improves_lecun", "warmstart_below_orthogonal",

@@ -9,11 +9,11 @@ import pandas as pd
 import pytest
 
 from ablate_rl.analysis import load, synthetic
-from ablate_rl.analysis.__main__ import main
+from ablate_rl.analysis.__main__ import DEFAULT_RECIPES, main
 from ablate_rl.analysis.recipes import RecipeError, load_recipes, parse_recipes
 from ablate_rl.analysis.report import build_all
 
-RECIPES = Path(__file__).resolve().parents[2] / "analysis" / "recipes.yaml"
+RECIPES = DEFAULT_RECIPES
 DEMO_ARMS = {"lrs+an": {"adaptive": ["lrs", "an"]}, "lrs+an+kl_cutoff": {"adaptive": ["lrs", "an", "kl_cutoff"]}}
 
 

@@ -20,8 +20,8 @@ from .load import load_runs
 from .recipes import FIGURE_KINDS, KINDS, TABLE_KINDS, RecipeError, load_recipes
 from .report import build_all, write_completeness
 
-# the repository's recipes, wherever the command runs from
-DEFAULT_RECIPES = Path(__file__).resolve().parents[3] / "analysis" / "recipes.yaml"
+# the paper's recipes and claims, shipped with the package
+DEFAULT_RECIPES = Path(__file__).resolve().parent / "recipes.yaml"
 DEFAULT_CLAIMS = DEFAULT_RECIPES.with_name("claims.yaml")
 COMMAND_KINDS = {"curves": FIGURE_KINDS, "effects": TABLE_KINDS, "report": KINDS}
 

@@ -7,7 +7,7 @@ defaults:            # this file's values first, so an algo's config may overrid
   - adaptive: []
   - algo: ppo
   - env: cartpole_balance
-  - sweep: null        # a study file from sweeps/ (conf/sweep links there): sweep=td3_init or +sweep=td3_init
+  - sweep: null        # a study file of conf/sweep/: sweep=td3_init or +sweep=td3_init
   - budget: paper      # budget=reduced: every study at a reduced budget, into runs_reduced/
   - optional budget_study: ${budget}_${sweep}   # its per-study part: conf/budget_study/
   - debug: null        # debug=smoke: same grid, tiny budget, into runs_smoke/
@@ -31,6 +31,7 @@ log:
   wandb: false        # W&B offline run in <run>/wandb/ (pip install -e '.[wandb]'); `wandb sync` it later
 
 hydra:
+  searchpath: [file://conf]  # the user's own configs, after these (ablate_rl.study.USER_CONF; docs/development.md)
   callbacks:
     study_progress:
       _target_: ablate_rl.callbacks.StudyProgress
