@@ -1,0 +1,38 @@
+"""The user's config folder (``conf/`` of the working directory) adds options to the shipped
+groups, as ``python -m ablate_rl.tune`` and one's own study files need; a shipped name wins."""
+from __future__ import annotations
+
+import pytest
+
+from ablate_rl.config import ConfigError
+from ablate_rl.study import USER_CONF, compose_run, plan
+
+
+def write(root, rel: str, text: str) -> None:
+    path = root / USER_CONF / rel
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+def test_a_tuned_file_of_the_working_directory_is_selected(tmp_runs):
+    with pytest.raises(ConfigError):  # not there yet
+        compose_run(["+tuned=fast"])
+    write(tmp_runs, "tuned/fast.yaml", "# @package _global_\neval:\n  episodes: 7\n")
+    assert compose_run(["+tuned=fast"]).eval.episodes == 7
+    with pytest.raises(ConfigError, match=r"^tuned='slow' is not allowed: one of fast$"):
+        compose_run(["+tuned=slow"])
+
+
+def test_a_study_of_ones_own_plans_and_its_folders_are_named_as_usual(tmp_runs):
+    write(tmp_runs, "sweep/mine.yaml", "# @package _global_\nstudy: mine\nhydra:\n  sweeper:\n    params:\n"
+                                      "      init: lecun,orthogonal\n      seed: range(2)\n")
+    launch = plan(["sweep=mine"], multirun=True)
+    assert [j.dir.as_posix() for j in launch.jobs] == [
+        "runs/mine/init=lecun,seed=0", "runs/mine/init=lecun,seed=1",
+        "runs/mine/init=orthogonal,seed=0", "runs/mine/init=orthogonal,seed=1"]
+
+
+def test_a_shipped_option_wins_over_a_user_file_of_the_same_name(tmp_runs):
+    shipped = compose_run(["algo=ppo"]).algo.lr
+    write(tmp_runs, "algo/ppo.yaml", "# @package algo\nlr: 0.5\n")
+    assert compose_run(["algo=ppo"]).algo.lr == shipped != 0.5
