@@ -1,0 +1,76 @@
+"""The built wheel works on its own: installed into a fresh venv, it runs a small study from an
+unrelated folder (configs, recipes and the user's conf/ found as an installed package must find
+them) and analyses it; the source tree is never imported."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+UV = shutil.which("uv", path=str(Path(sys.executable).parent))
+FOLDERS = [f"+tuned=tiny,algo=ppo,env=cartpole_balance,seed={s}" for s in (0, 1)]
+WHERE = """
+import ablate_rl, ablate_rl.analysis.__main__ as a, ablate_rl.study as s
+print(ablate_rl.__file__, s.CONF_DIR / 'config.yaml', a.DEFAULT_RECIPES, a.DEFAULT_CLAIMS, sep='\\n')
+"""
+
+
+def run(cmd: list, cwd: Path, env: dict, timeout: int = 300) -> str:
+    proc = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    assert proc.returncode == 0, f"{cmd}: exit {proc.returncode}\n{proc.stdout}\n{proc.stderr}"
+    return proc.stdout
+
+
+def fresh_venv(path: Path) -> Path:
+    """A venv with nothing of its own: the test venv's libraries through a .pth (a plain path, so the
+    editable install's own .pth there, which names src/, is not read)."""
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", path], check=True, timeout=120)
+    python = path / "bin" / "python"
+    site = run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], path, {})
+    Path(site.strip(), "test_libraries.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    return python
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(UV is None, reason="needs uv (the dev extra)")
+def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env.update(MUJOCO_GL="disable", PYTHONNOUSERSITE="1")
+    source = tmp_path / "source"  # a copy: building writes build/ and *.egg-info beside the sources
+    shutil.copytree(ROOT / "src", source / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, source)
+    run([UV, "build", "--wheel", "--offline", "--no-build-isolation", "--python", sys.executable, "-o",
+         tmp_path / "dist", source], tmp_path, env)
+    (wheel,) = (tmp_path / "dist").glob("ablate_rl-*.whl")
+    venv = tmp_path / "venv"
+    python = fresh_venv(venv)
+    run([UV, "pip", "install", "--offline", "--no-deps", "--python", python, wheel], tmp_path, env)
+
+    work = tmp_path / "work"  # the user's folder, with an option of its own in conf/
+    (work / "conf" / "tuned").mkdir(parents=True)
+    (work / "conf" / "tuned" / "tiny.yaml").write_text("# @package _global_\neval:\n  episodes: 1\n")
+    paths = [Path(p) for p in run([python, "-c", WHERE], work, env).split()]
+    for p in paths:
+        assert p.is_file() and p.is_relative_to(venv), p  # installed, not the source tree
+
+    run([python, "-m", "ablate_rl", "-m", "algo=ppo", "env=cartpole_balance", "debug=smoke", "+tuned=tiny",
+         "seed=0,1", "study=pkg", "hydra/launcher=local", "hydra.launcher.n_jobs=1"], work, env, timeout=600)
+    study = work / "runs_smoke" / "pkg"
+    assert sorted(p.name for p in study.iterdir() if p.is_dir()) == FOLDERS
+    for folder in FOLDERS:
+        assert len(pd.read_csv(study / folder / "eval.csv")) >= 2
+        assert yaml.safe_load((study / folder / ".hydra" / "config.yaml").read_text())["eval"]["episodes"] == 1
+
+    run([python, "-m", "ablate_rl.analysis", "report", "runs_smoke", "--study", "pkg", "--out", "figs", "--quiet",
+         "--no-cache"], work, env)
+    assert (work / "figs" / "report.md").is_file()
+    assert sorted(p.name for p in work.iterdir()) == ["conf", "figs", "runs_smoke"]  # nothing else written
