@@ -1,6 +1,6 @@
 """Time the analysis on a synthetic runs tree the size of the paper's grid.
 
-Builds ~3600 run folders x 100 evaluations (the ten studies of analysis/recipes.yaml, six
+Builds ~3600 run folders x 100 evaluations (the ten studies of the analysis recipes, six
 tasks, 23 seeds) in a temporary folder, then times: loading without cache, loading and
 writing the Parquet cache, loading from the cache, the completeness report, per-step curve
 summaries with bootstrap CIs, per-run scores, every effect table and every across-task
@@ -20,6 +20,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from ablate_rl.analysis import aggregate, claims, completeness, effects, load, scores, synthetic  # noqa: E402
+from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS  # noqa: E402
 
 ENVS = ("cartpole_balance", "cartpole_swingup", "acrobot_swingup", "cheetah_run", "hopper_hop", "walker_run")
 INIT3 = ("lecun", "kaiming", "orthogonal")
@@ -96,8 +97,8 @@ def main() -> None:
               lambda: [scores.curve_summary(scores.select(runset, study=s), "return_mean")
                        for s in sorted(set(runset.runs["study"]))])
         rows = timed(results, "scores + effect tables + aggregates, all studies", lambda: analyse(runset, args.resamples))
-        timed(results, "claims of analysis/claims.yaml (verdicts)", lambda: claims.evaluate(runset, *claims.load_claims(
-            Path(__file__).resolve().parents[1] / "analysis" / "claims.yaml")))
+        timed(results, "claims of analysis/claims.yaml (verdicts)",
+              lambda: claims.evaluate(runset, *claims.load_claims(DEFAULT_CLAIMS)))
         print(f"{n_runs} runs x {args.evals} evaluations = {len(runset.evals)} rows; "
               f"{rows} effect-table rows; {args.resamples} bootstrap resamples\n")
         print("| step | seconds |\n|---|---:|")

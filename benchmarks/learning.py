@@ -60,7 +60,7 @@ BEGIN, END = "<!-- learning:begin -->", "<!-- learning:end -->"
 
 
 def launcher() -> str:
-    return "local" if (ROOT / "conf" / "hydra" / "launcher" / "local.yaml").exists() else "basic"
+    return "local" if (ROOT / "src" / "ablate_rl" / "conf" / "hydra" / "launcher" / "local.yaml").exists() else "basic"
 
 
 def launch(args) -> None:
