@@ -68,7 +68,7 @@ sweep: install           ## make sweep S=<study> [SMOKE=1] [BUDGET=reduced] [LAU
 	$(PY) -m ablate_rl sweep=$(S) -m hydra/launcher=$(LAUNCHER) $(if $(filter 1,$(SMOKE)),debug=smoke,) \
 	  $(if $(BUDGET),budget=$(BUDGET),) $(if $(filter 1,$(DRY_RUN)),--dry-run,)
 
-# The reproduction (docs/reproduction.md): every study of sweeps/ at budget=reduced, cheapest first
+# The reproduction (docs/reproduction.md): every study of src/ablate_rl/conf/sweep/ at budget=reduced, cheapest first
 # (cgp_init, beyond the paper, last), then the figures and the claims table. Resumable: rerun it.
 REPRODUCE ?= ppo_adaptive ppo_adaptive_extra trpo_init trpo_norm td3_init td3_warmstart td3_norm sac_init sac_norm cgp_init
 reproduce: install       ## make reproduce [REPRODUCE="<studies>"]: a failed study is reported, the rest still run

@@ -1,5 +1,5 @@
 # @package _global_
-# budget=reduced for sweeps/cgp_init.yaml: why this budget is in docs/reproduction.md.
+# budget=reduced for conf/sweep/cgp_init.yaml: why this budget is in docs/reproduction.md.
 steps: 2000
 eval:
   every: 500

@@ -1,5 +1,5 @@
 # @package _global_
-# budget=reduced for sweeps/td3_init.yaml: why this budget is in docs/reproduction.md.
+# budget=reduced for conf/sweep/td3_init.yaml: why this budget is in docs/reproduction.md.
 steps: 20000
 eval:
   every: 2000

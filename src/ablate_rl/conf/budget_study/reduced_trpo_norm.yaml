@@ -1,5 +1,5 @@
 # @package _global_
-# budget=reduced for sweeps/trpo_norm.yaml: why this budget is in docs/reproduction.md.
+# budget=reduced for conf/sweep/trpo_norm.yaml: why this budget is in docs/reproduction.md.
 steps: 150000
 eval:
   every: 25000
