@@ -3,15 +3,24 @@ groups, as ``python -m ablate_rl.tune`` and one's own study files need; a shippe
 from __future__ import annotations
 
 import pytest
+from hydra import compose, initialize_config_dir
 
 from ablate_rl.config import ConfigError
-from ablate_rl.study import USER_CONF, compose_run, plan
+from ablate_rl.study import CONF_DIR, USER_CONF, compose_run, plan
+from ablate_rl.techniques import registry
 
 
 def write(root, rel: str, text: str) -> None:
     path = root / USER_CONF / rel
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
+
+
+def test_hydra_searches_the_folder_the_planner_checks():
+    registry.load()  # the techniques' config entries, which the defaults list names
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", return_hydra_config=True)
+    assert list(cfg.hydra.searchpath) == [f"file://{USER_CONF}"]
 
 
 def test_a_tuned_file_of_the_working_directory_is_selected(tmp_runs):
