@@ -1,6 +1,6 @@
 """The built wheel works on its own: installed into a fresh venv, it runs a small study from an
-unrelated folder (configs, recipes and the user's conf/ found as an installed package must find
-them) and analyses it; the source tree is never imported."""
+unrelated folder, with the shipped configs and an option from that folder's conf/, and analyses
+it with the shipped recipes; the source tree is never imported."""
 from __future__ import annotations
 
 import os
