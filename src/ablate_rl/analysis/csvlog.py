@@ -113,6 +113,5 @@ def _numeric(frame: pd.DataFrame, paths, issues: list[list[str]]) -> None:
         bad = numbers.isna() & frame[col].notna() & (frame[col].astype(str).str.strip().str.lower() != "nan")
         for label, n in frame.loc[bad, RUN].value_counts().sort_index().items():
             i = int(cast(int, label))  # RUN holds ints (pandas types index labels as Hashable)
-            issues[i].append(f"{Path(paths[i]).name}: {n} non-numeric value(s) in {col} "
-                                  f"(read as NaN)")
+            issues[i].append(f"{Path(paths[i]).name}: {n} non-numeric value(s) in {col} (read as NaN)")
         frame[col] = numbers
