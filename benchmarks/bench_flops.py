@@ -67,6 +67,21 @@ def cgp(obs: int, act: int, cfg) -> float:
     return cgp_search(obs, act, cfg) + 2 * trained(critic, b) + trained(actor, b) / cfg.policy_delay
 
 
+def cgp_parts(obs: int, act_dim: int, cfg) -> dict[str, float]:
+    """CGP's matmul FLOPs per env step, by part: the exploration search (one state, over
+    ``Q_1``), and per gradient step (``gradient_steps / update_every`` of them) the TD
+    target's search (over both target twins), the policy target's search (over ``Q_1``,
+    every ``policy_delay``-th step), the twin critic fit and the policy's regression.
+    Their sum is ``per_env_step("cgp", ...)``."""
+    actor, critic, b = layers(obs, cfg.hidden, act_dim), layers(obs + act_dim, cfg.hidden, 1), cfg.batch_size
+    searched, per_update = cfg.cem_iters * cfg.cem_samples * b, cfg.gradient_steps / cfg.update_every
+    return {"exploration search": act("cgp", obs, act_dim, cfg),
+            "TD-target search": per_update * 2 * forward(critic, searched),
+            "policy-target search": per_update * forward(critic, searched) / cfg.policy_delay,
+            "critic fit": per_update * 2 * trained(critic, b),
+            "policy fit": per_update * trained(actor, b) / cfg.policy_delay}
+
+
 def batch(obs: int, act: int, cfg) -> float:
     """``OnPolicyAgent.batch``: values of obs and next_obs, the acting policy's log-probs."""
     policy, value, n = layers(obs, cfg.hidden, act), layers(obs, cfg.hidden, 1), cfg.batch_size
