@@ -1,20 +1,22 @@
-"""Where CGP's time goes: op-level shares of a few env steps in a trained-shape state.
+"""Where CGP's time goes: the shares of its phases and ops over update rounds in a trained-shape state.
 
-    python benchmarks/cgp_profile.py                          # walker_run, 6 env steps after the warm start
-    python benchmarks/cgp_profile.py --steps 10 --by-shape --set algo.cem_iters=3
+    python benchmarks/cgp_profile.py                 # walker_run, one update round (5 env steps)
+    python benchmarks/cgp_profile.py --rounds 2 --by-shape --set algo.cem_iters=3
 
 Builds the default CGP agent (plus ``--set`` overrides), fills the replay buffer to
-``learning_starts`` with its own exploration, then runs ``--steps`` env steps (act, step,
-observe, update) under ``torch.profiler`` and prints each op's *share* of the profiled
-self time (shares, not timings: they stay meaningful on a loaded machine), and the matmul
-FLOPs per env step with the shares of each search (``bench_flops.cgp_parts``).
+``learning_starts`` with its own exploration, runs one untimed update round, then
+``--rounds`` rounds (``update_every`` env steps of act, step, observe, then an update)
+under ``torch.profiler``. Printed: each phase's share of the wall time (the exploration
+search, the TD target's and the policy target's searches, the rest of the gradient step),
+each op's share of the ops' self time, and the matmul FLOPs per env step by part
+(``bench_flops.cgp_parts``). Shares, not timings: they stay meaningful on a loaded machine.
 
-It also prints floor / measured: the matmul floor (those FLOPs at the rate of a 100x400x300
-float32 matmul, ``bench_flops.matmul_gflops``) over the CPU time of ``--steps`` unprofiled
-env steps, both in CPU seconds of this process (``time.process_time``, blind to time spent
-preempted) and the rate measured just before and after. It is a ratio of two
-measurements seconds apart, so load moves it less than either; the quiet-machine numbers
-are ``ab_speed.py``'s and ``bench_speed.py``'s.
+Also printed: floor / measured, the matmul floor (those FLOPs at the rate of
+``bench_flops.matmul_gflops``' 100x400x300 float32 matmul) over the time of as many
+unprofiled env steps just before, both in this process's CPU seconds
+(``time.process_time``, blind to time spent preempted), the rate measured right before
+and after those steps. A ratio of two measurements seconds apart moves less with the load
+than either; quiet-machine timings are ``ab_speed.py``'s and ``bench_speed.py``'s.
 """
 from __future__ import annotations
 
@@ -98,49 +100,58 @@ def cpu_matmul_gflops(seconds: float = 1.0, m: int = 100, k: int = 400, n: int =
     return 2.0 * m * k * n * done / elapsed / 1e9
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--task", default="walker_run")
-    p.add_argument("--steps", type=int, default=6, help="profiled env steps (one gradient step each by default)")
-    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="config overrides, e.g. algo.cem_iters=3")
-    p.add_argument("--by-shape", action="store_true", help="split each op by its input shapes")
-    p.add_argument("--rows", type=int, default=25)
-    args = p.parse_args(argv)
+def measure(task: str = "walker_run", rounds: int = 1, overrides: list[str] = (), by_shape: bool = False) -> dict:
+    """Phase shares of the wall time, op shares of the ops' time (descending), FLOPs and floor / measured."""
     torch.set_num_threads(1)
-    run, envs, agent, env_step = warm_agent(args.task, args.set)
+    run, envs, agent, env_step = warm_agent(task, list(overrides))
+    steps = rounds * run.algo.update_every
     for _ in range(run.algo.update_every):  # one untimed round: first-call costs out of the profile
         env_step()
     flops = bench_flops.per_env_step("cgp", envs.obs_dim, envs.act_dim, run.algo)
     rate = cpu_matmul_gflops()
     t0 = time.process_time()
-    for _ in range(args.steps):
+    for _ in range(steps):
         env_step()
-    measured = (time.process_time() - t0) / args.steps
+    measured = (time.process_time() - t0) / steps
     rate = (rate + cpu_matmul_gflops()) / 2
-    floor = flops / (rate * 1e9)
     label_phases(agent)
-    with profile(activities=[ProfilerActivity.CPU], record_shapes=args.by_shape) as prof:
+    with profile(activities=[ProfilerActivity.CPU], record_shapes=by_shape) as prof:
         t0 = time.perf_counter()
-        for _ in range(args.steps):
+        for _ in range(steps):
             env_step()
         wall_us = 1e6 * (time.perf_counter() - t0)
-    events = prof.key_averages(group_by_input_shape=args.by_shape)
-    phases = {e.key: e.cpu_time_total for e in events if e.key in PHASES}
-    events = [e for e in events if e.key not in PHASES]
-    total = sum(e.self_cpu_time_total for e in events)
-    rest = phases.get(PHASES[3], 0.0) - sum(phases.get(k, 0.0) for k in PHASES[1:3])
-    print("share of the wall time per phase: " + ", ".join(
-        f"{k} {100 * phases.get(k, 0.0) / wall_us:.1f}%" for k in PHASES[:3])
-        + f", the gradient step's fits and target update {100 * rest / wall_us:.1f}%")
-    print(f"{args.task}, {args.steps} env steps; the ops' self time is {100 * total / wall_us:.1f}% of the "
-          "wall time (the rest: Python between ops, the simulator, the profiler); share of the ops' time:")
-    for e in sorted(events, key=lambda e: -e.self_cpu_time_total)[:args.rows]:
-        shape = f" {e.input_shapes}" if args.by_shape else ""
-        print(f"  {100 * e.self_cpu_time_total / total:5.1f}%  {e.count:7d} calls  {e.key}{shape}")
-    parts = bench_flops.cgp_parts(envs.obs_dim, envs.act_dim, run.algo)
+    events = prof.key_averages(group_by_input_shape=by_shape)
+    inclusive = {e.key: e.cpu_time_total for e in events if e.key in PHASES}
+    ops = sorted((e for e in events if e.key not in PHASES), key=lambda e: -e.self_cpu_time_total)
+    ops_us = sum(e.self_cpu_time_total for e in ops)
+    phases = {k: inclusive.get(k, 0.0) / wall_us for k in PHASES[:3]}
+    phases["rest of the gradient step"] = inclusive.get(PHASES[3], 0.0) / wall_us - sum(phases[k] for k in PHASES[1:3])
+    return {"task": task, "steps": steps, "phases": phases, "ops_of_wall": ops_us / wall_us,
+            "ops": [(e.key + (f" {e.input_shapes}" if by_shape else ""), e.count, e.self_cpu_time_total / ops_us)
+                    for e in ops],
+            "flops": flops, "parts": bench_flops.cgp_parts(envs.obs_dim, envs.act_dim, run.algo),
+            "floor_of_measured": flops / (rate * 1e9) / measured}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--task", default="walker_run")
+    p.add_argument("--rounds", type=int, default=1, help="update rounds profiled (and as many timed before)")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="config overrides, e.g. algo.cem_iters=3")
+    p.add_argument("--by-shape", action="store_true", help="split each op by its input shapes")
+    p.add_argument("--rows", type=int, default=25, help="ops listed")
+    args = p.parse_args(argv)
+    r = measure(args.task, args.rounds, args.set, args.by_shape)
+    print(f"{r['task']}, {r['steps']} env steps; share of the wall time per phase: "
+          + ", ".join(f"{k} {100 * v:.1f}%" for k, v in r["phases"].items()))
+    print(f"share of the ops' self time per op (the ops are {100 * r['ops_of_wall']:.1f}% of the wall time; "
+          "the rest: Python between ops, the simulator, the profiler):")
+    for key, count, share in r["ops"][:args.rows]:
+        print(f"  {100 * share:5.1f}%  {count:7d} calls  {key}")
+    flops = r["flops"]
     print(f"matmul FLOPs per env step: {flops / 1e9:.3f} G; "
-          + ", ".join(f"{k} {100 * v / flops:.1f}%" for k, v in parts.items()))
-    print(f"floor / measured (CPU time, this process): {100 * floor / measured:.0f}%")
+          + ", ".join(f"{k} {100 * v / flops:.1f}%" for k, v in r["parts"].items()))
+    print(f"floor / measured (CPU time, this process): {100 * r['floor_of_measured']:.0f}%")
     return 0
 
 

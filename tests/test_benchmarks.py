@@ -48,3 +48,35 @@ def test_calibration_simulates_the_analysis_intervals_and_flags_misses():
     bad = dict(normal_null, **{"P coverage": 0.90, "diff false positives": 0.08})
     assert len(calibration.failures([bad])) == 2
     assert "| normal | 5 | 0 |" in calibration.markdown(rows, 400, 3)
+
+
+def test_cgp_flops_by_part_match_a_hand_count():
+    from types import SimpleNamespace
+
+    import bench_flops
+
+    # critic 3-3-1 on obs 2 + act 1: 2 * (3*3 + 3*1) = 24 FLOPs a row; actor 2-3-1: 2 * (2*3 + 3*1) = 18
+    cfg = SimpleNamespace(hidden=[3], batch_size=4, cem_samples=5, cem_iters=2, policy_delay=2,
+                          gradient_steps=3, update_every=6)
+    parts = bench_flops.cgp_parts(2, 1, cfg)
+    # per env step: one exploration search (2 iters x 5 samples) and half a gradient step, whose
+    # searches cover 2 x 5 x 4 = 40 rows; a trained net's first layer skips its input gradient
+    assert parts == {"exploration search": 2 * 5 * 24,
+                     "TD-target search": 0.5 * 2 * 40 * 24,
+                     "policy-target search": 0.5 * 40 * 24 / 2,
+                     "critic fit": 0.5 * 2 * (3 * 4 * 24 - 2 * 4 * 3 * 3),
+                     "policy fit": 0.5 * (3 * 4 * 18 - 2 * 4 * 2 * 3) / 2}
+    assert sum(parts.values()) == 1698 == bench_flops.per_env_step("cgp", 2, 1, cfg)
+
+
+@pytest.mark.slow
+def test_cgp_profile_attributes_the_time_to_phases_and_ops():
+    import cgp_profile
+
+    r = cgp_profile.measure("cartpole_swingup", 1, ["algo.hidden=[16,16]", "algo.learning_starts=20",
+                                                    "algo.batch_size=8", "algo.cem_samples=8"])
+    assert r["steps"] == 5 and all(v > 0 for v in r["phases"].values())
+    assert sum(r["phases"].values()) < 1 and 0 < r["ops_of_wall"] < 1
+    assert abs(sum(share for _, _, share in r["ops"]) - 1) < 1e-9
+    assert {"aten::addmm", "aten::baddbmm", "aten::topk"} <= {key for key, _, _ in r["ops"]}
+    assert r["flops"] == sum(r["parts"].values()) and r["floor_of_measured"] > 0
