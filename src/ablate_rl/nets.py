@@ -169,6 +169,31 @@ class TwinQ(MLP):
         params = self._params(member, dtype)
         return lambda obs, act: self._run(torch.cat([obs, act], -1), params, dtype)
 
+    def fused_evaluator(self, member: int | None = None):
+        """``evaluator(member)`` computed another way, for searches (no gradients): each hidden
+        layer's matmul, bias and activation in one oneDNN kernel per member
+        (``torch.ops.mkldnn._linear_pointwise``), so no separate pass fills the output with the
+        bias and none applies the activation; the scalar head is an ``addmm``. oneDNN blocks the
+        sums differently from MKL: the values differ from ``evaluator``'s in the last bits."""
+        if type(self)._run is not TwinQ._run:
+            raise TypeError(f"{type(self).__name__} changes the forward; fused_evaluator covers TwinQ's only")
+        layers = self.linear_layers()
+        members = range(self.members) if member is None else [member]
+        hidden = [[(layer.weight[i].detach().T.contiguous(), layer.bias[i].detach().reshape(-1))
+                   for layer in layers[:-1]] for i in members]
+        heads = [(layers[-1].bias[i].detach(), layers[-1].weight[i].detach()) for i in members]
+        pointwise, activation = torch.ops.mkldnn._linear_pointwise, self.activation  # oneDNN's names too
+
+        def q(obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+            x, out = torch.cat([obs, act], -1), []
+            for layers_i, (b, w) in zip(hidden, heads):
+                h = x
+                for wt, bt in layers_i:
+                    h = pointwise(h, wt, bt, activation, [], "")
+                out.append(torch.addmm(b, h, w).squeeze(-1))
+            return out[0] if member is not None else torch.stack(out)
+        return q
+
     def _params(self, member: int | None, dtype: torch.dtype | None) -> list:
         layers = self.linear_layers()
         out = []

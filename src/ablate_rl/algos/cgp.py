@@ -24,6 +24,13 @@ Gradients, targets and the policy are float32 throughout. bfloat16 is a choice o
 asked for explicitly: on a CPU without native bfloat16 the run fails at build in one line
 (emulated, it is many times slower than float32). The exploration search (one state, 64 rows)
 always runs in float32: there the weight casts would cost more than they save.
+
+``cem_precision=float32_fused`` keeps float32 everywhere but runs every search's hidden layers
+as oneDNN kernels that fuse the matmul, bias and activation (``TwinQ.fused_evaluator``): no
+separate passes over the activations for the bias and the ReLU. oneDNN sums in another order
+than MKL, so Q values differ in the last bits and CEM may rank near-ties differently: a change
+of computation (results are not bit-identical to ``float32``), asked for explicitly; not with
+a ``critic_net`` technique. Its speed and what it was measured against: docs/performance.md.
 """
 from __future__ import annotations
 
@@ -46,7 +53,9 @@ def native_bfloat16() -> bool:
     return not probes or any(p() for p in probes)
 
 
-CEM_PRECISIONS = {"bfloat16": torch.bfloat16, "float32": None}  # None: the weights' own
+#: the search's arithmetic: the dtype of its hidden layers (None: the weights' own), and whether
+#: each hidden layer's matmul, bias and activation run as one oneDNN kernel (``TwinQ.fused_evaluator``)
+CEM_PRECISIONS = {"bfloat16": (torch.bfloat16, False), "float32": (None, False), "float32_fused": (None, True)}
 
 
 @dataclass
@@ -83,10 +92,16 @@ class CGP(OffPolicyAgent):
         initialize(self.policy, techniques.init, "policy")
         self.policy_params = list(self.policy.parameters())
         self.policy_opt = adam(self.policy_params, cfg.lr)
-        self.cem_dtype = CEM_PRECISIONS[cfg.cem_precision]
+        self.cem_dtype, self.cem_fused = CEM_PRECISIONS[cfg.cem_precision]
         if self.cem_dtype is torch.bfloat16 and not native_bfloat16():
             raise ConfigError("algo.cem_precision=bfloat16 needs a CPU with native bfloat16 (AVX512-BF16 or "
                               "AMX), which this one lacks (emulated it is many times slower): use float32")
+        if self.cem_fused:
+            try:
+                self.critic.fused_evaluator(0)
+            except TypeError as e:
+                raise ConfigError(f"algo.cem_precision=float32_fused: {e} (a critic_net technique is on); "
+                                  "use float32") from None
 
     def search(self, q_fn, states: torch.Tensor, return_values: bool = False):
         """CEM's action for each state (and the value CEM found) under ``q_fn``."""
@@ -94,15 +109,20 @@ class CGP(OffPolicyAgent):
         return cem(q_fn, states, self.act_dim, cfg.cem_samples, cfg.cem_elites, cfg.cem_iters,
                    self.gen, return_values=return_values)
 
+    def search_q(self, critic, member: int | None = None, dtype: torch.dtype | None = None):
+        """``critic``'s ``evaluator(member, dtype)``, or its ``fused_evaluator(member)`` at
+        ``cem_precision=float32_fused``: the Q that CEM ranks samples by."""
+        return critic.fused_evaluator(member) if self.cem_fused else critic.evaluator(member, dtype)
+
     def target_q(self, dtype: torch.dtype | None = None):
         """``(obs, act) -> min_i Q'_i`` at ``dtype``, with the target weights as they are now."""
-        q = self.critic_target.evaluator(dtype=dtype)
+        q = self.search_q(self.critic_target, dtype=dtype)
         return lambda obs, act: twin_min(q(obs, act))
 
     def policy_action(self, x: torch.Tensor, explore: bool) -> torch.Tensor:
         if not explore:
             return self.policy(x)
-        a = self.search(self.critic.evaluator(0), x)
+        a = self.search(self.search_q(self.critic, 0), x)
         return (a + self.cfg.exploration_noise * self.noise(a.shape)).clamp_(-1.0, 1.0)
 
     def gradient_step(self, b: dict[str, torch.Tensor]) -> dict:
@@ -115,7 +135,7 @@ class CGP(OffPolicyAgent):
         out = self.critic_step(b["obs"], b["actions"], y)
         if self.updates % cfg.policy_delay == 0:
             with torch.no_grad():
-                a_star = self.search(self.critic.evaluator(0, self.cem_dtype), b["obs"])
+                a_star = self.search(self.search_q(self.critic, 0, self.cem_dtype), b["obs"])
             policy_loss = (self.policy(b["obs"]) - a_star).pow(2).mean()
             out["policy_grad_norm"] = self.optimize(self.policy_opt, policy_loss, self.policy_params)
             out["policy_loss"] = policy_loss.detach()
