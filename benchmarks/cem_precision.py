@@ -1,16 +1,18 @@
-"""Does CGP's bfloat16 search find actions as good as the float32 one? Measured on trained critics.
+"""Does CGP's bfloat16 (or fused float32) search find actions as good as the float32 one? On trained critics.
 
     python benchmarks/cem_precision.py runs/learning/algo=cgp,*      # run folders with model.pt
+    python benchmarks/cem_precision.py --precision float32_fused runs/learning/algo=cgp,*
 
 For each trained CGP run: collect states by running its policy (with exploration noise)
-in the task, then search ``argmax_a Q`` with CEM at float32 and at bfloat16 over the
-same states, with ``--repeats`` generator seeds each, and score every chosen action by
-its *float32* Q. Prints, per run and per search (TD target: the target twins' minimum;
-policy target: ``Q_1``):
+in the task, then search ``argmax_a Q`` with CEM at float32 and at ``--precision``
+(``bfloat16``, or ``float32_fused``: ``TwinQ.fused_evaluator``) over the same states, with
+``--repeats`` generator seeds each, and score every chosen action by its *float32* Q.
+Prints, per run and per search (TD target: the target twins' minimum; policy target: ``Q_1``):
 
-* ``bf16 - fp32``: mean over states of Q(bfloat16 search's action) - Q(float32 search's
+* ``alt - fp32``: mean over states of Q(the other search's action) - Q(float32 search's
   action), same generator seed, averaged over seeds: the bias (negative: worse actions);
-* ``|bf16 - fp32|``: the same, per state in absolute value;
+* ``|alt - fp32|``: the same, per state in absolute value;
+* ``same action``: the share of states where both searches chose the same action;
 * ``seed noise``: per state, |Q(action) of two float32 searches with different seeds|:
   how much CEM's own sampling moves each result, the scale to judge the two above by;
 * the mean Q the float32 search reaches, for scale.
@@ -53,7 +55,7 @@ def states(built, n: int) -> torch.Tensor:
 
 
 @torch.no_grad()
-def compare(built, s: torch.Tensor, repeats: int) -> dict[str, dict[str, float]]:
+def compare(built, s: torch.Tensor, repeats: int, precision: str = "bfloat16") -> dict[str, dict[str, float]]:
     agent, cfg = built.agent, built.agent.cfg
     searches = {"TD target (min Q'_i)": (agent.critic_target, None),
                 "policy target (Q_1)": (agent.critic, 0)}
@@ -65,16 +67,19 @@ def compare(built, s: torch.Tensor, repeats: int) -> dict[str, dict[str, float]]
             q = exact(s, a)
             return twin_min(q) if member is None else q
 
-        def search(dtype, seed):
-            q = critic.evaluator(member, dtype)
+        def search(q, seed):
             fn = (lambda o, a: twin_min(q(o, a))) if member is None else q
             return cem(fn, s, agent.act_dim, cfg.cem_samples, cfg.cem_elites, cfg.cem_iters,
                        torch.Generator().manual_seed(seed))
 
-        fp32 = [score(search(None, i)) for i in range(repeats + 1)]
-        bf16 = [score(search(torch.bfloat16, i)) for i in range(repeats)]
-        out[name] = {"bf16 - fp32": float(np.mean([(b - f).mean() for b, f in zip(bf16, fp32)])),
-                     "|bf16 - fp32|": float(np.mean([(b - f).abs().mean() for b, f in zip(bf16, fp32)])),
+        alt_q = critic.fused_evaluator(member) if precision == "float32_fused" else critic.evaluator(
+            member, torch.bfloat16)
+        fp32_a = [search(exact, i) for i in range(repeats + 1)]
+        alt_a = [search(alt_q, i) for i in range(repeats)]
+        fp32, alt = [score(a) for a in fp32_a], [score(a) for a in alt_a]
+        out[name] = {"alt - fp32": float(np.mean([(b - f).mean() for b, f in zip(alt, fp32)])),
+                     "|alt - fp32|": float(np.mean([(b - f).abs().mean() for b, f in zip(alt, fp32)])),
+                     "same action": float(np.mean([(a == f).all(-1).float().mean() for a, f in zip(alt_a, fp32_a)])),
                      "seed noise": float(np.mean([(x - y).abs().mean() for x, y in zip(fp32[1:], fp32)])),
                      "fp32 mean Q": float(torch.stack(fp32).mean())}
     return out
@@ -85,19 +90,21 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("runs", nargs="+", type=Path, help="CGP run folders (with model.pt)")
     p.add_argument("--states", type=int, default=2000)
     p.add_argument("--repeats", type=int, default=5, help="CEM generator seeds per precision")
+    p.add_argument("--precision", choices=["bfloat16", "float32_fused"], default="bfloat16",
+                   help="the search compared with float32's")
     args = p.parse_args(argv)
     torch.set_num_threads(1)
     runs = [r for r in args.runs if (r / "model.pt").exists()]
     if not runs:
         sys.exit("no finished CGP run (model.pt) among the given folders")
-    print("| run | search | bf16 − fp32 (mean) | mean abs per state | CEM seed noise per state | fp32 mean Q |\n"
-          "|---|---|---:|---:|---:|---:|")
+    print(f"| run | search | {args.precision} − fp32 (mean) | mean abs per state | same action | "
+          "CEM seed noise per state | fp32 mean Q |\n|---|---|---:|---:|---:|---:|---:|")
     for run_dir in runs:
         torch.manual_seed(0)
         built = load(run_dir)
-        for name, r in compare(built, states(built, args.states), args.repeats).items():
-            print(f"| {run_dir.name} | {name} | {r['bf16 - fp32']:+.3g} | {r['|bf16 - fp32|']:.3g} | {r['seed noise']:.3g} | "
-                  f"{r['fp32 mean Q']:.2f} |", flush=True)
+        for name, r in compare(built, states(built, args.states), args.repeats, args.precision).items():
+            print(f"| {run_dir.name} | {name} | {r['alt - fp32']:+.3g} | {r['|alt - fp32|']:.3g} | "
+                  f"{r['same action']:.1%} | {r['seed noise']:.3g} | {r['fp32 mean Q']:.2f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -80,3 +80,22 @@ def test_cgp_profile_attributes_the_time_to_phases_and_ops():
     assert abs(sum(share for _, _, share in r["ops"]) - 1) < 1e-9
     assert {"aten::addmm", "aten::baddbmm", "aten::topk"} <= {key for key, _, _ in r["ops"]}
     assert r["flops"] == sum(r["parts"].values()) and r["floor_of_measured"] > 0
+
+
+@pytest.mark.slow
+def test_cem_precision_compares_the_fused_search_with_float32():
+    from types import SimpleNamespace
+
+    import torch
+
+    import cem_precision
+    from ablate_rl.algos.base import Techniques
+    from ablate_rl.algos.cgp import CGP
+    from ablate_rl.techniques.normalize import ObsNormalizer
+
+    torch.manual_seed(0)
+    cfg = CGP.Config(hidden=[32, 32], cem_samples=16, cem_elites=3)
+    agent = CGP(3, 2, cfg, Techniques(normalizer=ObsNormalizer), total_steps=1000, num_envs=1, seed=0)
+    out = cem_precision.compare(SimpleNamespace(agent=agent), torch.randn(200, 3), 2, "float32_fused")
+    for r in out.values():  # rounding-level differences: the same action almost everywhere
+        assert r["same action"] > 0.9 and r["|alt - fp32|"] < r["seed noise"]
