@@ -96,12 +96,11 @@ class CGP(OffPolicyAgent):
         if self.cem_dtype is torch.bfloat16 and not native_bfloat16():
             raise ConfigError("algo.cem_precision=bfloat16 needs a CPU with native bfloat16 (AVX512-BF16 or "
                               "AMX), which this one lacks (emulated it is many times slower): use float32")
-        if self.cem_fused:
+        if self.cem_fused:  # one probe row: a critic_net technique, or a torch without oneDNN, fails here
             try:
-                self.critic.fused_evaluator(0)
-            except TypeError as e:
-                raise ConfigError(f"algo.cem_precision=float32_fused: {e} (a critic_net technique is on); "
-                                  "use float32") from None
+                self.critic.fused_evaluator(0)(torch.zeros(1, obs_dim), torch.zeros(1, act_dim))
+            except (TypeError, RuntimeError, AttributeError, NotImplementedError) as e:
+                raise ConfigError(f"algo.cem_precision=float32_fused is not available: {e}; use float32") from None
 
     def search(self, q_fn, states: torch.Tensor, return_values: bool = False):
         """CEM's action for each state (and the value CEM found) under ``q_fn``."""
