@@ -68,7 +68,7 @@ def compare(built, s: torch.Tensor, repeats: int, precision: str = "bfloat16") -
             return twin_min(q) if member is None else q
 
         def search(q, seed, member=member):
-            fn = (lambda o, a: twin_min(q(o, a))) if member is None else q
+            fn = (lambda o, act: twin_min(q(o, act))) if member is None else q
             return cem(fn, s, agent.act_dim, cfg.cem_samples, cfg.cem_elites, cfg.cem_iters,
                        torch.Generator().manual_seed(seed))
 
