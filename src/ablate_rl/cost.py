@@ -248,6 +248,7 @@ def grid_table(studies=PAPER_STUDIES, overrides: tuple[str, ...] = (), rates: Ra
         all_s, once_s = [], []
         for job in launch.jobs:
             r = job.run
+            assert r is not None, "a planned job has its config"
             secs = rates.run_seconds(r.algo.name, r.env, r.steps, r.eval.every, r.eval.episodes)
             all_s.append(secs)
             if job.identity not in seen:

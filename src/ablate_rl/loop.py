@@ -203,7 +203,7 @@ class StopRequest:
 class Run:
     """A run folder and the training loop that fills it."""
 
-    def __init__(self, run: RunConfig, run_dir: Path, progress: bool = False):
+    def __init__(self, run: RunConfig, run_dir: Path | str, progress: bool = False):
         self.cfg, self.dir, self.progress = run, Path(run_dir), progress
         self.hash = config_hash(run)
         self.status: dict = {}

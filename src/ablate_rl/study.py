@@ -12,8 +12,10 @@ import json
 import os
 import re
 import warnings
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import yaml
 from hydra import compose, initialize_config_dir
@@ -28,6 +30,9 @@ from ablate_rl.config import ConfigError, validate
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
 from ablate_rl.logger import read_json, write_json
 from ablate_rl.techniques import registry
+
+if TYPE_CHECKING:
+    from ablate_rl.config import RunConfig
 
 #: The configs that ship with the package: Hydra's primary config folder.
 CONF_DIR = Path(__file__).resolve().parent / "conf"
@@ -57,13 +62,14 @@ OmegaConf.register_new_resolver("job_dir", job_dir_name, replace=True)
 class Job:
     overrides: list[str]
     dir: Path
-    run: object = None  # the job's validated RunConfig (for costs and identity)
+    run: RunConfig | None = None  # the job's validated config (for costs and identity)
 
     @property
     def identity(self) -> str:
         """What this job computes (``loop.config_hash`` of its config): equal across studies."""
         from ablate_rl.loop import config_hash
 
+        assert self.run is not None, "a planned job has its config"
         return config_hash(self.run)
 
     @property
@@ -86,7 +92,7 @@ class Plan:
     def steps_done(self, job: Job) -> int:
         return int((read_json(job.dir / C.STATUS) or {}).get("checkpoint_step") or 0)
 
-    def cost(self, rates=None, exclude: set[str] = frozenset()):
+    def cost(self, rates=None, exclude: Collection[str] = frozenset()):
         """The estimated cost of the runs still to train (``cost.Estimate``); ``exclude``: job folder
         names that will not train (shared with another study's finished run)."""
         from ablate_rl.cost import estimate
@@ -146,13 +152,13 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
     check_group_choices(parsed)
     warnings = given_twice(parsed)
     check_one_folder(parsed)
-    fixed = [o.input_line for o in parsed if not o.is_sweep_override()]
+    fixed = [str(o.input_line) for o in parsed if not o.is_sweep_override()]  # parsed from strings: never None
     if not multirun and len(fixed) != len(parsed):
         raise ConfigError("a sweep override (a,b or range()) needs -m/--multirun")
     with initialize_config_dir(str(CONF_DIR), version_base="1.3", job_name="ablate_rl"):
         base = _compose(fixed)
         sweeper_params = base.hydra.sweeper.get("params")
-        params = OmegaConf.to_container(sweeper_params) if multirun and sweeper_params else {}
+        params = cast(dict, OmegaConf.to_container(sweeper_params)) if multirun and sweeper_params else {}
         lines = [f"{k}={v}" for k, v in params.items()] + list(overrides)
         for line in lines[: len(params)]:
             try:
@@ -175,7 +181,7 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
         jobs = [Job(job, root / _job_dir(parser, job, exclude, root), run) for job, run in zip(job_overrides, arms)]
         launcher, workers = _launcher(base.hydra.launcher)
         info = base.get("sweep_info") or {}
-        baseline = OmegaConf.to_container(info.get("baseline", {})) if info else {}
+        baseline = cast(dict, OmegaConf.to_container(info.get("baseline", {}))) if info else {}
         check_baseline(baseline, expanded)
         sweep = next((o.split("=", 1)[1] for o in fixed if o.lstrip("+").startswith("sweep=")), None)
     return Plan(str(base.study), root, jobs, baseline, sweep, launcher=launcher, workers=workers, warnings=warnings)
@@ -208,7 +214,7 @@ def _check_jobs(job_overrides: list[list[str]], base) -> list:
     from ablate_rl.config import check_seed
     from ablate_rl.loop import config_hash
 
-    validated: dict[tuple, object] = {}
+    validated: dict[tuple, RunConfig] = {}
     computes: dict[tuple, list[str]] = {}
     runs = []
     for job in job_overrides:
@@ -316,7 +322,7 @@ def _compose(overrides: list[str]):
         raise ConfigError(_one_line(e)) from None
 
 
-def _validate(cfg) -> None:
+def _validate(cfg) -> RunConfig:
     cfg = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
     return validate(cfg)
 

@@ -49,6 +49,13 @@ class Param:
     high: float | None = None
     choices: tuple[str, ...] = ()
 
+    def corner(self):
+        """The space's first point: the first choice, or the low bound."""
+        if self.kind == "choice":
+            return self.choices[0]
+        assert self.low is not None, "parse_param gives every numeric range its bounds"
+        return int(self.low) if self.kind == "int" else self.low
+
     def sample(self, trial):
         if self.kind == "choice":
             return trial.suggest_categorical(self.key, list(self.choices))
@@ -354,8 +361,7 @@ def main(argv: list[str] | None = None) -> int:
         params = [parse_param(t) for t in args.param]
         tuner = Tuner(args.name, params, [*args.arm, f"run_root={args.run_root}"], args.seeds, args.objective,
                       args.launcher, args.out or tuned_path(args.name))
-        probe = {p.key: (p.choices[0] if p.kind == "choice" else int(p.low) if p.kind == "int" else p.low)
-                 for p in params}
+        probe = {p.key: p.corner() for p in params}
         launch = tuner.plan(probe)  # the arm and the space's corner compose and validate before any trial
     except TuneError as e:
         print(f"error: {e}", file=sys.stderr)
