@@ -4,7 +4,7 @@ from pathlib import Path
 import pytest
 
 from ablate_rl import study
-from ablate_rl.algos import ALGOS
+from ablate_rl.algos import registry as algos
 from ablate_rl.config import ConfigError
 from ablate_rl.loop import config_hash
 from ablate_rl.study import CONF_DIR, plan
@@ -14,7 +14,7 @@ GROUPS = ["algo", "env", "init", "normalization"]
 
 
 def options(group: str) -> list[str]:
-    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+    return study.group_options(group)
 
 
 #: env options that select any task by name: the override they need, the task it names
@@ -51,7 +51,7 @@ def honouring(option: str) -> str:
     """The first algorithm that honours technique ``option``."""
     from ablate_rl.techniques import registry
 
-    return next(a for a, cls in ALGOS.items() if option in registry.supported(cls.HOOKS))
+    return next(n for n, a in algos.load().items() if option in registry.supported(a.agent.HOOKS))
 
 
 @pytest.mark.parametrize("option", study.group_options("adaptive"))
@@ -165,5 +165,5 @@ def test_cli_documented_form_with_m_after_overrides(tmp_path):
     assert again.stdout.count("[skipped]") == 2
 
 
-def test_registry_matches_config_files():
-    assert set(ALGOS) <= set(options("algo"))
+def test_every_registered_algorithm_is_an_option_of_group_algo():
+    assert set(algos.load()) == set(options("algo")) and not (CONF_DIR / "algo").exists()

@@ -20,7 +20,7 @@ def test_run_seconds_follows_the_stated_model():
     got = rates.run_seconds("td3", "walker_run", 100_000, 10_000, 10)
     assert got == pytest.approx(30 + 100_000 * 0.005 + (10 + 2) * 10 * 1000 * 0.0015)
     table = cost.Rates().run_seconds("sac", "walker_run", 100_000, 10_000, 10)  # no calibration: the table
-    assert table == pytest.approx(slurm.STARTUP_S + 100_000 / slurm.TRAIN_STEPS_PER_S["sac"]
+    assert table == pytest.approx(slurm.STARTUP_S + 100_000 / slurm.train_steps_per_s("sac")
                                   + 12 * 10 * 1000 / slurm.EVAL_STEPS_PER_S)
 
 

@@ -52,16 +52,16 @@ def test_reward_scale_resumes_from_its_state_exactly():
 def test_reward_scale_state_is_in_the_agent_checkpoint():
     run = compose_run(["algo=td3", "adaptive=[reward_scale]", "steps=1000", "eval.every=1000"])
     from ablate_rl.build import make_techniques
-    from ablate_rl.algos import ALGOS
+    from ablate_rl.algos.registry import agent_class
 
-    agent = ALGOS["td3"](5, 1, run.algo, make_techniques(run), 1000, 1, 0)
+    agent = agent_class("td3")(5, 1, run.algo, make_techniques(run), 1000, 1, 0)
     obs, act = np.zeros((1, 5), np.float32), np.zeros((1, 1), np.float32)
     no = np.zeros(1, bool)
     for r in (1.0, 2.0, -1.0):
         agent.observe(obs, act, np.array([r], np.float32), obs, no, no)
     state = agent.checkpoint_state()
     assert state["techniques"]["reward_scale"]["count"] == 3
-    fresh = ALGOS["td3"](5, 1, run.algo, make_techniques(run), 1000, 1, 0)
+    fresh = agent_class("td3")(5, 1, run.algo, make_techniques(run), 1000, 1, 0)
     fresh.load_checkpoint_state(state)
     assert fresh.tech.reward_scale.state_dict()["var"] == agent.tech.reward_scale.state_dict()["var"]
     assert float(agent.buffer.state_dict()["rewards"][2]) == pytest.approx(

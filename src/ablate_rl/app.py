@@ -10,10 +10,9 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from ablate_rl.study import CONF_DIR  # also registers the ${job_dir:} resolver
-from ablate_rl.techniques import registry
+from ablate_rl.study import CONF_DIR, load_stored  # also registers the ${job_dir:} resolver
 
-registry.load()  # the techniques' config entries (Hydra's ConfigStore), before @hydra.main composes
+load_stored()  # the algorithms' and techniques' config entries (Hydra's ConfigStore), before @hydra.main composes
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")

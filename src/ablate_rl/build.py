@@ -6,7 +6,8 @@ from functools import partial
 
 import torch
 
-from ablate_rl.algos import ALGOS, Agent, Techniques
+from ablate_rl.algos import Agent, Techniques
+from ablate_rl.algos import registry as algos
 from ablate_rl.config import RunConfig
 from ablate_rl.envs import VecEnv, make_vec_env
 from ablate_rl.techniques import registry
@@ -46,6 +47,6 @@ def build(run: RunConfig) -> Built:
     n = num_envs(run)
     envs = make_vec_env(run.env, n, run.seed, TRAIN_STREAM)
     eval_envs = make_vec_env(run.env, run.eval.episodes, run.seed, EVAL_STREAM)
-    agent = ALGOS[run.algo.name](envs.obs_dim, envs.act_dim, run.algo, make_techniques(run),
-                                 run.steps, n, run.seed)
+    agent = algos.agent_class(run.algo.name)(envs.obs_dim, envs.act_dim, run.algo, make_techniques(run),
+                                             run.steps, n, run.seed)
     return Built(envs, eval_envs, agent)

@@ -148,7 +148,7 @@ def typed(schema: type, node: Any, key: str):
 
 def validate(cfg: DictConfig) -> RunConfig:
     """Turn a composed config into a ``RunConfig``, or raise a one-line ``ConfigError``."""
-    from ablate_rl.algos import ALGOS  # lazily: keeps `import ablate_rl.config` torch-free
+    from ablate_rl.algos import registry as algos  # lazily: keeps `import ablate_rl.config` torch-free
     from ablate_rl.envs.tasks import task_of
     from ablate_rl.techniques import registry
     from ablate_rl.techniques.init import InitScheme
@@ -157,7 +157,7 @@ def validate(cfg: DictConfig) -> RunConfig:
     check(not unknown, sorted(unknown)[0] if unknown else "", "(new key)",
           f"not a key of the run config; allowed: {', '.join(sorted(TOP_LEVEL))}")
     algo_name = cfg.algo.get("name") if isinstance(cfg.get("algo"), DictConfig) else None
-    check(algo_name in ALGOS, "algo", algo_name, f"one of {', '.join(ALGOS)}")
+    check(algo_name in algos.load(), "algo", algo_name, f"one of {', '.join(algos.names())}")
     env_name = task_of(cfg.get("env"))
     techniques = registry.load()
     adaptive_node = cfg.get("adaptive") or {}
@@ -168,7 +168,7 @@ def validate(cfg: DictConfig) -> RunConfig:
     scalars = typed(Scalars, {k: cfg[k] for k in dataclasses.asdict(Scalars()) if k in cfg}, "run")
     try:
         run = RunConfig(
-            algo=typed(ALGOS[algo_name].Config, cfg.algo, "algo"),
+            algo=typed(algos.ALGORITHMS[algo_name].config, cfg.algo, "algo"),
             env=env_name,
             init=typed(InitScheme, cfg.get("init"), "init"),
             normalization=typed(NormalizationConfig, cfg.get("normalization"), "normalization"),
@@ -188,10 +188,10 @@ def validate(cfg: DictConfig) -> RunConfig:
 
 def check_compatible(run: RunConfig) -> None:
     """Reject arms that would silently do nothing for the selected algorithm."""
-    from ablate_rl.algos import ALGOS
+    from ablate_rl.algos import registry as algos
     from ablate_rl.techniques import registry
 
-    agent = ALGOS[run.algo.name]
+    agent = algos.agent_class(run.algo.name)
     uses = registry.supported(agent.HOOKS)
     for name in run.adaptive:
         check(name in uses, "adaptive", name,

@@ -6,8 +6,8 @@ state: off-policy algorithms are timed after ``learning_starts``) plus the simul
 cost, which differs several-fold between tasks and is most of an on-policy run. Both are
 measured on the machine at hand by ``python -m ablate_rl.cost --calibrate`` (about a minute
 per algorithm at most; CGP's float32 search is the slowest) and cached per CPU model and
-library versions. Without a calibration the built-in table of ``slurm.TRAIN_STEPS_PER_S``
-is used, and the estimate says so.
+library versions. Without a calibration the built-in table (the rates the algorithms register,
+``slurm.train_steps_per_s``) is used, and the estimate says so.
 
 ``python -m ablate_rl ... -m --dry-run`` prints the plan and this estimate and stops;
 every multirun prints it before its first job.
@@ -48,7 +48,7 @@ class Rates:
     env_s: dict[str, float] = field(default_factory=dict)
     eval_env_s: dict[str, float] = field(default_factory=dict)
     startup_s: float = slurm.STARTUP_S
-    source: str = "the built-in table (slurm.TRAIN_STEPS_PER_S; run python -m ablate_rl.cost --calibrate)"
+    source: str = "the built-in table (the rates the algorithms register; run python -m ablate_rl.cost --calibrate)"
 
     def uncalibrated(self, env: str) -> bool:
         return bool(self.env_s) and env not in self.env_s
@@ -58,7 +58,7 @@ class Rates:
         if algo in self.agent_s:
             train = steps * (self.agent_s[algo] + self.env_s.get(env, max(self.env_s.values(), default=0.0)))
         else:
-            train = steps / slurm.TRAIN_STEPS_PER_S.get(algo, slurm.DEFAULT_STEPS_PER_S)
+            train = steps / slurm.train_steps_per_s(algo)
         eval_step = self.eval_env_s.get(env, max(self.eval_env_s.values(), default=1.0 / slurm.EVAL_STEPS_PER_S))
         evals = steps // max(eval_every, 1) + 2
         return self.startup_s + train + evals * episodes * EPISODE_STEPS * eval_step
@@ -243,12 +243,13 @@ def grid_table(studies=PAPER_STUDIES, overrides: tuple[str, ...] = (), rates: Ra
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ablate_rl.algos import ALGOS
+    from ablate_rl.algos import registry
     from ablate_rl.envs import TASKS
 
     p = argparse.ArgumentParser(prog="python -m ablate_rl.cost", description=__doc__.splitlines()[0])
     p.add_argument("--calibrate", action="store_true", help="measure this machine's rates and cache them")
-    p.add_argument("--algos", nargs="+", default=sorted(ALGOS), choices=sorted(ALGOS))
+    algos = sorted(registry.load())
+    p.add_argument("--algos", nargs="+", default=algos, choices=algos)
     p.add_argument("--seconds", type=float, default=20.0, help="timed seconds per algorithm (default 20)")
     p.add_argument("--grid", nargs="*", metavar="OVERRIDE", default=None,
                    help="cost of every study of the paper (Markdown table), e.g. --grid budget=reduced")
@@ -267,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote {save_rates(rates)}")
     rates = load_rates()
     print(f"rates ({rates.source}):")
-    for algo in sorted(ALGOS):
+    for algo in algos:
         per_run = rates.run_seconds(algo, CALIBRATION_ENV, 1_000_000, 10_000, 10)
         print(f"  {algo}: one 1M-step {CALIBRATION_ENV} run with 10-episode evals every 10k steps = "
               f"{per_run / 3600:.2f} core-hours")

@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from ablate_rl.algos import ALGOS
+from ablate_rl.algos import registry
 from ablate_rl.build import make_techniques
 
 LIMIT_TOL = 1e-6
@@ -30,7 +30,8 @@ def initial_actions(run, states: np.ndarray, act_dim: int, seed: int) -> tuple[n
     """One freshly initialised policy of ``run``: its exploration actions, clipped to
     [-1, 1], and its evaluation actions (unclipped)."""
     torch.manual_seed(seed)
-    agent = ALGOS[run.algo.name](states.shape[1], act_dim, run.algo, make_techniques(run), run.steps, 1, seed)
+    agent = registry.agent_class(run.algo.name)(states.shape[1], act_dim, run.algo, make_techniques(run),
+                                                run.steps, 1, seed)
     x = states.astype(np.float32)
     return np.clip(agent.act(x, explore=True), -1.0, 1.0), agent.act(x, explore=False)
 
@@ -65,7 +66,7 @@ def initial_action_distribution(algo: str, scheme: str, obs_dim: int = 5, act_di
 
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--algo", required=True, choices=sorted(ALGOS))
+    p.add_argument("--algo", required=True, choices=sorted(registry.load()))
     p.add_argument("--schemes", default="default,naive,xavier,kaiming,lecun,orthogonal")
     p.add_argument("--policies", type=int, default=100)
     p.add_argument("--states", type=int, default=5000)

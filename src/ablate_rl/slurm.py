@@ -11,9 +11,10 @@ time-out costs up to ``checkpoint.every`` steps and a trip through the queue). I
 ``ceil((STARTUP_S + train_s + eval_s) * SAFETY / 60)``, rounded up to a multiple of
 ``ROUND_MIN`` and at least ``MIN_MINUTES``, where
 
-* ``train_s = steps / TRAIN_STEPS_PER_S[algo]``: env steps per second of one run on one
+* ``train_s = steps / train_steps_per_s(algo)``: env steps per second of one run on one
   core, updates included, a little below what walker_run did on a shared 2-core x86 VM
-  (docs/slurm.md has the table and how to re-measure);
+  (each algorithm registers its rate, ``algos.registry``; docs/slurm.md has the table and
+  how to re-measure);
 * ``eval_s = (steps // every + 2) * episodes * EPISODE_STEPS / EVAL_STEPS_PER_S``:
   the offline evaluations (deterministic policy, 1000-step DMC episodes).
 
@@ -26,18 +27,6 @@ import math
 
 from omegaconf import OmegaConf
 
-#: env steps per second of one training run on one core (threads=1), evaluation excluded:
-#: about 0.6-0.7x what a default-config run did on walker_run on a shared 2-core x86 VM
-#: (measured: ppo 1600-2100, trpo 2400, td3 85, sac 56, cgp 5.5; docs/slurm.md).
-TRAIN_STEPS_PER_S: dict[str, float] = {
-    "ppo": 1200.0,
-    "trpo": 1200.0,
-    "td3": 60.0,
-    "sac": 40.0,
-    "cgp": 4.0,
-}
-#: an algorithm not in the table gets the slowest rate
-DEFAULT_STEPS_PER_S = min(TRAIN_STEPS_PER_S.values())
 EVAL_STEPS_PER_S = 1000.0   # deterministic policy, batched over the eval episodes (measured 1300-5000)
 EPISODE_STEPS = 1000        # every DMC task of the study
 STARTUP_S = 60.0            # python + torch + dm_control imports, building envs, queue slack
@@ -46,12 +35,21 @@ MIN_MINUTES = 5             # submitit signals USR2 signal_delay_s (120 s) befor
 ROUND_MIN = 5               # round limits up: fewer distinct limits, friendlier to backfill
 
 
+def train_steps_per_s(algo: str) -> float:
+    """Env steps per second of one training run of ``algo`` on one core (threads=1), evaluation
+    excluded, as its module registers it (about 0.6-0.7x what a default-config run did on
+    walker_run on a shared 2-core x86 VM); an algorithm not registered gets the slowest rate."""
+    from ablate_rl.algos import registry  # lazily: the resolver is registered before any agent loads
+
+    rates = {name: a.train_steps_per_s for name, a in registry.load().items()}
+    return rates.get(str(algo), min(rates.values()))
+
+
 def estimate_seconds(steps: int, algo: str, eval_every: int | None = None,
                      eval_episodes: int | None = None) -> float:
     """Expected wall time of one run, in seconds, before the safety factor."""
     steps = int(steps)
-    rate = TRAIN_STEPS_PER_S.get(str(algo), DEFAULT_STEPS_PER_S)
-    seconds = STARTUP_S + steps / rate
+    seconds = STARTUP_S + steps / train_steps_per_s(algo)
     if eval_every and eval_episodes:
         evals = steps // int(eval_every) + 2
         seconds += evals * int(eval_episodes) * EPISODE_STEPS / EVAL_STEPS_PER_S

@@ -25,10 +25,21 @@ from omegaconf.errors import OmegaConfBaseException
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
 from ablate_rl import contract as C
 from ablate_rl.config import ConfigError, validate
+from ablate_rl.algos import registry as algos
 from ablate_rl.logger import read_json, write_json
 from ablate_rl.techniques import registry
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
+
+
+#: the config groups whose options are registered in code (Hydra's ConfigStore), not files
+STORED = {registry.GROUP: registry.load, algos.GROUP: algos.load}
+
+
+def load_stored() -> None:
+    """Store every registered option in Hydra's ConfigStore (before anything composes)."""
+    for load in STORED.values():
+        load()
 
 
 def job_dir_name(override_dirname: str) -> str:
@@ -286,7 +297,7 @@ def compose_run(overrides: list[str]):
 
 
 def _compose(overrides: list[str]):
-    registry.load()  # the techniques' config entries, in Hydra's ConfigStore
+    load_stored()
     try:
         return compose("config", overrides=overrides, return_hydra_config=True)
     except (HydraException, OmegaConfBaseException) as e:
@@ -307,8 +318,8 @@ def _validate(cfg) -> None:
 
 
 def group_options(group: str) -> list[str]:
-    """The options of a config group: its files, and for techniques the registered ones."""
-    stored = registry.load() if group == registry.GROUP else {}
+    """The options of a config group: its files, and for algorithms and techniques the registered ones."""
+    stored = STORED[group]() if group in STORED else {}
     return sorted({p.stem for p in (CONF_DIR / group).glob("*.yaml")} | set(stored))
 
 
@@ -316,7 +327,7 @@ def check_group_choices(overrides) -> None:
     """``group=option`` names an existing option file (Hydra's own error spans many lines)."""
     for o in overrides:
         group = o.key_or_group
-        if "." in group or not ((CONF_DIR / group).is_dir() or group == registry.GROUP) or o.is_delete():
+        if "." in group or not ((CONF_DIR / group).is_dir() or group in STORED) or o.is_delete():
             continue
         values = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.get_value_element_as_str()]
         allowed = group_options(group)

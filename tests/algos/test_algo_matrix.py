@@ -4,7 +4,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 import ablate_rl.study
-from ablate_rl.algos import ALGOS
+from ablate_rl.algos import registry as algos
 from ablate_rl.build import build
 from ablate_rl.config import ConfigError, validate
 from ablate_rl.techniques import registry
@@ -22,7 +22,7 @@ def compose_run(overrides):
     return validate(OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]))
 
 
-@pytest.mark.parametrize("algo", sorted(ALGOS))
+@pytest.mark.parametrize("algo", sorted(algos.load()))
 def test_default_config_builds(algo):
     run = compose_run([f"algo={algo}", *SMALL])
     assert build(run).agent.name == algo
@@ -42,11 +42,11 @@ def test_build_flushes_denormals_to_zero():
         torch.set_flush_denormal(False)
 
 
-@pytest.mark.parametrize("algo", sorted(ALGOS))
+@pytest.mark.parametrize("algo", sorted(algos.load()))
 @pytest.mark.parametrize("technique", [*registry.load(), "normalization=obs"])
 def test_algo_technique_pair_builds_or_is_rejected(algo, technique):
     override = technique if "=" in technique else f"adaptive=[{technique}]"
-    cls = ALGOS[algo]
+    cls = algos.agent_class(algo)
     allowed = cls.NORMALIZES if "=" in technique else technique in HONOURS[algo]
     if allowed:
         assert build(compose_run([f"algo={algo}", override, *SMALL])).agent is not None
@@ -71,10 +71,11 @@ def test_off_policy_algos_default_to_orthogonal_init(algo):
     ("algo=cgp algo.cem_precision=float16", "algo.cem_precision"),
 ])
 def test_bad_values_fail_in_one_line_naming_the_key(override, key):
+    """As the CLI composes (a type error already fails composing the algorithm's typed node)."""
     with pytest.raises(ConfigError) as e:
-        compose_run([*override.split(), *SMALL])
+        ablate_rl.study.compose_run([*override.split(), *SMALL])
     assert key in str(e.value) and "\n" not in str(e.value)
 
 
 def test_registry_reproduces_the_specification():
-    assert {a: set(registry.supported(cls.HOOKS)) for a, cls in ALGOS.items()} == HONOURS
+    assert {n: set(registry.supported(a.agent.HOOKS)) for n, a in algos.load().items()} == HONOURS

@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 import torch
 
-from ablate_rl.algos import ALGOS
+from ablate_rl.algos.registry import agent_class, names
 from ablate_rl.algos.base import Techniques
 from ablate_rl.algos.offpolicy import td_target, twin_critic_loss
 from ablate_rl.techniques.normalize import ObsNormalizer
 
-OFF_POLICY = ("td3", "sac", "cgp")
+OFF_POLICY = names("off-policy")
 
 
 def make(algo, seed=0, **kw):
     torch.manual_seed(seed)
-    cls = ALGOS[algo]
+    cls = agent_class(algo)
     base = dict(hidden=[16, 16], buffer_size=200, batch_size=8, learning_starts=10,
                 update_every=5, gradient_steps=3)
     if algo == "cgp":

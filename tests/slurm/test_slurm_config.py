@@ -9,6 +9,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 import ablate_rl.slurm as slurm
+from ablate_rl.algos import registry as algos
 from ablate_rl.study import CONF_DIR, plan
 
 
@@ -49,9 +50,9 @@ def test_the_limit_grows_with_the_budget_and_the_algorithm_cost():
     assert m(1_000_000, "sac", 10000, 10) < m(1_000_000, "cgp", 10000, 10)
     assert m(2_000_000, "td3", 10000, 10) > m(1_000_000, "td3", 10000, 10)
     assert m(1_000_000, "unknown", 10000, 10) == m(1_000_000, "cgp", 10000, 10)  # the slowest rate
-    assert all(m(s, a, 10000, 10) % slurm.ROUND_MIN == 0 for s in (10**4, 10**5, 10**6) for a in slurm.TRAIN_STEPS_PER_S)
+    assert all(m(s, a, 10000, 10) % slurm.ROUND_MIN == 0 for s in (10**4, 10**5, 10**6) for a in algos.load())
     # at least the expected time with the margin: one run of the study's budget fits
-    for algo in slurm.TRAIN_STEPS_PER_S:
+    for algo in algos.load():
         assert m(1_000_000, algo, 10000, 10) * 60 >= slurm.estimate_seconds(1_000_000, algo, 10000, 10) * slurm.SAFETY
 
 

@@ -1,11 +1,14 @@
-"""The algorithms of the study. ``ALGOS`` maps ``algo.name`` to the agent class."""
-from ablate_rl.algos.base import Agent, Techniques
-from ablate_rl.algos.cgp import CGP
-from ablate_rl.algos.ppo import PPO
-from ablate_rl.algos.sac import SAC
-from ablate_rl.algos.td3 import TD3
-from ablate_rl.algos.trpo import TRPO
+"""The algorithms of the study. Each module registers itself (``algos.registry``):
+``registry.load()`` maps ``algo.name`` to its ``Algorithm``, ``registry.agent_class(name)`` gives
+the agent class. ``Agent`` and ``Techniques`` load on first use, so importing the registry alone
+stays torch-free."""
 
-ALGOS: dict[str, type[Agent]] = {"ppo": PPO, "trpo": TRPO, "td3": TD3, "sac": SAC, "cgp": CGP}
+__all__ = ["Agent", "Techniques"]
 
-__all__ = ["ALGOS", "Agent", "Techniques"]
+
+def __getattr__(name: str):
+    if name in __all__:
+        from ablate_rl.algos import base
+
+        return getattr(base, name)
+    raise AttributeError(name)

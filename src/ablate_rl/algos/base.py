@@ -64,6 +64,8 @@ class Agent(nn.Module):
     HOOKS: ClassVar[frozenset[str]] = frozenset()
     #: The config dataclass of ``algo`` (the one source of its defaults).
     Config: ClassVar[type]
+    #: ``on-policy`` or ``off-policy`` (``algos.registry.FAMILIES``).
+    FAMILY: ClassVar[str]
     #: Whether ``normalization=obs`` is meaningful for this algorithm.
     NORMALIZES: ClassVar[bool] = True
     #: Metrics whose NaN means divergence (others may be NaN when not computed).

@@ -32,7 +32,8 @@ from dataclasses import dataclass
 import torch
 
 from ablate_rl.algos.cem import cem
-from ablate_rl.algos.offpolicy import OffPolicyAgent, OffPolicyConfig, td_target, twin_min
+from ablate_rl.algos.offpolicy import TRAIN_LOG, OffPolicyAgent, OffPolicyConfig, td_target, twin_min
+from ablate_rl.algos.registry import Algorithm, register
 from ablate_rl.checks import ConfigError, check, non_negative, one_of, whole
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.optim import adam
@@ -52,12 +53,12 @@ CEM_PRECISIONS = {"bfloat16": torch.bfloat16, "float32": None}  # None: the weig
 @dataclass
 class CGPConfig(OffPolicyConfig):
     name: str = "cgp"
-    exploration_noise: float = 0.1
-    cem_samples: int = 64
-    cem_elites: int = 6
+    exploration_noise: float = 0.1  # added to the CEM action while training
+    cem_samples: int = 64           # actions sampled per state and iteration
+    cem_elites: int = 6             # top-k refit
     cem_iters: int = 2
-    policy_delay: int = 1
-    cem_precision: str = "float32"
+    policy_delay: int = 1           # policy regression every gradient step
+    cem_precision: str = "float32"  # the search's hidden layers; bfloat16 (ranking only) needs native bf16
 
     def __post_init__(self):
         super().__post_init__()
@@ -121,3 +122,8 @@ class CGP(OffPolicyAgent):
             out["policy_loss"] = policy_loss.detach()
         self.update_critic_target()
         return out
+
+
+# TD3's initialisation; a CGP env step costs ~0.1 s, so a checkpoint every 5000
+register(Algorithm(CGP, train_steps_per_s=4.0, overrides={"init": "orthogonal"},
+                   settings={**TRAIN_LOG, "checkpoint": {"every": 5000}}))

@@ -76,6 +76,11 @@ def frozen_copy(net: nn.Module) -> nn.Module:
     return copy.deepcopy(net).requires_grad_(False)
 
 
+#: The run settings of every off-policy algorithm: its updates are many and small, so one
+#: train.csv row of means per 1000 env steps.
+TRAIN_LOG = {"log": {"train_every": 1000}}
+
+
 # -- config ---------------------------------------------------------------------------------
 
 @dataclass
@@ -114,6 +119,7 @@ class OffPolicyConfig:
 # -- agent ----------------------------------------------------------------------------------
 
 class OffPolicyAgent(Agent):
+    FAMILY = "off-policy"
     HOOKS = frozenset({"learning_rate", "gradients", "rewards", "critic_net"})
     #: Every metric ``gradient_step`` may return, in logging order (NaN when not computed).
     METRICS: ClassVar[tuple[str, ...]] = ()

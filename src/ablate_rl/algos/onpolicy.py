@@ -53,6 +53,8 @@ class Batch:
 
 
 class OnPolicyAgent(Agent):
+    FAMILY = "on-policy"
+
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         if cfg.batch_size % num_envs:

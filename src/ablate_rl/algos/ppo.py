@@ -17,6 +17,7 @@ import torch
 
 from ablate_rl.checks import check, non_negative, positive, whole
 from ablate_rl.algos.onpolicy import OnPolicyAgent, OnPolicyConfig, explained_variance
+from ablate_rl.algos.registry import Algorithm, register
 from ablate_rl.nets import gaussian_kl
 from ablate_rl.optim import adam
 from ablate_rl.techniques.adaptive import approx_kl
@@ -41,9 +42,9 @@ class PPOConfig(OnPolicyConfig):
     minibatch_size: int = 64
     epochs: int = 10
     clip: float = 0.2
-    ent_coef: float = 0.0
-    weight_decay: float = 0.0
-    num_envs: int = 8
+    ent_coef: float = 0.0      # the table's 0.1 is reproducible with algo.ent_coef=0.1
+    weight_decay: float = 0.0  # the table's alternative: 1e-4
+    num_envs: int = 8          # envs stepped in lockstep per process (batched forward)
 
     def __post_init__(self):
         super().__post_init__()
@@ -167,3 +168,7 @@ class PPO(OnPolicyAgent):
             "std": float(self.policy.log_std.detach().exp().mean()),
             "advantage_mean": float(b.advantages.mean()),
         }
+
+
+# the paper's recommendation: adaptive=[lrs, an, kl_cutoff]
+register(Algorithm(PPO, train_steps_per_s=1200.0, overrides={"adaptive": ["lrs", "an", "kl_cutoff"]}))

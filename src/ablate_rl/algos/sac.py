@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from ablate_rl.algos.offpolicy import OffPolicyAgent, OffPolicyConfig, td_target, twin_min
+from ablate_rl.algos.offpolicy import TRAIN_LOG, OffPolicyAgent, OffPolicyConfig, td_target, twin_min
+from ablate_rl.algos.registry import Algorithm, register
 from ablate_rl.checks import check, positive
 from ablate_rl.nets import LOG_STD_BOUNDS, TanhGaussianActor
 from ablate_rl.optim import adam
@@ -90,3 +91,8 @@ class SAC(OffPolicyAgent):
             out["alpha_loss"] = alpha_loss.detach()
         self.update_critic_target()
         return out
+
+
+# the paper's best scheme (its SAC code used it too); a checkpoint every ~3 min of training
+register(Algorithm(SAC, train_steps_per_s=40.0, overrides={"init": "orthogonal"},
+                   settings={**TRAIN_LOG, "checkpoint": {"every": 20_000}}))

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import torch
 
-from ablate_rl.algos.offpolicy import (OffPolicyAgent, OffPolicyConfig, frozen_copy, soft_update,
-                                       td_target, twin_min)
+from ablate_rl.algos.offpolicy import (TRAIN_LOG, OffPolicyAgent, OffPolicyConfig, frozen_copy,
+                                       soft_update, td_target, twin_min)
+from ablate_rl.algos.registry import Algorithm, register
 from ablate_rl.checks import non_negative, positive, whole
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.optim import adam
@@ -88,3 +89,8 @@ class TD3(OffPolicyAgent):
             soft_update(self.actor_target_params, self.actor_params, cfg.tau)
             self.update_critic_target()
         return out
+
+
+# the table's initialisation; a checkpoint every ~3 min of training (SIGUSR2 also takes one)
+register(Algorithm(TD3, train_steps_per_s=60.0, overrides={"init": "orthogonal"},
+                   settings={**TRAIN_LOG, "checkpoint": {"every": 20_000}}))

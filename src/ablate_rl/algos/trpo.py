@@ -28,6 +28,7 @@ import torch
 from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
 from ablate_rl.algos.onpolicy import OnPolicyAgent, OnPolicyConfig, explained_variance
+from ablate_rl.algos.registry import Algorithm, register
 from ablate_rl.checks import check, non_negative, positive, whole
 from ablate_rl.nets import gaussian_entropy, gaussian_kl, gaussian_log_prob
 
@@ -89,8 +90,8 @@ class TRPOConfig(OnPolicyConfig):
     batch_size: int = 5000
     num_envs: int = 5
     value_lr: float = 1e-3
-    value_epochs: int = 80
-    max_kl: float = 0.01
+    value_epochs: int = 80   # full-batch Adam steps per batch
+    max_kl: float = 0.01     # trust region delta
     cg_iters: int = 10
     cg_damping: float = 0.1
     backtrack_coef: float = 0.8
@@ -182,3 +183,7 @@ class TRPO(OnPolicyAgent):
             "explained_variance": explained_variance(b.values, b.returns),
             "advantage_mean": float(b.advantages.mean()),
         }
+
+
+# every baseline the paper cites normalises advantages
+register(Algorithm(TRPO, train_steps_per_s=1200.0, overrides={"adaptive": ["an"]}))
