@@ -27,8 +27,8 @@ def scripted_ppo(kl_stop=None, kl_cutoff=None, signal=0.0):
     """
     torch.manual_seed(0)
     cfg = PPOConfig(hidden=[16, 16], num_envs=1)
-    tech = Techniques(normalizer=lambda d: IdentityNormalizer(),
-                      kl_stop=kl_stop or adaptive.NoKLStop(), kl_cutoff=kl_cutoff or adaptive.NoKLCutoff())
+    selected = {k: v for k, v in (("kl_stop", kl_stop), ("kl_cutoff", kl_cutoff)) if v is not None}
+    tech = Techniques(normalizer=lambda d: IdentityNormalizer(), **selected)  # the others absent
     agent = PPO(3, 1, cfg, tech, total_steps=10**6, num_envs=1, seed=0)
     g = torch.Generator().manual_seed(1)
     n = cfg.batch_size

@@ -71,6 +71,11 @@ class PPO(OnPolicyAgent):
         self.opt = adam([*self.policy.parameters(), *self.value.parameters()], cfg.lr, cfg.weight_decay)
         self.lr_schedule = techniques.lrs(cfg.lr)
         self.value_loss_fn = next(iter(techniques.pipeline("value_loss")), None)  # None: plain MSE
+        # The selected techniques of three hooks, each list empty when none is selected: the update
+        # skips the work an absent one would waste (a minibatch KL, per-minibatch value norms).
+        self.kl_penalties = techniques.pipeline("policy_kl_penalty")
+        self.kl_stops = techniques.pipeline("policy_kl_stop")
+        self.gradient_clips = techniques.pipeline("gradients")
 
     @torch.no_grad()
     def batch_approx_kl(self, b) -> float:
@@ -93,8 +98,8 @@ class PPO(OnPolicyAgent):
         value_steps, cutoff_active = 0, torch.zeros(())
         value_params, policy_params = list(self.value.parameters()), list(self.policy.parameters())
         value_grad_norm = 0.0
-        stop_on_minibatch = tech.kl_stop.enabled and tech.kl_stop.scope == "minibatch"
-        needs_kl = stop_on_minibatch or tech.kl_cutoff.enabled
+        stop_on_minibatch = tech.kl_stop.scope == "minibatch"  # the identity's scope is batch
+        needs_kl = stop_on_minibatch or bool(self.kl_penalties)
         for _ in range(cfg.epochs):
             # One gather per epoch; the minibatches are then contiguous slices of it (the same
             # rows as indexing each minibatch by its slice of the permutation).
@@ -124,14 +129,14 @@ class PPO(OnPolicyAgent):
                         policy_loss = -surrogate  # terms that are off are left out of the graph
                         if cfg.ent_coef:
                             policy_loss = policy_loss - cfg.ent_coef * entropy.mean()
-                        if tech.kl_cutoff.enabled:
-                            policy_loss = policy_loss + tech.kl_cutoff(kl)
-                            cutoff_active += kl.detach() > tech.kl_cutoff.threshold
+                        for penalty in self.kl_penalties:
+                            policy_loss = policy_loss + penalty(kl)
+                            cutoff_active += kl.detach() > penalty.threshold
                         loss = loss + policy_loss
                 self.opt.zero_grad(set_to_none=True)
                 loss.backward()  # policy params keep grad None after KL-stopping: Adam skips them
-                if tech.grad_clip.enabled:
-                    value_grad_norm = tech.grad_clip(value_params)
+                for clip in self.gradient_clips:  # the norm before clipping
+                    value_grad_norm = clip(value_params)
                 if policy_active:
                     sums[4] += tech.grad_clip(policy_params)
                     sums[:3] += torch.stack([policy_loss.detach(), entropy.detach().mean(), clip_frac])
@@ -139,7 +144,7 @@ class PPO(OnPolicyAgent):
                 self.opt.step()
                 sums[3] += value_loss.detach()
                 value_steps += 1
-        if not tech.grad_clip.enabled:  # only the last minibatch's norm is logged: measure it once
+        if not self.gradient_clips:  # only the last minibatch's norm is logged: measure it once
             value_grad_norm = tech.grad_clip(value_params)
         self.buffer.clear()
         self.updates += 1
@@ -162,8 +167,8 @@ class PPO(OnPolicyAgent):
             "lr": lr,
             "epochs": policy_steps / steps_per_epoch,
             "kl_stopped": kl_stopped,
-            **({"kl_stop_value": stop_value} if tech.kl_stop.enabled else {}),
-            **({"kl_cutoff_active": float(cutoff_active) / p} if tech.kl_cutoff.enabled else {}),
+            **({"kl_stop_value": stop_value} if self.kl_stops else {}),
+            **({"kl_cutoff_active": float(cutoff_active) / p} if self.kl_penalties else {}),
             "explained_variance": explained_variance(b.values, b.returns),
             "std": float(self.policy.log_std.detach().exp().mean()),
             "advantage_mean": float(b.advantages.mean()),

@@ -148,15 +148,11 @@ def global_grad_norm(params: Iterable[torch.nn.Parameter]) -> torch.Tensor:
 class NoGradClip:
     """grad_clip off: measures the global gradient norm, changes nothing."""
 
-    enabled = False  # (every identity version says so: a hot loop may skip work it would waste)
-
     def __call__(self, params: Iterable[torch.nn.Parameter]) -> float:
         return float(global_grad_norm(params))
 
 
 class GradClip(NoGradClip):
-    enabled = True
-
     def __init__(self, max_norm: float = 0.5):
         self.max_norm = max_norm
 
@@ -165,7 +161,6 @@ class GradClip(NoGradClip):
 
 
 class NoKLStop:
-    enabled = False
     scope = "batch"
 
     def due(self, policy_steps: int) -> bool:
@@ -177,7 +172,6 @@ class NoKLStop:
 
 
 class KLStop(NoKLStop):
-    enabled = True
     SCOPES = ("batch", "minibatch")
 
     def __init__(self, threshold: float = 0.01, scope: str = "batch", check_every: int = 1,
@@ -195,15 +189,11 @@ class KLStop(NoKLStop):
 
 
 class NoKLCutoff:
-    enabled = False
-
     def __call__(self, approx_kl: torch.Tensor) -> torch.Tensor:
         return approx_kl.new_zeros(())
 
 
 class KLCutoff(NoKLCutoff):
-    enabled = True
-
     def __init__(self, threshold: float = 0.01, coef: float = 100.0):
         self.threshold, self.coef = threshold, coef
 
