@@ -23,7 +23,9 @@ import sys
 import threading
 import time
 import warnings
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 import torch
@@ -35,6 +37,7 @@ from ablate_rl.build import Built, build
 from ablate_rl.config import RunConfig, to_dict
 from ablate_rl.envs import VecEnv
 from ablate_rl.logger import CSVLog, MetricMean, complete_rows, read_json, write_json
+from ablate_rl.schedule import Every, Until
 from ablate_rl.sinks import open_sinks
 from ablate_rl.versions import cpu_info, differences, library_versions
 
@@ -200,6 +203,29 @@ class StopRequest:
         self._previous = {}
 
 
+@dataclass
+class Loop:
+    """The training loop between two env steps: what a checkpoint saves and a resume restores,
+    and when each periodic job is next due (``schedule``)."""
+
+    obs: np.ndarray
+    eval_log: CSVLog
+    train_log: CSVLog
+    every_eval: Every
+    every_checkpoint: Every                   # taken at the first episode boundary once due
+    every_train_row: Optional[Every]          # None: log.train_every=0, a row per update
+    step: int = 0
+    evals: int = 0
+    wall_before: float = 0.0                  # seconds trained by the earlier attempts
+    train_returns: list[float] = field(default_factory=list)  # training episodes since the last eval
+    mean: MetricMean = field(default_factory=MetricMean)     # the train-log interval being filled
+    last_return: float = math.nan
+    started: float = field(default_factory=time.time)
+
+    def wall(self) -> float:
+        return self.wall_before + time.time() - self.started
+
+
 class Run:
     """A run folder and the training loop that fills it."""
 
@@ -287,123 +313,135 @@ class Run:
         state = self._resume_state()
         if state is not None and state["config_hash"] != self.hash:
             raise RunLocked(f"{self.dir / C.CHECKPOINT} belongs to another configuration")
-        t0 = time.time()
-        if state is None:
-            step, evals, updates_logged, wall_before = 0, 0, 0, 0.0
-            eval_log, train_log = CSVLog(self.dir / C.EVAL_LOG), CSVLog(self.dir / C.TRAIN_LOG)
-            obs = envs.reset()
-            next_eval, next_ckpt = 0, cfg.checkpoint.every
-            rows_train = 0
-        else:
-            agent.load_checkpoint_state(state["agent"])
-            torch.set_rng_state(state["torch_rng"])
-            loop = state["loop"]
-            step, evals, wall_before = loop["step"], loop["evals"], loop["wall_time"]
-            next_eval, next_ckpt = loop["next_eval"], loop["next_ckpt"]
-            eval_log = CSVLog(self.dir / C.EVAL_LOG, resume_rows=loop["eval_rows"])
-            train_log = CSVLog(self.dir / C.TRAIN_LOG, resume_rows=loop["train_rows"])
-            obs = envs.load_state_dict(state["envs"])
-        sinks = open_sinks(cfg, self.dir, eval_log, train_log)  # replays the rows kept, then follows
-        self._init_status(read_json(self.dir / C.STATUS), step)
+        loop = self._start(envs, agent, state)
+        sinks = open_sinks(cfg, self.dir, loop.eval_log, loop.train_log)  # replays the rows kept, then follows
+        self._init_status(read_json(self.dir / C.STATUS), loop.step)
         self.set_status(C.RUNNING)
-        mean = MetricMean()
-        train_every = cfg.log.train_every
-        next_train_log = (step // train_every + 1) * train_every if train_every else 0
-        if state is not None:  # a partly filled logging interval continues where it was
-            mean.__dict__.update(state["loop"]["metric_mean"])
-        train_returns: list[float] = list(state["loop"]["train_returns"]) if state else []
-        wall = lambda: wall_before + time.time() - t0  # noqa: E731
-        bar = self._progress_bar(step)
-        last_return = math.nan
+        until_trained = Until(cfg.steps)
+        bar = self._progress_bar(loop.step)
         try:
             with self.stop as stop:
                 while True:
-                    if step >= next_eval or step >= cfg.steps:  # at most one eval per step
-                        ret = evaluate(agent, built.eval_envs, evals)
-                        evals += 1
-                        last_return = float(ret.mean())
-                        eval_log.write({
-                            "step": step, "return_mean": last_return, "return_std": float(ret.std()),
-                            "return_min": float(ret.min()), "return_max": float(ret.max()),
-                            "episodes": len(ret),
-                            "train_return": float(np.mean(train_returns)) if train_returns else math.nan,
-                            "wall_time": round(wall(), 3)})
-                        train_returns = []
-                        if not agent.parameters_finite():
-                            raise Diverged("parameters", step, math.nan)
-                        while next_eval <= step:
-                            next_eval += cfg.eval.every
-                    if step >= cfg.steps:
-                        if mean.updates:  # the last, partly filled logging interval
-                            train_log.write({"step": step, "update": agent.updates,
-                                             "wall_time": round(wall(), 3), **mean.pop()})
+                    if loop.every_eval(loop.step) or not until_trained(loop.step):  # at most one per step
+                        self._evaluate(loop, agent, built.eval_envs)
+                    if not until_trained(loop.step):
+                        if loop.mean.updates:  # the last, partly filled logging interval
+                            self._write_train_row(loop, agent, loop.mean.pop())
                         break
-                    if envs.at_episode_start and (step >= next_ckpt or stop.requested):
-                        self._checkpoint(agent, envs, step, evals, next_eval, eval_log, train_log, wall(),
-                                         train_returns, mean)
-                        while next_ckpt <= step:
-                            next_ckpt += cfg.checkpoint.every
+                    if envs.at_episode_start and (loop.every_checkpoint(loop.step) or stop.requested):
+                        self._checkpoint(agent, envs, loop)
                         if stop.requested:
-                            self.set_status(C.INTERRUPTED, step=step, wall_time=wall(),
-                                            error=f"stopped by {stop.requested}; resume by relaunching")
-                            stop.hand_over()  # under submitit: requeue and exit
-                            return C.INTERRUPTED
+                            return self._interrupt(loop, f"stopped by {stop.requested}; resume by relaunching")
                     if stop.overdue:  # no episode boundary in time: resume from the last checkpoint
-                        self.set_status(C.INTERRUPTED, step=step, wall_time=wall(),
-                                        error=f"stopped by {stop.requested} before a checkpoint")
-                        stop.hand_over()
-                    actions = agent.act(obs, explore=True)
-                    if not np.isfinite(actions).all():
-                        raise Diverged("action", step, float(actions[~np.isfinite(actions)][0]))
-                    next_obs = envs.step(actions)
-                    agent.observe(obs, actions, envs.reward, envs.next_obs_for_bootstrap(),
-                                  envs.terminated, envs.truncated)
-                    obs = next_obs
-                    step += envs.num_envs
-                    if envs.completed_returns:
-                        train_returns.extend(envs.drain_returns())
-                        bar.update(step - bar.n)
+                        self._interrupt(loop, f"stopped by {stop.requested} before a checkpoint")
+                    if self._act(loop, envs, agent):
+                        bar.update(loop.step - bar.n)
                     if agent.ready():
-                        metrics = agent.update(step)
-                        bad = [k for k, v in metrics.items()
-                               if math.isinf(v) or (math.isnan(v) and k in agent.MUST_BE_FINITE)]
-                        if bad:
-                            raise Diverged(bad[0], step, metrics[bad[0]])
-                        if train_every:
-                            mean.add(metrics)
-                            if step >= next_train_log:
-                                train_log.write({"step": step, "update": agent.updates,
-                                                 "wall_time": round(wall(), 3), **mean.pop()})
-                                next_train_log += train_every
-                        else:
-                            train_log.write({"step": step, "update": agent.updates,
-                                             "wall_time": round(wall(), 3), **metrics})
-                        bar.set_postfix(ret=f"{last_return:.1f}", refresh=False)
+                        self._update(loop, agent)
+                        bar.set_postfix(ret=f"{loop.last_return:.1f}", refresh=False)
         except Diverged as e:
-            self.set_status(C.DIVERGED, step=step, wall_time=wall(), diverged_metric=e.metric,
+            self.set_status(C.DIVERGED, step=loop.step, wall_time=loop.wall(), diverged_metric=e.metric,
                             error=str(e))
             return C.DIVERGED
         except KeyboardInterrupt:  # a second SIGINT: stopped at once, the last checkpoint resumes
-            self._record_failure(C.INTERRUPTED, step=step, wall_time=wall(),
+            self._record_failure(C.INTERRUPTED, step=loop.step, wall_time=loop.wall(),
                                  error=f"stopped at once by a second SIGINT; relaunch to resume from the last "
                                        f"checkpoint (step {self.status.get('checkpoint_step') or self.status.get('resumed_from') or 0})")
             raise
         except SystemExit as e:  # submitit's requeue exits the process: the run will resume
-            self.set_status(C.INTERRUPTED, step=step, wall_time=wall(), error=f"exited ({e.code}) to be requeued")
+            self.set_status(C.INTERRUPTED, step=loop.step, wall_time=loop.wall(),
+                            error=f"exited ({e.code}) to be requeued")
             raise
         except BaseException as e:
-            self._record_failure(C.FAILED, step=step, wall_time=wall(), error=first_line(e))
+            self._record_failure(C.FAILED, step=loop.step, wall_time=loop.wall(), error=first_line(e))
             raise
         finally:
             bar.close()
-            eval_log.close()
-            train_log.close()
+            loop.eval_log.close()
+            loop.train_log.close()
             sinks.close()
         torch.save({"agent": agent.state_dict(), "config_hash": self.hash}, self.dir / f"{C.MODEL}.tmp")
         os.replace(self.dir / f"{C.MODEL}.tmp", self.dir / C.MODEL)
-        self.set_status(C.COMPLETED, step=step, wall_time=wall())  # before the checkpoints go: a kill
+        self.set_status(C.COMPLETED, step=loop.step, wall_time=loop.wall())  # before the checkpoints go: a kill
         checkpoint.remove(self.dir)  # in between leaves them behind, never an unfinished run
         return C.COMPLETED
+
+    # -- the loop's jobs ----------------------------------------------------------
+    def _start(self, envs: VecEnv, agent, state: dict | None) -> "Loop":
+        """The loop at step 0, or where checkpoint ``state`` left it (agent and envs restored)."""
+        cfg, started = self.cfg, time.time()
+        train_every = cfg.log.train_every
+        if state is None:
+            eval_log, train_log = CSVLog(self.dir / C.EVAL_LOG), CSVLog(self.dir / C.TRAIN_LOG)
+            return Loop(obs=envs.reset(), eval_log=eval_log, train_log=train_log,
+                        every_eval=Every(cfg.eval.every, next=0),
+                        every_checkpoint=Every.after(0, cfg.checkpoint.every),
+                        every_train_row=Every.after(0, train_every) if train_every else None, started=started)
+        agent.load_checkpoint_state(state["agent"])
+        torch.set_rng_state(state["torch_rng"])
+        saved = state["loop"]
+        eval_log = CSVLog(self.dir / C.EVAL_LOG, resume_rows=saved["eval_rows"])
+        train_log = CSVLog(self.dir / C.TRAIN_LOG, resume_rows=saved["train_rows"])
+        mean = MetricMean()
+        mean.__dict__.update(saved["metric_mean"])  # a partly filled logging interval continues where it was
+        step = saved["step"]
+        return Loop(obs=envs.load_state_dict(state["envs"]), eval_log=eval_log, train_log=train_log,
+                    every_eval=Every(cfg.eval.every, next=saved["next_eval"]),
+                    every_checkpoint=Every(cfg.checkpoint.every, next=saved["next_ckpt"]),
+                    every_train_row=Every.after(step, train_every) if train_every else None,
+                    step=step, evals=saved["evals"], wall_before=saved["wall_time"],
+                    train_returns=list(saved["train_returns"]), mean=mean, started=started)
+
+    def _evaluate(self, loop: "Loop", agent, eval_envs: VecEnv) -> None:
+        ret = evaluate(agent, eval_envs, loop.evals)
+        loop.evals += 1
+        loop.last_return = float(ret.mean())
+        loop.eval_log.write({
+            "step": loop.step, "return_mean": loop.last_return, "return_std": float(ret.std()),
+            "return_min": float(ret.min()), "return_max": float(ret.max()), "episodes": len(ret),
+            "train_return": float(np.mean(loop.train_returns)) if loop.train_returns else math.nan,
+            "wall_time": round(loop.wall(), 3)})
+        loop.train_returns = []
+        if not agent.parameters_finite():
+            raise Diverged("parameters", loop.step, math.nan)
+        loop.every_eval.passed(loop.step)
+
+    def _act(self, loop: "Loop", envs: VecEnv, agent) -> bool:
+        """One exploring step of every env; returns whether episodes ended."""
+        actions = agent.act(loop.obs, explore=True)
+        if not np.isfinite(actions).all():
+            raise Diverged("action", loop.step, float(actions[~np.isfinite(actions)][0]))
+        next_obs = envs.step(actions)
+        agent.observe(loop.obs, actions, envs.reward, envs.next_obs_for_bootstrap(), envs.terminated,
+                      envs.truncated)
+        loop.obs = next_obs
+        loop.step += envs.num_envs
+        if not envs.completed_returns:
+            return False
+        loop.train_returns.extend(envs.drain_returns())
+        return True
+
+    def _update(self, loop: "Loop", agent) -> None:
+        metrics = agent.update(loop.step)
+        bad = [k for k, v in metrics.items() if math.isinf(v) or (math.isnan(v) and k in agent.MUST_BE_FINITE)]
+        if bad:
+            raise Diverged(bad[0], loop.step, metrics[bad[0]])
+        if loop.every_train_row is None:  # log.train_every=0: a row per update
+            self._write_train_row(loop, agent, metrics)
+            return
+        loop.mean.add(metrics)
+        if loop.every_train_row(loop.step):
+            self._write_train_row(loop, agent, loop.mean.pop())
+            loop.every_train_row.advance()
+
+    def _write_train_row(self, loop: "Loop", agent, metrics: dict[str, float]) -> None:
+        loop.train_log.write({"step": loop.step, "update": agent.updates, "wall_time": round(loop.wall(), 3),
+                              **metrics})
+
+    def _interrupt(self, loop: "Loop", why: str) -> str:
+        self.set_status(C.INTERRUPTED, step=loop.step, wall_time=loop.wall(), error=why)
+        self.stop.hand_over()  # under submitit: requeue and exit
+        return C.INTERRUPTED
 
     def _resume_state(self) -> dict | None:
         """The newest checkpoint whose rows the logs still hold; what was skipped is said on stderr
@@ -431,19 +469,20 @@ class Run:
                 return f"{name} has {rows} complete rows, it had {expected} at step {state['loop']['step']}"
         return None
 
-    def _checkpoint(self, agent, envs, step, evals, next_eval, eval_log, train_log, wall_time,
-                    train_returns, mean: MetricMean):
+    def _checkpoint(self, agent, envs: VecEnv, loop: "Loop") -> None:
+        loop.every_checkpoint.passed(loop.step)
+        wall_time = loop.wall()
         checkpoint.save(self.dir, {
             "config_hash": self.hash,
             "agent": agent.checkpoint_state(),
             "torch_rng": torch.get_rng_state(),
             "envs": envs.state_dict(),
-            "loop": {"step": step, "evals": evals, "next_eval": next_eval,
-                     "next_ckpt": step + self.cfg.checkpoint.every - step % self.cfg.checkpoint.every,
-                     "eval_rows": eval_log.rows, "train_rows": train_log.rows, "wall_time": wall_time,
-                     "train_returns": list(train_returns), "metric_mean": dict(vars(mean))},
-        }, step)
-        self.set_status(C.RUNNING, step=step, wall_time=wall_time, checkpoint_step=step)
+            "loop": {"step": loop.step, "evals": loop.evals, "next_eval": loop.every_eval.next,
+                     "next_ckpt": loop.every_checkpoint.next,
+                     "eval_rows": loop.eval_log.rows, "train_rows": loop.train_log.rows, "wall_time": wall_time,
+                     "train_returns": list(loop.train_returns), "metric_mean": dict(vars(loop.mean))},
+        }, loop.step)
+        self.set_status(C.RUNNING, step=loop.step, wall_time=wall_time, checkpoint_step=loop.step)
 
     def _progress_bar(self, step: int):
         from tqdm import tqdm
