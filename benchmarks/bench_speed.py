@@ -47,12 +47,13 @@ import bench_jobs  # noqa: E402
 import bench_report  # noqa: E402
 from bench_timing import Clock, Variant, machine, medians, round_robin  # noqa: E402
 
+from ablate_rl.algos import registry  # noqa: E402
 from ablate_rl.envs import TASKS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SECTIONS = ("env", "algos", "sb3", "flops", "study", "jobs")
-ALGOS = ("ppo", "trpo", "td3", "sac", "cgp")
-OFF_POLICY = ("td3", "sac", "cgp")
+ALGOS = tuple(registry.names())
+OFF_POLICY = tuple(registry.names("off-policy"))
 ALL_TASKS = tuple(TASKS)
 
 
@@ -78,6 +79,11 @@ class Sizes:
 
     def algo_overrides(self, algo: str) -> list[str]:
         return list(self.overrides.get(algo, ()))
+
+    @staticmethod
+    def of(table: dict, algo: str) -> int:
+        """``algo``'s entry of a per-algorithm table; an algorithm not in it gets the smallest."""
+        return table.get(algo, min(table.values()))
 
 
 FULL = Sizes()
@@ -107,14 +113,14 @@ def warmup_steps(run, sizes: Sizes) -> int:
     a = run.algo
     if a.name not in OFF_POLICY:
         return 0
-    return round_up(max(a.learning_starts, a.warmup_steps) + sizes.offpolicy_warmup[a.name], a.update_every)
+    return round_up(max(a.learning_starts, a.warmup_steps) + sizes.of(sizes.offpolicy_warmup, a.name), a.update_every)
 
 
 def timed_steps(run, sizes: Sizes) -> int:
     """Env steps timed: whole on-policy batches, or whole off-policy update rounds."""
     a = run.algo
     if a.name in OFF_POLICY:
-        return round_up(sizes.offpolicy_steps[a.name], a.update_every)
+        return round_up(sizes.of(sizes.offpolicy_steps, a.name), a.update_every)
     return sizes.batches * a.batch_size
 
 
@@ -122,7 +128,7 @@ def job_steps(run, sizes: Sizes) -> int:
     """A real run's budget for the jobs section: one batch, or a few update rounds past learning_starts."""
     a = run.algo
     if a.name in OFF_POLICY:
-        return round_up(a.learning_starts + sizes.job_extra_steps[a.name], a.update_every)
+        return round_up(a.learning_starts + sizes.of(sizes.job_extra_steps, a.name), a.update_every)
     return a.batch_size
 
 

@@ -37,11 +37,13 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ablate_rl.algos import registry
+
 ROOT = Path(__file__).resolve().parents[1]
-ALGOS = ("ppo", "trpo", "td3", "sac", "cgp")
-TASKS = {"ppo": ("cartpole_balance", "cartpole_swingup"), "trpo": ("cartpole_balance", "cartpole_swingup"),
-         "td3": ("cartpole_swingup",), "sac": ("cartpole_swingup",), "cgp": ("cartpole_swingup",)}
-OFF_POLICY = {"td3", "sac", "cgp"}
+ALGOS = tuple(registry.names())
+OFF_POLICY = set(registry.names("off-policy"))
+#: each family's tasks (--envs overrides them)
+FAMILY_TASKS = {"on-policy": ("cartpole_balance", "cartpole_swingup"), "off-policy": ("cartpole_swingup",)}
 PAPER_TASKS = ("cartpole_balance", "cartpole_swingup", "acrobot_swingup", "cheetah_run", "hopper_hop", "walker_run")
 #: Published final returns: (task, algo) -> (value, source). CleanRL: ppo_continuous_action.py
 #: (v1.0.0-13-gcbd83f6) on dm_control through shimmy, 1M steps, 3 seeds, mean ± std of the
@@ -67,7 +69,8 @@ def launch(args) -> None:
     """One multirun per group of algorithms sharing their task list."""
     groups: dict[tuple[str, ...], list[str]] = {}
     for algo in args.algos:
-        groups.setdefault(tuple(args.envs) if args.envs else TASKS[algo], []).append(algo)
+        tasks = tuple(args.envs) if args.envs else FAMILY_TASKS[registry.load()[algo].family]
+        groups.setdefault(tasks, []).append(algo)
     env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "disable"))
     if args.workers:
         env["ABLATE_RL_WORKERS"] = str(args.workers)

@@ -55,7 +55,7 @@ RUNS = {
     "cgp": ["algo=cgp", "env=cartpole_swingup", "steps=1000", "eval.every=500", "algo.learning_starts=500",
             "log.train_every=0"],
 }
-DEFAULT = ["ppo", "trpo", "td3", "sac", "cgp"]
+DEFAULT = [case for case in RUNS if "_" not in case]  # each algorithm's defaults
 COMMON = ["seed=3", "eval.episodes=2", "hydra.job.chdir=False"]
 IGNORED = {"wall_time"}
 

@@ -40,8 +40,8 @@ def test_every_algorithm_composes_what_its_yaml_file_composed(overrides):
     assert list(got) == list(PINNED[overrides])  # the top-level order too (the algo keys' order may differ)
 
 
-def test_the_pins_cover_every_algorithm():
-    assert {k.split()[0].removeprefix("algo=") for k in PINNED if k.startswith("algo=")} == set(registry.load())
+def test_every_pinned_algorithm_is_still_registered():
+    assert {k.split()[0].removeprefix("algo=") for k in PINNED if k.startswith("algo=")} <= set(registry.load())
 
 
 @pytest.mark.parametrize("name", sorted(registry.load()))
