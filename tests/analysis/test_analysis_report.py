@@ -97,3 +97,12 @@ def test_recipe_validation_and_expansion():
     paper = {r.study for r in load_recipes(RECIPES)}
     assert paper >= {"td3_init", "sac_init", "trpo_init", "td3_warmstart", "trpo_norm", "td3_norm", "sac_norm",
                      "ppo_adaptive", "ppo_adaptive_extra", "demo"}
+
+
+def test_studies_without_a_recipe_get_a_kl_figure_when_their_runs_log_a_kl(runs):
+    """The synthetic demo (PPO) logs approx_kl in train.csv, td3_init logs none."""
+    from ablate_rl.analysis.report import auto_recipes
+
+    kinds = {(r.study, r.kind) for r in auto_recipes(load.load_runs(runs), [])}
+    assert ("demo", "kl") in kinds and ("demo", "curves") in kinds
+    assert ("td3_init", "curves") in kinds and ("td3_init", "kl") not in kinds

@@ -8,24 +8,32 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import completeness
-from .artefacts import Artefact, Context, build
+from .artefacts import KL_COLUMNS, Artefact, Context, build
 from .load import RunSet
 from .recipes import FIGURE_KINDS, KINDS, Recipe, default_recipes
 from .verdicts import write_claims
 
-ON_POLICY = {"ppo", "trpo"}
+
+
+def logs_kl(runset: RunSet, study: str) -> bool:
+    """Whether a run of ``study`` logs a policy KL (a column of ``KL_COLUMNS`` in its train.csv: the
+    on-policy algorithms')."""
+    for run in runset.runs.loc[runset.runs["study"] == study, "run"]:
+        try:
+            with open(runset.root / run / "train.csv") as f:
+                header = f.readline()
+        except OSError:
+            continue
+        if set(header.strip().split(",")) & set(KL_COLUMNS):
+            return True
+    return False
 
 
 def auto_recipes(runset: RunSet, recipes: list[Recipe]) -> list[Recipe]:
     """Default recipes for each study found that no recipe mentions."""
     covered = {r.study for r in recipes}
     found = sorted(set(runset.runs["study"].astype(str)) | set(runset.studies))
-    extra = []
-    for study in found:
-        if study not in covered:
-            algos = set(runset.runs.loc[runset.runs["study"] == study, "algo"].dropna().astype(str))
-            extra.extend(default_recipes(study, kl=bool(algos & ON_POLICY)))
-    return extra
+    return [r for study in found if study not in covered for r in default_recipes(study, kl=logs_kl(runset, study))]
 
 
 def select_recipes(recipes: list[Recipe], kinds=KINDS, studies=None) -> list[Recipe]:
