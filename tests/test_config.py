@@ -126,6 +126,8 @@ BAD = [
     (["typo=1"], ["typo"]),
     (["+typo=1"], ["typo", "not a key"]),
     (["algo.lrr=1"], ["lrr"]),
+    (["algo=td3", "+algo.lam=0.9"], ["algo.lam", "not a key of algo", "policy_delay"]),
+    (["adaptive=kl_stop", "+adaptive.kl_stop.sccope=batch"], ["adaptive.kl_stop.sccope", "not a key", "scope"]),
     (["normalization=obs", "normalization.clip=-2"], ["normalization.clip", "-2"]),
 ]
 

@@ -129,6 +129,11 @@ class RunConfig:
 
 def typed(schema: type, node: Any, key: str):
     """Merge ``node`` into dataclass ``schema``; type errors become one-line ConfigErrors."""
+    if isinstance(node, DictConfig):  # a node typed by ``schema`` already would drop a key added with +
+        names = [f.name for f in dataclasses.fields(schema)]
+        extra = [k for k in node if k not in names]
+        check(not extra, f"{key}.{extra[0]}" if extra else key, "(new key)",
+              f"not a key of {key}; allowed: {', '.join(names)}")
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), node if node is not None else {})
         return OmegaConf.to_object(merged)

@@ -349,4 +349,7 @@ def _hydra_message(e: Exception) -> str:
     if lines and lines[0].startswith("Could not override"):
         key = lines[0].split("'")[1]
         return f"{key} is not a key of the config (to add a new key, prefix it with +)"
+    cause = str(e.__cause__ or "").strip()
+    if lines and lines[0].startswith("Error merging override") and cause:  # a typed option's field
+        return f"{lines[0]}: {cause.splitlines()[0]}"
     return "; ".join(lines[:2]) if lines else type(e).__name__
