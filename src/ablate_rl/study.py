@@ -27,6 +27,7 @@ from omegaconf.errors import OmegaConfBaseException
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
 from ablate_rl import contract as C
 from ablate_rl.config import ConfigError, validate
+from ablate_rl.algos import registry as algos
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
 from ablate_rl.logger import read_json, write_json
 from ablate_rl.techniques import registry
@@ -49,6 +50,16 @@ warnings.filterwarnings("ignore", re.escape(f"provider=hydra.searchpath in main,
 def conf_dirs() -> list[Path]:
     """The config folders Hydra searches, in its order."""
     return [CONF_DIR, USER_CONF]
+
+
+#: the config groups whose options are registered in code (Hydra's ConfigStore), not files
+STORED = {registry.GROUP: registry.load, algos.GROUP: algos.load}
+
+
+def load_stored() -> None:
+    """Store every registered option in Hydra's ConfigStore (before anything composes)."""
+    for load in STORED.values():
+        load()
 
 
 def job_dir_name(override_dirname: str) -> str:
@@ -307,7 +318,7 @@ def compose_run(overrides: list[str]):
 
 
 def _compose(overrides: list[str]):
-    registry.load()  # the techniques' config entries, in Hydra's ConfigStore
+    load_stored()
     try:
         return compose("config", overrides=overrides, return_hydra_config=True)
     except (HydraException, OmegaConfBaseException) as e:
@@ -328,8 +339,8 @@ def _validate(cfg) -> RunConfig:
 
 
 def group_options(group: str) -> list[str]:
-    """The options of a config group: its files, and for techniques the registered ones."""
-    stored = registry.load() if group == registry.GROUP else {}
+    """The options of a config group: its files, and for algorithms and techniques the registered ones."""
+    stored = STORED[group]() if group in STORED else {}
     return sorted({p.stem for d in conf_dirs() for p in (d / group).glob("*.yaml")} | set(stored))
 
 
@@ -337,7 +348,7 @@ def check_group_choices(overrides) -> None:
     """``group=option`` names an existing option file (Hydra's own error spans many lines)."""
     for o in overrides:
         group = o.key_or_group
-        is_group = any((d / group).is_dir() for d in conf_dirs()) or group == registry.GROUP
+        is_group = any((d / group).is_dir() for d in conf_dirs()) or group in STORED
         if "." in group or not is_group or o.is_delete():
             continue
         values = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.get_value_element_as_str()]
@@ -360,4 +371,7 @@ def _hydra_message(e: Exception) -> str:
     if lines and lines[0].startswith("Could not override"):
         key = lines[0].split("'")[1]
         return f"{key} is not a key of the config (to add a new key, prefix it with +)"
+    cause = str(e.__cause__ or "").strip()
+    if lines and lines[0].startswith("Error merging override") and cause:  # a typed option's field
+        return f"{lines[0]}: {cause.splitlines()[0]}"
     return "; ".join(lines[:2]) if lines else type(e).__name__
