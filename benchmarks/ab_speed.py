@@ -15,6 +15,7 @@ of each side's env-steps/s and rollout share of raw, and new/old.
 ``--set ALGO:KEY=VALUE`` applies only to the *new* side (e.g. to compare two settings of
 the same code: ``--rev HEAD --set ppo:algo.num_envs=8``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,8 +47,13 @@ print(json.dumps({"raw": raw["steps"] / raw["total_s"], "total": ours["steps"] /
 
 def measure(src: Path, algo: str, task: str, extra: list[str]) -> dict[str, float]:
     env = dict(os.environ, PYTHONPATH=f"{src}{os.pathsep}{HERE}", MUJOCO_GL="disable", OMP_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", CHILD, algo, task, json.dumps(extra)], env=env, check=True,
-                         capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD, algo, task, json.dumps(extra)],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -65,27 +71,43 @@ def main(argv: list[str] | None = None) -> None:
         extra.setdefault(algo, []).append(override)
     with tempfile.TemporaryDirectory(prefix="ab_speed_") as tmp:
         old_src = export(args.rev, Path(tmp)) / "src"
-        print("| algo | task | side | env-steps/s | rollout / raw | total / raw | raw steps/s |\n"
-              "|---|---|---|---:|---:|---:|---:|")
+        print(
+            "| algo | task | side | env-steps/s | rollout / raw | total / raw | raw steps/s |\n"
+            "|---|---|---|---:|---:|---:|---:|"
+        )
         for algo in args.algos:
             for task in args.tasks:
                 rows = {"old": [], "new": []}
                 for _ in range(args.rounds):
                     rows["old"].append(measure(old_src, algo, task, []))
                     rows["new"].append(measure(ROOT / "src", algo, task, extra.get(algo, [])))
-                med = {side: {k: float(np.median([r[k] / (r["raw"] if k != "raw" else 1) for r in rs]))
-                              for k in ("total", "rollout", "raw")} | {
-                    "steps": float(np.median([r["total"] for r in rs]))} for side, rs in rows.items()}
+                med = {
+                    side: {
+                        k: float(np.median([r[k] / (r["raw"] if k != "raw" else 1) for r in rs]))
+                        for k in ("total", "rollout", "raw")
+                    }
+                    | {"steps": float(np.median([r["total"] for r in rs]))}
+                    for side, rs in rows.items()
+                }
                 for side in ("old", "new"):
                     m = med[side]
-                    label = f"{args.rev}" if side == "old" else "working tree" + (
-                        f" ({' '.join(extra[algo])})" if algo in extra else "")
-                    print(f"| {algo} | {task} | {label} | {m['steps']:,.0f} | {m['rollout']:.2f} | "
-                          f"{m['total']:.3f} | {m['raw']:,.0f} |")
-                ratio = np.median([n["total"] / n["raw"] / (o["total"] / o["raw"])
-                                   for o, n in zip(rows["old"], rows["new"])])
-                print(f"| {algo} | {task} | **new / old** | **{ratio:.2f}x** (median of per-round ratios, "
-                      f"each normalised by its raw env) | | | |", flush=True)
+                    label = (
+                        f"{args.rev}"
+                        if side == "old"
+                        else "working tree" + (f" ({' '.join(extra[algo])})" if algo in extra else "")
+                    )
+                    print(
+                        f"| {algo} | {task} | {label} | {m['steps']:,.0f} | {m['rollout']:.2f} | "
+                        f"{m['total']:.3f} | {m['raw']:,.0f} |"
+                    )
+                ratio = np.median(
+                    [n["total"] / n["raw"] / (o["total"] / o["raw"]) for o, n in zip(rows["old"], rows["new"])]
+                )
+                print(
+                    f"| {algo} | {task} | **new / old** | **{ratio:.2f}x** (median of per-round ratios, "
+                    f"each normalised by its raw env) | | | |",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ aggregate. Single process; prints a Markdown table.
 
     python benchmarks/bench_analysis.py [--seeds 23] [--evals 100] [--resamples 2000] [--keep DIR]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,15 +26,22 @@ from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS  # noqa: E402
 ENVS = ("cartpole_balance", "cartpole_swingup", "acrobot_swingup", "cheetah_run", "hopper_hop", "walker_run")
 INIT3 = ("lecun", "kaiming", "orthogonal")
 ADAPTIVE = {"none": [], "lrs": ["lrs"], "an": ["an"], "lrs+an": ["lrs", "an"]}
-EXTRA = {"lrs+an": ["lrs", "an"], "lrs+an+kl_cutoff": ["lrs", "an", "kl_cutoff"],
-         "lrs+an+kl_stop": ["lrs", "an", "kl_stop"], "lrs+an+grad_clip": ["lrs", "an", "grad_clip"]}
+EXTRA = {
+    "lrs+an": ["lrs", "an"],
+    "lrs+an+kl_cutoff": ["lrs", "an", "kl_cutoff"],
+    "lrs+an+kl_stop": ["lrs", "an", "kl_stop"],
+    "lrs+an+grad_clip": ["lrs", "an", "grad_clip"],
+}
 NORM = {"none": {"normalization": "none"}, "obs": {"normalization": "obs"}}
 STUDIES = {  # study: (algo, arms, baseline)
     "td3_init": ("td3", {a: {"init": a} for a in INIT3}, {"init": "orthogonal"}),
     "sac_init": ("sac", {a: {"init": a} for a in INIT3}, {"init": "orthogonal"}),
     "trpo_init": ("trpo", {a: {"init": a} for a in ("lecun", "xavier", "orthogonal")}, {"init": "orthogonal"}),
-    "td3_warmstart": ("td3", {f"{i}{w}": {"init": i, "algo.warmup_steps": w} for i in ("lecun", "orthogonal")
-                              for w in (0, 10000)}, {"init": "orthogonal", "algo.warmup_steps": 0}),
+    "td3_warmstart": (
+        "td3",
+        {f"{i}{w}": {"init": i, "algo.warmup_steps": w} for i in ("lecun", "orthogonal") for w in (0, 10000)},
+        {"init": "orthogonal", "algo.warmup_steps": 0},
+    ),
     "trpo_norm": ("trpo", NORM, {"normalization": "none"}),
     "td3_norm": ("td3", NORM, {"normalization": "none"}),
     "sac_norm": ("sac", NORM, {"normalization": "none"}),
@@ -46,11 +54,30 @@ def build_tree(root: Path, seeds: int, n_evals: int) -> int:
     for i, (study, (algo, arms, baseline)) in enumerate(STUDIES.items()):
         finals = {arm: 300.0 + 100.0 * j for j, arm in enumerate(arms)}
         kl = {arm: 0.005 * (j + 1) for j, arm in enumerate(arms)} if algo == "ppo" else None
-        synthetic.make_study(root, study, arms, finals, envs=ENVS, seeds=range(seeds), algo=algo,
-                             n_evals=n_evals, eval_every=10_000, baseline=baseline, seed=i, kl=kl)
-    synthetic.make_study(root, "demo", {k: {"adaptive": v} for k, v in list(EXTRA.items())[:2]},
-                         {"lrs+an": 600.0, "lrs+an+kl_cutoff": 800.0}, envs=ENVS[:1], n_evals=n_evals,
-                         eval_every=10_000, baseline={"adaptive": "lrs+an"})
+        synthetic.make_study(
+            root,
+            study,
+            arms,
+            finals,
+            envs=ENVS,
+            seeds=range(seeds),
+            algo=algo,
+            n_evals=n_evals,
+            eval_every=10_000,
+            baseline=baseline,
+            seed=i,
+            kl=kl,
+        )
+    synthetic.make_study(
+        root,
+        "demo",
+        {k: {"adaptive": v} for k, v in list(EXTRA.items())[:2]},
+        {"lrs+an": 600.0, "lrs+an+kl_cutoff": 800.0},
+        envs=ENVS[:1],
+        n_evals=n_evals,
+        eval_every=10_000,
+        baseline={"adaptive": "lrs+an"},
+    )
     return sum(1 for _ in root.glob("*/*/eval.csv"))
 
 
@@ -88,19 +115,33 @@ def main() -> None:
     root = tmp / "runs"
     results: list[tuple[str, float]] = []
     try:
-        n_runs = timed(results, "write the synthetic tree (not analysis)", lambda: build_tree(root, args.seeds, args.evals))
+        n_runs = timed(
+            results, "write the synthetic tree (not analysis)", lambda: build_tree(root, args.seeds, args.evals)
+        )
         timed(results, "load, no cache", lambda: load.load_runs(root, use_cache=False))
         timed(results, "load, cold (build + write Parquet cache)", lambda: load.load_runs(root))
         runset = timed(results, "load, cached", lambda: load.load_runs(root))
         timed(results, "completeness report", lambda: completeness.report_text(runset))
-        timed(results, "curve summaries, all studies (t CI per step)",
-              lambda: [scores.curve_summary(scores.select(runset, study=s), "return_mean")
-                       for s in sorted(set(runset.runs["study"]))])
-        rows = timed(results, "scores + effect tables + aggregates, all studies", lambda: analyse(runset, args.resamples))
-        timed(results, "claims of analysis/claims.yaml (verdicts)",
-              lambda: claims.evaluate(runset, *claims.load_claims(DEFAULT_CLAIMS)))
-        print(f"{n_runs} runs x {args.evals} evaluations = {len(runset.evals)} rows; "
-              f"{rows} effect-table rows; {args.resamples} bootstrap resamples\n")
+        timed(
+            results,
+            "curve summaries, all studies (t CI per step)",
+            lambda: [
+                scores.curve_summary(scores.select(runset, study=s), "return_mean")
+                for s in sorted(set(runset.runs["study"]))
+            ],
+        )
+        rows = timed(
+            results, "scores + effect tables + aggregates, all studies", lambda: analyse(runset, args.resamples)
+        )
+        timed(
+            results,
+            "claims of analysis/claims.yaml (verdicts)",
+            lambda: claims.evaluate(runset, *claims.load_claims(DEFAULT_CLAIMS)),
+        )
+        print(
+            f"{n_runs} runs x {args.evals} evaluations = {len(runset.evals)} rows; "
+            f"{rows} effect-table rows; {args.resamples} bootstrap resamples\n"
+        )
         print("| step | seconds |\n|---|---:|")
         for label, seconds in results:
             print(f"| {label} | {seconds:.2f} |")

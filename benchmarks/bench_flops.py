@@ -13,6 +13,7 @@ whose weights get no gradient: ``OffPolicyAgent.optimize`` differentiates w.r.t.
 actor only) costs forward plus input gradients. Biases and elementwise work are ignored.
 Walker TD3: ~298 MFLOP per gradient step (the issue's ~294 counts slightly differently).
 """
+
 from __future__ import annotations
 
 import torch
@@ -75,11 +76,13 @@ def cgp_parts(obs: int, act_dim: int, cfg) -> dict[str, float]:
     Their sum is ``per_env_step("cgp", ...)``."""
     actor, critic, b = layers(obs, cfg.hidden, act_dim), layers(obs + act_dim, cfg.hidden, 1), cfg.batch_size
     searched, per_update = cfg.cem_iters * cfg.cem_samples * b, cfg.gradient_steps / cfg.update_every
-    return {"exploration search": act("cgp", obs, act_dim, cfg),
-            "TD-target search": per_update * 2 * forward(critic, searched),
-            "policy-target search": per_update * forward(critic, searched) / cfg.policy_delay,
-            "critic fit": per_update * 2 * trained(critic, b),
-            "policy fit": per_update * trained(actor, b) / cfg.policy_delay}
+    return {
+        "exploration search": act("cgp", obs, act_dim, cfg),
+        "TD-target search": per_update * 2 * forward(critic, searched),
+        "policy-target search": per_update * forward(critic, searched) / cfg.policy_delay,
+        "critic fit": per_update * 2 * trained(critic, b),
+        "policy fit": per_update * trained(actor, b) / cfg.policy_delay,
+    }
 
 
 def batch(obs: int, act: int, cfg) -> float:
@@ -91,8 +94,12 @@ def batch(obs: int, act: int, cfg) -> float:
 def ppo_batch(obs: int, act: int, cfg) -> float:
     """One update on ``batch_size`` rows: the batch, old policy, epochs, final KL and log-probs."""
     policy, value, n = layers(obs, cfg.hidden, act), layers(obs, cfg.hidden, 1), cfg.batch_size
-    return (batch(obs, act, cfg) + forward(policy, n)
-            + cfg.epochs * (trained(policy, n) + trained(value, n)) + 2 * forward(policy, n))
+    return (
+        batch(obs, act, cfg)
+        + forward(policy, n)
+        + cfg.epochs * (trained(policy, n) + trained(value, n))
+        + 2 * forward(policy, n)
+    )
 
 
 def trpo_batch(obs: int, act: int, cfg) -> float:
@@ -132,8 +139,9 @@ def low_precision_per_env_step(algo: str, obs: int, act_dim: int, cfg) -> float:
     return cgp_search(obs, act_dim, cfg) * cfg.gradient_steps / cfg.update_every
 
 
-def matmul_gflops(repeats: int, m: int = 100, k: int = 400, n: int = 300,
-                  dtype: torch.dtype = torch.float32) -> dict[str, float]:
+def matmul_gflops(
+    repeats: int, m: int = 100, k: int = 400, n: int = 300, dtype: torch.dtype = torch.float32
+) -> dict[str, float]:
     """This core's rate on an ``(m, k) @ (k, n)`` matmul in ``dtype``, one torch thread."""
     a, b, out = (torch.randn(*shape).to(dtype) for shape in ((m, k), (k, n), (m, n)))
     for _ in range(10):

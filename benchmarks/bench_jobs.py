@@ -12,6 +12,7 @@
 
     python benchmarks/bench_jobs.py fill td3 walker_run 1000000 [overrides...]   # the child
 """
+
 from __future__ import annotations
 
 import csv
@@ -27,7 +28,7 @@ from bench_timing import run_child
 
 ROOT = Path(__file__).resolve().parents[1]
 ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
-MIB = 2.0 ** 20
+MIB = 2.0**20
 
 
 def child_env(**extra: str) -> dict[str, str]:
@@ -54,18 +55,35 @@ def completed(study_dir: Path, expected: int, what: str) -> dict[Path, dict]:
 def study(workers: int, runs: int, steps: int, task: str, overrides: list[str]) -> dict[str, float]:
     """Runs per minute of ``runs`` PPO runs (seeds 0..runs-1) launched as one multirun."""
     with tempfile.TemporaryDirectory(prefix="bench_study_") as root:
-        cmd = cli("-m", "algo=ppo", f"env={task}", f"seed={','.join(map(str, range(runs)))}",
-                  f"steps={steps}", "study=bench_workers", f"run_root={root}", "hydra/launcher=local",
-                  "progress=false", *overrides)
+        cmd = cli(
+            "-m",
+            "algo=ppo",
+            f"env={task}",
+            f"seed={','.join(map(str, range(runs)))}",
+            f"steps={steps}",
+            "study=bench_workers",
+            f"run_root={root}",
+            "hydra/launcher=local",
+            "progress=false",
+            *overrides,
+        )
         child = run_child(cmd, child_env(ABLATE_RL_WORKERS=str(workers)), ROOT).check(f"study ({workers} workers)")
         found = completed(Path(root) / "bench_workers", runs, f"study ({workers} workers)")
     launched = re.search(r"Joblib\.Parallel\(n_jobs=(-?\d+)", child.output)  # the launcher's own log line
     if not launched or int(launched.group(1)) != workers:
-        raise RuntimeError(f"ABLATE_RL_WORKERS={workers} did not reach the launcher: "
-                           f"{launched.group(0) if launched else 'no Joblib.Parallel line'}")
+        raise RuntimeError(
+            f"ABLATE_RL_WORKERS={workers} did not reach the launcher: "
+            f"{launched.group(0) if launched else 'no Joblib.Parallel line'}"
+        )
     loop = statistics.fmean(s["wall_time"] for s in found.values())
-    return {"runs": runs, "workers": workers, "total_s": child.wall_s, "runs_per_min": 60.0 * runs / child.wall_s,
-            "loop_s_mean": loop, "fixed_s": child.wall_s - runs * loop / workers}
+    return {
+        "runs": runs,
+        "workers": workers,
+        "total_s": child.wall_s,
+        "runs_per_min": 60.0 * runs / child.wall_s,
+        "loop_s_mean": loop,
+        "fixed_s": child.wall_s - runs * loop / workers,
+    }
 
 
 def first_eval_s(run_dir: Path) -> float:
@@ -77,15 +95,28 @@ def first_eval_s(run_dir: Path) -> float:
 def job(algo: str, task: str, steps: int, overrides: list[str]) -> dict[str, float]:
     """One real run of ``steps`` env steps, evaluated at step 0 and at the end."""
     with tempfile.TemporaryDirectory(prefix="bench_job_") as root:
-        cmd = cli(f"algo={algo}", f"env={task}", f"steps={steps}", f"eval.every={steps}",
-                  "study=bench_job", f"run_root={root}", "progress=false", *overrides)
+        cmd = cli(
+            f"algo={algo}",
+            f"env={task}",
+            f"steps={steps}",
+            f"eval.every={steps}",
+            "study=bench_job",
+            f"run_root={root}",
+            "progress=false",
+            *overrides,
+        )
         child = run_child(cmd, child_env(), ROOT).check(f"job {algo}")
         ((run_dir, status),) = completed(Path(root) / "bench_job", 1, f"job {algo}").items()
         startup = status["started"] - child.spawned
-        return {"steps": steps, "peak_rss_mib": child.maxrss_mib, "startup_s": startup,
-                "first_step_s": startup + first_eval_s(run_dir),
-                "teardown_s": child.wall_s - startup - status["wall_time"],
-                "wall_s": child.wall_s, "loop_s": status["wall_time"]}
+        return {
+            "steps": steps,
+            "peak_rss_mib": child.maxrss_mib,
+            "startup_s": startup,
+            "first_step_s": startup + first_eval_s(run_dir),
+            "teardown_s": child.wall_s - startup - status["wall_time"],
+            "wall_s": child.wall_s,
+            "loop_s": status["wall_time"],
+        }
 
 
 def filled(algo: str, task: str, fill: int, overrides: list[str]) -> dict[str, float]:
@@ -97,6 +128,7 @@ def filled(algo: str, task: str, fill: int, overrides: list[str]) -> dict[str, f
 
 
 # -- the child ----------------------------------------------------------------------------
+
 
 def rss_mib() -> float:
     """This process's resident set now (``VmRSS``), MiB."""
@@ -132,8 +164,13 @@ def fill_main(algo: str, task: str, fill: int, overrides: list[str]) -> None:
     agent = build(run).agent
     buffer = agent.buffer
     alloc = sum(getattr(buffer, f).nbytes for f in buffer.FIELDS) / MIB
-    out = {"capacity": buffer.capacity, "fill": fill, "alloc_mib": alloc,
-           "touched_mib": alloc * min(fill, buffer.capacity) / buffer.capacity, "rss_built_mib": rss_mib()}
+    out = {
+        "capacity": buffer.capacity,
+        "fill": fill,
+        "alloc_mib": alloc,
+        "touched_mib": alloc * min(fill, buffer.capacity) / buffer.capacity,
+        "rss_built_mib": rss_mib(),
+    }
     write_transitions(buffer, fill)
     out["rss_filled_mib"] = rss_mib()
     agent.update(fill)  # optimiser state and autograd buffers of one update round

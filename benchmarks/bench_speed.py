@@ -23,6 +23,7 @@ ratios and the speed targets (``bench_report.TARGETS``) as pass/miss. Sections (
 
 How each number is measured and why: docs/performance_method.md.
 """
+
 from __future__ import annotations
 
 import os
@@ -61,8 +62,8 @@ class Sizes:
     """How much each measurement does; ``QUICK`` shrinks everything for a smoke run."""
 
     rounds: int = 3
-    env_steps: int = 10_000                      # random-action steps per env measurement
-    batches: int = 2                             # on-policy: whole batches timed
+    env_steps: int = 10_000  # random-action steps per env measurement
+    batches: int = 2  # on-policy: whole batches timed
     offpolicy_steps: dict = field(default_factory=lambda: {"td3": 1000, "sac": 1000, "cgp": 50})
     offpolicy_warmup: dict = field(default_factory=lambda: {"td3": 100, "sac": 100, "cgp": 5})
     matmul_repeats: int = 2000
@@ -72,8 +73,8 @@ class Sizes:
     study_overrides: tuple = ()
     job_task: str = "walker_run"
     job_extra_steps: dict = field(default_factory=lambda: {"td3": 100, "sac": 100, "cgp": 10})
-    job_fill: int = 1_000_000                    # replay transitions written in the fill child
-    job_overrides: tuple = ()                    # the runs keep eval.episodes=10: 10 eval envs are resident
+    job_fill: int = 1_000_000  # replay transitions written in the fill child
+    job_overrides: tuple = ()  # the runs keep eval.episodes=10: 10 eval envs are resident
     overrides: dict = field(default_factory=dict)  # algo -> config overrides (QUICK only)
 
     def algo_overrides(self, algo: str) -> list[str]:
@@ -87,15 +88,28 @@ class Sizes:
 
 FULL = Sizes()
 QUICK = Sizes(
-    rounds=1, env_steps=300, batches=1, offpolicy_steps={"td3": 20, "sac": 20, "cgp": 5},
-    offpolicy_warmup={"td3": 5, "sac": 5, "cgp": 1}, matmul_repeats=50, study_runs=2, study_steps=1024,
-    study_overrides=("eval.episodes=1", "eval.every=1024"), job_extra_steps={"td3": 10, "sac": 10, "cgp": 2},
-    job_fill=10_000, job_overrides=("eval.episodes=1",),
-    overrides={"ppo": ("algo.batch_size=512",), "trpo": ("algo.batch_size=1000",),
-               **{a: ("algo.learning_starts=100",) for a in OFF_POLICY}})
+    rounds=1,
+    env_steps=300,
+    batches=1,
+    offpolicy_steps={"td3": 20, "sac": 20, "cgp": 5},
+    offpolicy_warmup={"td3": 5, "sac": 5, "cgp": 1},
+    matmul_repeats=50,
+    study_runs=2,
+    study_steps=1024,
+    study_overrides=("eval.episodes=1", "eval.every=1024"),
+    job_extra_steps={"td3": 10, "sac": 10, "cgp": 2},
+    job_fill=10_000,
+    job_overrides=("eval.episodes=1",),
+    overrides={
+        "ppo": ("algo.batch_size=512",),
+        "trpo": ("algo.batch_size=1000",),
+        **{a: ("algo.learning_starts=100",) for a in OFF_POLICY},
+    },
+)
 
 
 # -- configs ------------------------------------------------------------------------------
+
 
 def compose(algo: str, task: str, sizes: Sizes):
     from ablate_rl.study import compose_run
@@ -132,6 +146,7 @@ def job_steps(run, sizes: Sizes) -> int:
 
 
 # -- env section --------------------------------------------------------------------------
+
 
 def random_actions(low, high, steps: int, shape) -> np.ndarray:
     return np.random.default_rng(0).uniform(low, high, size=(steps, *shape)).astype(np.float32)
@@ -194,6 +209,7 @@ def gym_env(task: str, steps: int) -> dict[str, float]:
 
 # -- algos and sb3 sections ---------------------------------------------------------------
 
+
 class Driver:
     """The loop's act/step/observe/update cycle (``loop.Run._train`` without its bookkeeping:
     evaluation, logging, finiteness checks, checkpoints)."""
@@ -208,8 +224,9 @@ class Driver:
         while self.step < end:
             actions = agent.act(self.obs, explore=True)
             next_obs = envs.step(actions)
-            agent.observe(self.obs, actions, envs.reward, envs.next_obs_for_bootstrap(), envs.terminated,
-                          envs.truncated)
+            agent.observe(
+                self.obs, actions, envs.reward, envs.next_obs_for_bootstrap(), envs.terminated, envs.truncated
+            )
             self.obs = next_obs
             self.step += envs.num_envs
             if agent.ready():
@@ -256,6 +273,7 @@ def sb3(algo: str, task: str, sizes: Sizes, n_envs: int = 1) -> dict[str, float]
 
 # -- assembling the variants --------------------------------------------------------------
 
+
 def env_variants(tasks, sizes: Sizes, with_gym: bool) -> list[Variant]:
     out = [(f"env/raw/{t}", partial(raw_env, t, sizes.env_steps)) for t in ALL_TASKS]
     for t in tasks:
@@ -283,15 +301,28 @@ def variants(only, tasks, algos, sizes: Sizes, sb3_ppo_envs: int) -> list[Varian
     if "algos" in only:
         out += [(f"algos/{a}/{t}", partial(ours, a, t, sizes)) for t in tasks for a in algos]
     if "sb3" in only:
-        out += [(f"sb3/{a}/{t}", partial(sb3, a, t, sizes, sb3_ppo_envs if a == "ppo" else 1))
-                for t in tasks for a in algos if a in ("ppo", "td3", "sac")]
+        out += [
+            (f"sb3/{a}/{t}", partial(sb3, a, t, sizes, sb3_ppo_envs if a == "ppo" else 1))
+            for t in tasks
+            for a in algos
+            if a in ("ppo", "td3", "sac")
+        ]
     if "flops" in only:
         out.append(("flops/matmul", partial(bench_flops.matmul_gflops, sizes.matmul_repeats)))
-        out.append(("flops/matmul_bf16", partial(bench_flops.matmul_gflops, max(1, sizes.matmul_repeats // 10),
-                                                 1024, 400, 300, torch.bfloat16)))
+        out.append(
+            (
+                "flops/matmul_bf16",
+                partial(bench_flops.matmul_gflops, max(1, sizes.matmul_repeats // 10), 1024, 400, 300, torch.bfloat16),
+            )
+        )
     if "study" in only:
-        study = partial(bench_jobs.study, runs=sizes.study_runs, steps=sizes.study_steps, task=sizes.study_task,
-                        overrides=list(sizes.study_overrides) + sizes.algo_overrides("ppo"))
+        study = partial(
+            bench_jobs.study,
+            runs=sizes.study_runs,
+            steps=sizes.study_steps,
+            task=sizes.study_task,
+            overrides=list(sizes.study_overrides) + sizes.algo_overrides("ppo"),
+        )
         out += [(f"study/{w}", partial(study, w)) for w in (1, 2)]
     if "jobs" in only:
         out += job_variants(algos, sizes)
@@ -300,26 +331,64 @@ def variants(only, tasks, algos, sizes: Sizes, sb3_ppo_envs: int) -> list[Varian
 
 # -- main ---------------------------------------------------------------------------------
 
+
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="tiny sizes and one round: a smoke run, not results")
     p.add_argument("--rounds", type=int, help="rounds of the round-robin (default 3; --quick: 1)")
     p.add_argument("--study-steps", type=int, help="env steps of each run of the study section (default 20000)")
-    p.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS), metavar="SECTION",
-                   help=f"sections to run, of: {' '.join(SECTIONS)}")
-    p.add_argument("--tasks", nargs="+", choices=ALL_TASKS, default=["cartpole_swingup", "walker_run"],
-                   metavar="TASK", help="tasks of the algos/sb3 sections (raw dm_control: all six)")
-    p.add_argument("--algos", nargs="+", choices=ALGOS, default=list(ALGOS), metavar="ALGO",
-                   help=f"of: {' '.join(ALGOS)} (SB3 has ppo, td3, sac)")
-    p.add_argument("--sb3-ppo-envs", type=int, default=1, metavar="N",
-                   help="envs of SB3's PPO (n_steps = batch / N; default 1: n_steps 2048); ours: algo.num_envs=4")
-    p.add_argument("--set", nargs="+", default=[], metavar="ALGO:KEY=VALUE",
-                   help="extra config overrides of one algorithm, ours and SB3's alike "
-                        "(e.g. ppo:algo.num_envs=8)")
-    p.add_argument("--json", type=Path, default=ROOT / "benchmarks/results/speed.json", metavar="PATH",
-                   help="every round's numbers, medians, targets, machine (default: %(default)s)")
-    p.add_argument("--markdown", type=Path, default=ROOT / "benchmarks/results/speed.md", metavar="PATH",
-                   help="the tables for docs/performance.md (default: %(default)s)")
+    p.add_argument(
+        "--only",
+        nargs="+",
+        choices=SECTIONS,
+        default=list(SECTIONS),
+        metavar="SECTION",
+        help=f"sections to run, of: {' '.join(SECTIONS)}",
+    )
+    p.add_argument(
+        "--tasks",
+        nargs="+",
+        choices=ALL_TASKS,
+        default=["cartpole_swingup", "walker_run"],
+        metavar="TASK",
+        help="tasks of the algos/sb3 sections (raw dm_control: all six)",
+    )
+    p.add_argument(
+        "--algos",
+        nargs="+",
+        choices=ALGOS,
+        default=list(ALGOS),
+        metavar="ALGO",
+        help=f"of: {' '.join(ALGOS)} (SB3 has ppo, td3, sac)",
+    )
+    p.add_argument(
+        "--sb3-ppo-envs",
+        type=int,
+        default=1,
+        metavar="N",
+        help="envs of SB3's PPO (n_steps = batch / N; default 1: n_steps 2048); ours: algo.num_envs=4",
+    )
+    p.add_argument(
+        "--set",
+        nargs="+",
+        default=[],
+        metavar="ALGO:KEY=VALUE",
+        help="extra config overrides of one algorithm, ours and SB3's alike (e.g. ppo:algo.num_envs=8)",
+    )
+    p.add_argument(
+        "--json",
+        type=Path,
+        default=ROOT / "benchmarks/results/speed.json",
+        metavar="PATH",
+        help="every round's numbers, medians, targets, machine (default: %(default)s)",
+    )
+    p.add_argument(
+        "--markdown",
+        type=Path,
+        default=ROOT / "benchmarks/results/speed.md",
+        metavar="PATH",
+        help="the tables for docs/performance.md (default: %(default)s)",
+    )
     return p.parse_args(argv)
 
 
@@ -341,20 +410,34 @@ def main(argv=None) -> None:
         sizes = replace(sizes, overrides={a: tuple(o) for a, o in extra.items()})
     measured = variants(args.only, args.tasks, args.algos, sizes, args.sb3_ppo_envs)
     info = {"machine": machine(), "quick": args.quick, "sizes": asdict(sizes), "argv": vars(args)}
-    print(f"{len(measured)} variants x {sizes.rounds} rounds; {info['machine']['cpu']}, "
-          f"torch {torch.__version__}, {torch.get_num_threads()} thread", flush=True)
-    results = round_robin(measured, sizes.rounds, lambda r, name, m: print(
-        f"round {r + 1}/{sizes.rounds} {bench_report.line(name, m)}", flush=True))
+    print(
+        f"{len(measured)} variants x {sizes.rounds} rounds; {info['machine']['cpu']}, "
+        f"torch {torch.__version__}, {torch.get_num_threads()} thread",
+        flush=True,
+    )
+    results = round_robin(
+        measured,
+        sizes.rounds,
+        lambda r, name, m: print(f"round {r + 1}/{sizes.rounds} {bench_report.line(name, m)}", flush=True),
+    )
     med = medians(results)
-    report = bench_report.Report(med, info, {t: bench_report.env_dims(t) for t in args.tasks},
-                                 {(a, t): compose(a, t, sizes).algo for a in args.algos for t in args.tasks})
+    report = bench_report.Report(
+        med,
+        info,
+        {t: bench_report.env_dims(t) for t in args.tasks},
+        {(a, t): compose(a, t, sizes).algo for a in args.algos for t in args.tasks},
+    )
     text = report.markdown()
     print("\n" + text)
     for path in (args.json, args.markdown):
         path.parent.mkdir(parents=True, exist_ok=True)
     args.markdown.write_text(text)
-    args.json.write_text(json.dumps({**info, "rounds": results, "median": report.derived(),
-                                     "targets": report.targets()}, indent=2, default=str) + "\n")
+    args.json.write_text(
+        json.dumps(
+            {**info, "rounds": results, "median": report.derived(), "targets": report.targets()}, indent=2, default=str
+        )
+        + "\n"
+    )
     print(f"wrote {args.json} and {args.markdown}")
 
 

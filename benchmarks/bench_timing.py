@@ -7,6 +7,7 @@ child's own peak RSS, through a small wrapper process: ``python bench_timing.py 
 machine noise (other processes, frequency scaling, a warm page cache) falls on every
 variant alike; ``medians`` summarises.
 """
+
 from __future__ import annotations
 
 import gc
@@ -63,8 +64,8 @@ class Child:
 
     returncode: int
     wall_s: float
-    spawned: float          # time.time() just before the spawn (to compare with the child's clock)
-    maxrss_kib: int         # ru_maxrss: Linux counts KiB
+    spawned: float  # time.time() just before the spawn (to compare with the child's clock)
+    maxrss_kib: int  # ru_maxrss: Linux counts KiB
     output: str
 
     @property
@@ -105,15 +106,18 @@ def wrap(cmd: list[str]) -> None:
     returncode = subprocess.run(cmd).returncode
     wall = time.perf_counter() - start
     maxrss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    print(TAG + json.dumps({"returncode": returncode, "wall_s": wall, "spawned": spawned, "maxrss_kib": maxrss}),
-          flush=True)
+    print(
+        TAG + json.dumps({"returncode": returncode, "wall_s": wall, "spawned": spawned, "maxrss_kib": maxrss}),
+        flush=True,
+    )
 
 
 Variant = tuple[str, Callable[[], dict[str, float]]]  # (name, measure) -> metrics of one round
 
 
-def round_robin(variants: list[Variant], rounds: int, on_result: Callable[[int, str, dict], None]
-                ) -> dict[str, list[dict[str, float]]]:
+def round_robin(
+    variants: list[Variant], rounds: int, on_result: Callable[[int, str, dict], None]
+) -> dict[str, list[dict[str, float]]]:
     """Each round measures every variant once; round ``r`` starts at variant ``r mod n``."""
     results: dict[str, list[dict[str, float]]] = {name: [] for name, _ in variants}
     for r in range(rounds):
@@ -128,8 +132,11 @@ def round_robin(variants: list[Variant], rounds: int, on_result: Callable[[int, 
 
 def medians(results: dict[str, list[dict[str, float]]]) -> dict[str, dict[str, float]]:
     """Per variant, the median over rounds of every metric (of per-round rates, not of times)."""
-    return {name: {key: statistics.median(m[key] for m in rows) for key in rows[0]}
-            for name, rows in results.items() if rows}
+    return {
+        name: {key: statistics.median(m[key] for m in rows) for key in rows[0]}
+        for name, rows in results.items()
+        if rows
+    }
 
 
 def cpu_model() -> str:
@@ -148,11 +155,18 @@ def machine() -> dict[str, object]:
     import numpy
     import torch
 
-    return {"platform": platform.platform(), "python": platform.python_version(), "cpu": cpu_model(),
-            "logical_cpus": os.cpu_count(), "usable_cpus": len(os.sched_getaffinity(0)),
-            "torch": torch.__version__, "torch_threads": torch.get_num_threads(),
-            "numpy": numpy.__version__, "mujoco": mujoco.__version__,
-            "load_average_at_start": os.getloadavg()}
+    return {
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "cpu": cpu_model(),
+        "logical_cpus": os.cpu_count(),
+        "usable_cpus": len(os.sched_getaffinity(0)),
+        "torch": torch.__version__,
+        "torch_threads": torch.get_num_threads(),
+        "numpy": numpy.__version__,
+        "mujoco": mujoco.__version__,
+        "load_average_at_start": os.getloadavg(),
+    }
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ plus the coverage of a curve band (Student-t interval of one arm's mean at one s
 Exit status 1 when a difference or probability interval misses its target
 (coverage >= 94%, false-positive rate <= 5.5%).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -68,11 +69,15 @@ def cell(kind: str, n: int, effect: float, reps: int, tasks: int, rng: np.random
     p_true = true_improvement(kind, effect, rng)
     _, p_low, p_high = improvement_interval([a[:, t] for t in range(tasks)], [b[:, t] for t in range(tasks)])
     m_low, m_high = mean_band(a[:, 0])
-    row = {"noise": kind, "n": n, "effect (SD)": effect,
-           "diff coverage": float(np.mean((low <= effect) & (effect <= high))),
-           "P(improvement)": p_true,
-           "P coverage": float(np.mean((p_low <= p_true) & (p_true <= p_high))),
-           "band coverage": float(np.mean((m_low <= effect) & (effect <= m_high)))}
+    row = {
+        "noise": kind,
+        "n": n,
+        "effect (SD)": effect,
+        "diff coverage": float(np.mean((low <= effect) & (effect <= high))),
+        "P(improvement)": p_true,
+        "P coverage": float(np.mean((p_low <= p_true) & (p_true <= p_high))),
+        "band coverage": float(np.mean((m_low <= effect) & (effect <= m_high))),
+    }
     if effect == 0:
         row["diff false positives"] = float(np.mean((low > 0) | (high < 0)))
         row["P false positives"] = float(np.mean((p_low > 0.5) | (p_high < 0.5)))
@@ -81,7 +86,9 @@ def cell(kind: str, n: int, effect: float, reps: int, tasks: int, rng: np.random
 
 def calibrate(reps: int = 10_000, tasks: int = 3, seeds=(5, 10), effects=(0.0, 1.0, 3.0), seed: int = 0) -> list[dict]:
     rng = np.random.default_rng(seed)
-    return [cell(kind, n, effect, reps, tasks, rng) for kind in ("normal", "lognormal") for n in seeds for effect in effects]
+    return [
+        cell(kind, n, effect, reps, tasks, rng) for kind in ("normal", "lognormal") for n in seeds for effect in effects
+    ]
 
 
 def failures(rows: list[dict]) -> list[str]:
@@ -99,10 +106,23 @@ def failures(rows: list[dict]) -> list[str]:
 
 
 def markdown(rows: list[dict], reps: int, tasks: int) -> str:
-    cols = ["noise", "n", "effect (SD)", "diff coverage", "diff false positives", "P(improvement)", "P coverage",
-            "P false positives", "band coverage"]
-    lines = [f"{reps} replications per row, {tasks} tasks, n seeds per arm and task, 95% intervals.", "",
-             "| " + " | ".join(cols) + " |", "|" + "|".join(["---"] + ["---:"] * (len(cols) - 1)) + "|"]
+    cols = [
+        "noise",
+        "n",
+        "effect (SD)",
+        "diff coverage",
+        "diff false positives",
+        "P(improvement)",
+        "P coverage",
+        "P false positives",
+        "band coverage",
+    ]
+    lines = [
+        f"{reps} replications per row, {tasks} tasks, n seeds per arm and task, 95% intervals.",
+        "",
+        "| " + " | ".join(cols) + " |",
+        "|" + "|".join(["---"] + ["---:"] * (len(cols) - 1)) + "|",
+    ]
     for r in rows:
         cells = [r["noise"], str(r["n"]), f"{r['effect (SD)']:g}"]
         cells += [f"{r[c]:.3f}" if c in r else "" for c in cols[3:]]

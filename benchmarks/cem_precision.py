@@ -17,6 +17,7 @@ Prints, per run and per search (TD target: the target twins' minimum; policy tar
   how much CEM's own sampling moves each result, the scale to judge the two above by;
 * the mean Q the float32 search reaches, for scale.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -57,8 +58,7 @@ def states(built, n: int) -> torch.Tensor:
 @torch.no_grad()
 def compare(built, s: torch.Tensor, repeats: int, precision: str = "bfloat16") -> dict[str, dict[str, float]]:
     agent, cfg = built.agent, built.agent.cfg
-    searches = {"TD target (min Q'_i)": (agent.critic_target, None),
-                "policy target (Q_1)": (agent.critic, 0)}
+    searches = {"TD target (min Q'_i)": (agent.critic_target, None), "policy target (Q_1)": (agent.critic, 0)}
     out = {}
     for name, (critic, member) in searches.items():
         exact = critic.evaluator(member)
@@ -69,19 +69,29 @@ def compare(built, s: torch.Tensor, repeats: int, precision: str = "bfloat16") -
 
         def search(q, seed, member=member):
             fn = (lambda o, act: twin_min(q(o, act))) if member is None else q
-            return cem(fn, s, agent.act_dim, cfg.cem_samples, cfg.cem_elites, cfg.cem_iters,
-                       torch.Generator().manual_seed(seed))
+            return cem(
+                fn,
+                s,
+                agent.act_dim,
+                cfg.cem_samples,
+                cfg.cem_elites,
+                cfg.cem_iters,
+                torch.Generator().manual_seed(seed),
+            )
 
-        alt_q = critic.fused_evaluator(member) if precision == "float32_fused" else critic.evaluator(
-            member, torch.bfloat16)
+        alt_q = (
+            critic.fused_evaluator(member) if precision == "float32_fused" else critic.evaluator(member, torch.bfloat16)
+        )
         fp32_a = [search(exact, i) for i in range(repeats + 1)]
         alt_a = [search(alt_q, i) for i in range(repeats)]
         fp32, alt = [score(a) for a in fp32_a], [score(a) for a in alt_a]
-        out[name] = {"alt - fp32": float(np.mean([(b - f).mean() for b, f in zip(alt, fp32)])),
-                     "|alt - fp32|": float(np.mean([(b - f).abs().mean() for b, f in zip(alt, fp32)])),
-                     "same action": float(np.mean([(a == f).all(-1).float().mean() for a, f in zip(alt_a, fp32_a)])),
-                     "seed noise": float(np.mean([(x - y).abs().mean() for x, y in zip(fp32[1:], fp32)])),
-                     "fp32 mean Q": float(torch.stack(fp32).mean())}
+        out[name] = {
+            "alt - fp32": float(np.mean([(b - f).mean() for b, f in zip(alt, fp32)])),
+            "|alt - fp32|": float(np.mean([(b - f).abs().mean() for b, f in zip(alt, fp32)])),
+            "same action": float(np.mean([(a == f).all(-1).float().mean() for a, f in zip(alt_a, fp32_a)])),
+            "seed noise": float(np.mean([(x - y).abs().mean() for x, y in zip(fp32[1:], fp32)])),
+            "fp32 mean Q": float(torch.stack(fp32).mean()),
+        }
     return out
 
 
@@ -90,21 +100,30 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("runs", nargs="+", type=Path, help="CGP run folders (with model.pt)")
     p.add_argument("--states", type=int, default=2000)
     p.add_argument("--repeats", type=int, default=5, help="CEM generator seeds per precision")
-    p.add_argument("--precision", choices=["bfloat16", "float32_fused"], default="bfloat16",
-                   help="the search compared with float32's")
+    p.add_argument(
+        "--precision",
+        choices=["bfloat16", "float32_fused"],
+        default="bfloat16",
+        help="the search compared with float32's",
+    )
     args = p.parse_args(argv)
     torch.set_num_threads(1)
     runs = [r for r in args.runs if (r / "model.pt").exists()]
     if not runs:
         sys.exit("no finished CGP run (model.pt) among the given folders")
-    print(f"| run | search | {args.precision} − fp32 (mean) | mean abs per state | same action | "
-          "CEM seed noise per state | fp32 mean Q |\n|---|---|---:|---:|---:|---:|---:|")
+    print(
+        f"| run | search | {args.precision} − fp32 (mean) | mean abs per state | same action | "
+        "CEM seed noise per state | fp32 mean Q |\n|---|---|---:|---:|---:|---:|---:|"
+    )
     for run_dir in runs:
         torch.manual_seed(0)
         built = load(run_dir)
         for name, r in compare(built, states(built, args.states), args.repeats, args.precision).items():
-            print(f"| {run_dir.name} | {name} | {r['alt - fp32']:+.3g} | {r['|alt - fp32|']:.3g} | "
-                  f"{r['same action']:.1%} | {r['seed noise']:.3g} | {r['fp32 mean Q']:.2f} |", flush=True)
+            print(
+                f"| {run_dir.name} | {name} | {r['alt - fp32']:+.3g} | {r['|alt - fp32|']:.3g} | "
+                f"{r['same action']:.1%} | {r['seed noise']:.3g} | {r['fp32 mean Q']:.2f} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ unprofiled env steps just before, both in this process's CPU seconds
 and after those steps. A ratio of two measurements seconds apart moves less with the load
 than either; quiet-machine timings are ``ab_speed.py``'s and ``bench_speed.py``'s.
 """
+
 from __future__ import annotations
 
 import os
@@ -32,7 +33,6 @@ import torch  # noqa: E402
 from torch.profiler import ProfilerActivity, profile, record_function  # noqa: E402
 
 import bench_flops  # noqa: E402
-
 from ablate_rl.build import build  # noqa: E402
 from ablate_rl.study import compose_run  # noqa: E402
 
@@ -126,11 +126,18 @@ def measure(task: str = "walker_run", rounds: int = 1, overrides: list[str] = ()
     ops_us = sum(e.self_cpu_time_total for e in ops)
     phases = {k: inclusive.get(k, 0.0) / wall_us for k in PHASES[:3]}
     phases["rest of the gradient step"] = inclusive.get(PHASES[3], 0.0) / wall_us - sum(phases[k] for k in PHASES[1:3])
-    return {"task": task, "steps": steps, "phases": phases, "ops_of_wall": ops_us / wall_us,
-            "ops": [(e.key + (f" {e.input_shapes}" if by_shape else ""), e.count, e.self_cpu_time_total / ops_us)
-                    for e in ops],
-            "flops": flops, "parts": bench_flops.cgp_parts(envs.obs_dim, envs.act_dim, run.algo),
-            "floor_of_measured": flops / (rate * 1e9) / measured}
+    return {
+        "task": task,
+        "steps": steps,
+        "phases": phases,
+        "ops_of_wall": ops_us / wall_us,
+        "ops": [
+            (e.key + (f" {e.input_shapes}" if by_shape else ""), e.count, e.self_cpu_time_total / ops_us) for e in ops
+        ],
+        "flops": flops,
+        "parts": bench_flops.cgp_parts(envs.obs_dim, envs.act_dim, run.algo),
+        "floor_of_measured": flops / (rate * 1e9) / measured,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -142,15 +149,21 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rows", type=int, default=25, help="ops listed")
     args = p.parse_args(argv)
     r = measure(args.task, args.rounds, args.set, args.by_shape)
-    print(f"{r['task']}, {r['steps']} env steps; share of the wall time per phase: "
-          + ", ".join(f"{k} {100 * v:.1f}%" for k, v in r["phases"].items()))
-    print(f"share of the ops' self time per op (the ops are {100 * r['ops_of_wall']:.1f}% of the wall time; "
-          "the rest: Python between ops, the simulator, the profiler):")
-    for key, count, share in r["ops"][:args.rows]:
+    print(
+        f"{r['task']}, {r['steps']} env steps; share of the wall time per phase: "
+        + ", ".join(f"{k} {100 * v:.1f}%" for k, v in r["phases"].items())
+    )
+    print(
+        f"share of the ops' self time per op (the ops are {100 * r['ops_of_wall']:.1f}% of the wall time; "
+        "the rest: Python between ops, the simulator, the profiler):"
+    )
+    for key, count, share in r["ops"][: args.rows]:
         print(f"  {100 * share:5.1f}%  {count:7d} calls  {key}")
     flops = r["flops"]
-    print(f"matmul FLOPs per env step: {flops / 1e9:.3f} G; "
-          + ", ".join(f"{k} {100 * v / flops:.1f}%" for k, v in r["parts"].items()))
+    print(
+        f"matmul FLOPs per env step: {flops / 1e9:.3f} G; "
+        + ", ".join(f"{k} {100 * v / flops:.1f}%" for k, v in r["parts"].items())
+    )
     print(f"floor / measured (CPU time, this process): {100 * r['floor_of_measured']:.0f}%")
     return 0
 

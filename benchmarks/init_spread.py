@@ -9,6 +9,7 @@ paper's code (Nirnai/DeepRL ``models/torch_utils.py``, cited in docs/techniques.
 scheme on every layer, the output layer included, with tanh's gain for xavier and
 orthogonal and ReLU's for kaiming (uniform), zero biases.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,8 +44,7 @@ def init_as_the_authors(net: MLP, scheme: str) -> None:
 
 
 @torch.no_grad()
-def spread(hidden: list[int], activation: str, scheme: str, authors: bool, states: torch.Tensor,
-           nets: int) -> float:
+def spread(hidden: list[int], activation: str, scheme: str, authors: bool, states: torch.Tensor, nets: int) -> float:
     outputs = []
     for _ in range(nets):
         net = MLP(states.shape[1], hidden, 1, activation)
@@ -68,8 +68,9 @@ def main(argv: list[str] | None = None) -> None:
     for scheme in SCHEMES:
         cells = []
         for hidden, activation in NETWORKS.values():
-            cells.append(f"{spread(hidden, activation, scheme, True, states, args.nets):.3f}"
-                         if scheme in AUTHORS else "–")
+            cells.append(
+                f"{spread(hidden, activation, scheme, True, states, args.nets):.3f}" if scheme in AUTHORS else "–"
+            )
             cells.append(f"{spread(hidden, activation, scheme, False, states, args.nets):.3f}")
         print(f"| `{scheme}` | " + " | ".join(cells) + " |")
 

@@ -10,6 +10,7 @@ for kl_cutoff the share of minibatches with a non-zero penalty (overall, and in 
 exact KL after the update stayed below the threshold), and the final evaluation return. With
 ``--out``, ``kl_stop.png``/``.pdf``: policy epochs and exact KL per update, mean over seeds.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -50,10 +51,17 @@ def summary(train: pd.DataFrame, evals: pd.DataFrame, threshold: float) -> pd.Da
     rows = []
     for name, t in train.groupby("arm", sort=False):
         final = evals[evals.arm == name].sort_values("step").groupby("seed").return_mean.last()
-        row = {"arm": name, "seeds": t.seed.nunique(), "updates": len(t),
-               "stopped": t.kl_stopped.mean(), "epochs mean": t.epochs.mean(),
-               "epochs median": t.epochs.median(), "KL mean": t.kl.mean(), "KL median": t.kl.median(),
-               "KL p90": t.kl.quantile(0.9)}
+        row = {
+            "arm": name,
+            "seeds": t.seed.nunique(),
+            "updates": len(t),
+            "stopped": t.kl_stopped.mean(),
+            "epochs mean": t.epochs.mean(),
+            "epochs median": t.epochs.median(),
+            "KL mean": t.kl.mean(),
+            "KL median": t.kl.median(),
+            "KL p90": t.kl.quantile(0.9),
+        }
         row["estimate at stop"] = t.kl_stop_value.mean() if "kl_stop_value" in t else float("nan")
         row["KL in stopped updates"] = t.kl[t.kl_stopped == 1].mean()
         if "kl_cutoff_active" in t:

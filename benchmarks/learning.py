@@ -24,6 +24,7 @@ off-policy runs add ``log.train_every=1000``, which is not part of a run's ident
 the run folders match those of a plain ``python -m ablate_rl -m study=learning algo=... env=...
 seed=... steps=...`` launch, and such runs are reused.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -74,9 +75,18 @@ def launch(args) -> None:
     if args.workers:
         env["ABLATE_RL_WORKERS"] = str(args.workers)
     for tasks, algos in groups.items():
-        cmd = [sys.executable, "-m", "ablate_rl", "-m", f"study={args.study}", f"algo={','.join(algos)}",
-               f"env={','.join(tasks)}", f"seed=range({args.seeds})", f"steps={args.steps}",
-               f"hydra/launcher={launcher()}"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "ablate_rl",
+            "-m",
+            f"study={args.study}",
+            f"algo={','.join(algos)}",
+            f"env={','.join(tasks)}",
+            f"seed=range({args.seeds})",
+            f"steps={args.steps}",
+            f"hydra/launcher={launcher()}",
+        ]
         if args.runs.resolve() != (ROOT / "runs").resolve():
             cmd.append(f"run_root={args.runs.resolve()}")
         if set(algos) <= OFF_POLICY:  # one update per 5 env steps: log means over 1000 steps
@@ -104,8 +114,9 @@ def load(study_dir: Path, steps: int) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def bootstrap_ci(values: np.ndarray, rng: np.random.Generator, n: int = 2000, level: float = 0.95
-                 ) -> tuple[float, float]:
+def bootstrap_ci(
+    values: np.ndarray, rng: np.random.Generator, n: int = 2000, level: float = 0.95
+) -> tuple[float, float]:
     """Percentile bootstrap CI of the mean over seeds."""
     if len(values) < 2:
         return float(values.mean()), float(values.mean())
@@ -124,8 +135,9 @@ def curves(df: pd.DataFrame, seed: int = 0) -> pd.DataFrame:
                 continue  # a step not every seed has reached yet would bias the mean
             v = s["return_mean"].to_numpy()
             lo, hi = bootstrap_ci(v, rng)
-            rows.append({"task": task, "algo": algo, "step": step, "mean": v.mean(), "lo": lo,
-                         "hi": hi, "seeds": len(v)})
+            rows.append(
+                {"task": task, "algo": algo, "step": step, "mean": v.mean(), "lo": lo, "hi": hi, "seeds": len(v)}
+            )
     return pd.DataFrame(rows)
 
 
@@ -157,10 +169,13 @@ def plot(curve: pd.DataFrame, figures: Path, steps: int) -> list[Path]:
 
 
 def table(df: pd.DataFrame, curve: pd.DataFrame, steps: int) -> str:
-    lines = [f"Final evaluation return at {steps:,} env steps (mean ± std over seeds, 95% bootstrap CI "
-             "of the mean), next to published numbers.", "",
-             "| task | algo | seeds | final return | 95% CI | reference | source |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [
+        f"Final evaluation return at {steps:,} env steps (mean ± std over seeds, 95% bootstrap CI "
+        "of the mean), next to published numbers.",
+        "",
+        "| task | algo | seeds | final return | 95% CI | reference | source |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for (task, algo), g in df.groupby(["task", "algo"]):
         last = g[g["step"] == steps]
         ref, src = REFERENCES.get((task, algo), ("—", "—"))
@@ -182,7 +197,7 @@ def write_section(path: Path, body: str, figures: list[Path], steps: int) -> Non
     section = "\n".join([begin, f"## Learning benchmark at {steps:,} env steps", "", body, "", *rel, end])
     text = path.read_text() if path.exists() else "# Learning benchmark\n\n"
     if begin in text and end in text:
-        text = text[:text.index(begin)] + section + text[text.index(end) + len(end):]
+        text = text[: text.index(begin)] + section + text[text.index(end) + len(end) :]
     else:
         text = text.rstrip("\n") + "\n\n" + section + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -194,11 +209,19 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--steps", type=int, default=1_000_000, help="env steps per run (default 1M)")
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
-    p.add_argument("--envs", nargs="+", default=None,
-                   help="tasks (default: cartpole, per algorithm); 'all': the six tasks of the paper")
+    p.add_argument(
+        "--envs",
+        nargs="+",
+        default=None,
+        help="tasks (default: cartpole, per algorithm); 'all': the six tasks of the paper",
+    )
     p.add_argument("--study", default="learning", help="runs land in <runs>/<study>/")
-    p.add_argument("--runs", type=Path, default=ROOT / "runs",
-                   help="the runs folder to read (and, with the launch, to write: its run_root)")
+    p.add_argument(
+        "--runs",
+        type=Path,
+        default=ROOT / "runs",
+        help="the runs folder to read (and, with the launch, to write: its run_root)",
+    )
     p.add_argument("--eval-every", type=int, default=0, help="default: the config's (10000)")
     p.add_argument("--eval-episodes", type=int, default=0, help="default: the config's (10)")
     p.add_argument("--workers", type=int, default=0, help="parallel runs (default: all cores)")

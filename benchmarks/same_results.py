@@ -18,6 +18,7 @@ differ in the last bits and then drift chaotically; such a change must say so an
 that learning is unaffected (``benchmarks/learning.py``). CGP's bfloat16 CEM search is
 such a change: pass ``--allow-differ cgp`` when comparing across it.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,23 +38,67 @@ ROOT = Path(__file__).resolve().parents[1]
 #: differ from the defaults': KL terms, clipping, schedules, normalisation).
 RUNS = {
     "ppo": ["algo=ppo", "env=cartpole_swingup", "steps=8192", "eval.every=4096"],
-    "ppo_arms": ["algo=ppo", "env=cartpole_swingup", "steps=8192", "eval.every=4096",
-                 "adaptive=[lrs,an,grad_clip,kl_cutoff]", "normalization=obs", "algo.ent_coef=0.01"],
-    "ppo_kl_stop": ["algo=ppo", "env=cartpole_swingup", "steps=8192", "eval.every=4096",
-                    "adaptive=[kl_stop]", "adaptive.kl_stop.threshold=0.002"],
+    "ppo_arms": [
+        "algo=ppo",
+        "env=cartpole_swingup",
+        "steps=8192",
+        "eval.every=4096",
+        "adaptive=[lrs,an,grad_clip,kl_cutoff]",
+        "normalization=obs",
+        "algo.ent_coef=0.01",
+    ],
+    "ppo_kl_stop": [
+        "algo=ppo",
+        "env=cartpole_swingup",
+        "steps=8192",
+        "eval.every=4096",
+        "adaptive=[kl_stop]",
+        "adaptive.kl_stop.threshold=0.002",
+    ],
     "trpo": ["algo=trpo", "env=cartpole_swingup", "steps=10000", "eval.every=5000"],
-    "td3": ["algo=td3", "env=cartpole_swingup", "steps=2000", "eval.every=1000", "algo.learning_starts=500",
-            "log.train_every=0"],
-    "td3_arms": ["algo=td3", "env=cartpole_swingup", "steps=2000", "eval.every=1000",
-                 "algo.learning_starts=500", "log.train_every=0", "adaptive=[lrs,grad_clip]",
-                 "normalization=obs"],
+    "td3": [
+        "algo=td3",
+        "env=cartpole_swingup",
+        "steps=2000",
+        "eval.every=1000",
+        "algo.learning_starts=500",
+        "log.train_every=0",
+    ],
+    "td3_arms": [
+        "algo=td3",
+        "env=cartpole_swingup",
+        "steps=2000",
+        "eval.every=1000",
+        "algo.learning_starts=500",
+        "log.train_every=0",
+        "adaptive=[lrs,grad_clip]",
+        "normalization=obs",
+    ],
     # long enough for Adam's moments to decay into denormals (~28% of the critic's by 30k steps)
-    "td3_long": ["algo=td3", "env=cartpole_swingup", "steps=12000", "eval.every=6000",
-                 "algo.learning_starts=1000", "log.train_every=0"],
-    "sac": ["algo=sac", "env=cartpole_swingup", "steps=2000", "eval.every=1000", "algo.learning_starts=500",
-            "log.train_every=0"],
-    "cgp": ["algo=cgp", "env=cartpole_swingup", "steps=1000", "eval.every=500", "algo.learning_starts=500",
-            "log.train_every=0"],
+    "td3_long": [
+        "algo=td3",
+        "env=cartpole_swingup",
+        "steps=12000",
+        "eval.every=6000",
+        "algo.learning_starts=1000",
+        "log.train_every=0",
+    ],
+    "sac": [
+        "algo=sac",
+        "env=cartpole_swingup",
+        "steps=2000",
+        "eval.every=1000",
+        "algo.learning_starts=500",
+        "log.train_every=0",
+    ],
+    "cgp": [
+        "algo=cgp",
+        "env=cartpole_swingup",
+        "steps=1000",
+        "eval.every=500",
+        "algo.learning_starts=500",
+        "log.train_every=0",
+    ],
 }
 DEFAULT = [case for case in RUNS if "_" not in case]  # each algorithm's defaults
 COMMON = ["seed=3", "eval.episodes=2", "hydra.job.chdir=False"]
@@ -72,10 +117,11 @@ def export(rev: str, dest: Path) -> Path:
 def run(tree: Path, case: str, out: Path, extra: list[str] = (), python: str = sys.executable) -> Path:
     """One run of ``case`` (plus ``extra`` overrides) with ``tree``'s code; returns its run folder."""
     env = dict(os.environ, PYTHONPATH=str(tree / "src"), MUJOCO_GL="disable", OMP_NUM_THREADS="1")
-    code = ("import sys, ablate_rl; assert ablate_rl.__file__.startswith(sys.argv[1]), ablate_rl.__file__;"
-            "sys.argv = ['ablate_rl'] + sys.argv[2:]; from ablate_rl.__main__ import main; main()")
-    cmd = [python, "-c", code, str(tree / "src"), *RUNS[case], *COMMON, *extra,
-           f"run_root={out}", "study=same_results"]
+    code = (
+        "import sys, ablate_rl; assert ablate_rl.__file__.startswith(sys.argv[1]), ablate_rl.__file__;"
+        "sys.argv = ['ablate_rl'] + sys.argv[2:]; from ablate_rl.__main__ import main; main()"
+    )
+    cmd = [python, "-c", code, str(tree / "src"), *RUNS[case], *COMMON, *extra, f"run_root={out}", "study=same_results"]
     subprocess.run(cmd, cwd=tree, env=env, check=True, stdout=subprocess.DEVNULL)
     (folder,) = [p.parent for p in (out / "same_results").glob("*/status.json")]
     return folder
@@ -83,8 +129,12 @@ def run(tree: Path, case: str, out: Path, extra: list[str] = (), python: str = s
 
 def added_columns(a: Path, b: Path) -> list[str]:
     """Columns the new side logs that the old one did not (new metrics are not a change of results)."""
-    return [f"{name}:{c}" for name in ("eval.csv", "train.csv")
-            for c in pd.read_csv(b / name, nrows=0).columns if c not in pd.read_csv(a / name, nrows=0).columns]
+    return [
+        f"{name}:{c}"
+        for name in ("eval.csv", "train.csv")
+        for c in pd.read_csv(b / name, nrows=0).columns
+        if c not in pd.read_csv(a / name, nrows=0).columns
+    ]
 
 
 def compare(a: Path, b: Path) -> str | None:
@@ -109,14 +159,32 @@ def compare(a: Path, b: Path) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--rev", default="HEAD", help="the revision to compare against (default HEAD; . = working tree)")
-    p.add_argument("--old-python", default=sys.executable,
-                   help="interpreter of the old side (another venv: compares library versions)")
-    p.add_argument("--algos", nargs="+", default=DEFAULT, choices=[*RUNS, "all"],
-                   help="cases to run (an algorithm's defaults, or *_arms / ppo_kl_stop); all: every case")
-    p.add_argument("--allow-differ", nargs="*", default=[], choices=list(RUNS),
-                   help="cases whose results this change is known to alter")
-    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
-                   help="overrides for both sides (e.g. algo.num_envs=4 across a change of that default)")
+    p.add_argument(
+        "--old-python",
+        default=sys.executable,
+        help="interpreter of the old side (another venv: compares library versions)",
+    )
+    p.add_argument(
+        "--algos",
+        nargs="+",
+        default=DEFAULT,
+        choices=[*RUNS, "all"],
+        help="cases to run (an algorithm's defaults, or *_arms / ppo_kl_stop); all: every case",
+    )
+    p.add_argument(
+        "--allow-differ",
+        nargs="*",
+        default=[],
+        choices=list(RUNS),
+        help="cases whose results this change is known to alter",
+    )
+    p.add_argument(
+        "--set",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="overrides for both sides (e.g. algo.num_envs=4 across a change of that default)",
+    )
     args = p.parse_args(argv)
     failed = False
     with tempfile.TemporaryDirectory(prefix="same_results_") as tmp:
@@ -129,8 +197,9 @@ def main(argv: list[str] | None = None) -> int:
             expected = algo in args.allow_differ
             failed |= diff is not None and not expected
             added = added_columns(a, b)
-            verdict = ("identical" if diff is None else f"DIFFERS: {diff}" + (" (allowed)" if expected else "")) \
-                + (f" (new columns: {', '.join(added)})" if added else "")
+            verdict = ("identical" if diff is None else f"DIFFERS: {diff}" + (" (allowed)" if expected else "")) + (
+                f" (new columns: {', '.join(added)})" if added else ""
+            )
             print(f"{algo:11s} {args.rev} vs working tree: {verdict}", flush=True)
     return int(failed)
 

@@ -9,6 +9,7 @@ splits ``learn`` into rollout and update time with SB3's own rollout hooks.
 
 Needs the ``bench`` extra: ``pip install -e '.[bench]'``.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,13 +33,13 @@ class DMCGym(gym.Env):
         from dm_control import suite
 
         domain, name = TASKS[task]
-        self._env = suite.load(domain, name, task_kwargs={"random": seed},
-                               environment_kwargs={"flat_observation": True})
+        self._env = suite.load(
+            domain, name, task_kwargs={"random": seed}, environment_kwargs={"flat_observation": True}
+        )
         spec = self._env.action_spec()
         obs_dim = self._env.observation_spec()["observations"].shape[0]
         self.observation_space = Box(-np.inf, np.inf, (obs_dim,), np.float32)
-        self.action_space = Box(spec.minimum.astype(np.float32), spec.maximum.astype(np.float32),
-                                dtype=np.float32)
+        self.action_space = Box(spec.minimum.astype(np.float32), spec.maximum.astype(np.float32), dtype=np.float32)
 
     @staticmethod
     def _obs(ts) -> np.ndarray:
@@ -67,30 +68,52 @@ def ppo_kwargs(cfg, adaptive, n_envs: int) -> dict:
     """SB3 PPO arguments equal to our PPO config (separate 64-64 tanh pi/vf nets, no shared trunk)."""
     lr = cfg.lr
     schedule = (lambda remaining: lr * remaining) if "lrs" in adaptive else lr  # ours: linear to 0
-    return dict(learning_rate=schedule, n_steps=cfg.batch_size // n_envs, batch_size=cfg.minibatch_size,
-                n_epochs=cfg.epochs, gamma=cfg.gamma, gae_lambda=cfg.lam, clip_range=cfg.clip,
-                ent_coef=cfg.ent_coef, normalize_advantage="an" in adaptive,
-                max_grad_norm=math.inf if "grad_clip" not in adaptive else adaptive["grad_clip"].max_norm,
-                policy_kwargs=dict(net_arch=dict(pi=list(cfg.hidden), vf=list(cfg.hidden)),
-                                   activation_fn=_activation(cfg.activation),
-                                   log_std_init=math.log(cfg.init_std)))
+    return dict(
+        learning_rate=schedule,
+        n_steps=cfg.batch_size // n_envs,
+        batch_size=cfg.minibatch_size,
+        n_epochs=cfg.epochs,
+        gamma=cfg.gamma,
+        gae_lambda=cfg.lam,
+        clip_range=cfg.clip,
+        ent_coef=cfg.ent_coef,
+        normalize_advantage="an" in adaptive,
+        max_grad_norm=math.inf if "grad_clip" not in adaptive else adaptive["grad_clip"].max_norm,
+        policy_kwargs=dict(
+            net_arch=dict(pi=list(cfg.hidden), vf=list(cfg.hidden)),
+            activation_fn=_activation(cfg.activation),
+            log_std_init=math.log(cfg.init_std),
+        ),
+    )
 
 
 def offpolicy_kwargs(cfg) -> dict:
     """Arguments TD3 and SAC share: sizes, buffer, cadence (``update_every`` env steps, then
     ``gradient_steps`` gradient steps)."""
-    return dict(learning_rate=cfg.lr, buffer_size=cfg.buffer_size, learning_starts=cfg.learning_starts,
-                batch_size=cfg.batch_size, tau=cfg.tau, gamma=cfg.gamma, train_freq=cfg.update_every,
-                gradient_steps=cfg.gradient_steps,
-                policy_kwargs=dict(net_arch=list(cfg.hidden), activation_fn=_activation(cfg.activation)))
+    return dict(
+        learning_rate=cfg.lr,
+        buffer_size=cfg.buffer_size,
+        learning_starts=cfg.learning_starts,
+        batch_size=cfg.batch_size,
+        tau=cfg.tau,
+        gamma=cfg.gamma,
+        train_freq=cfg.update_every,
+        gradient_steps=cfg.gradient_steps,
+        policy_kwargs=dict(net_arch=list(cfg.hidden), activation_fn=_activation(cfg.activation)),
+    )
 
 
 def td3_kwargs(cfg, act_dim: int) -> dict:
     from stable_baselines3.common.noise import NormalActionNoise
 
     noise = NormalActionNoise(np.zeros(act_dim), cfg.exploration_noise * np.ones(act_dim))
-    return dict(**offpolicy_kwargs(cfg), action_noise=noise, policy_delay=cfg.policy_delay,
-                target_policy_noise=cfg.policy_noise, target_noise_clip=cfg.noise_clip)
+    return dict(
+        **offpolicy_kwargs(cfg),
+        action_noise=noise,
+        policy_delay=cfg.policy_delay,
+        target_policy_noise=cfg.policy_noise,
+        target_noise_clip=cfg.noise_clip,
+    )
 
 
 def sac_kwargs(cfg) -> dict:

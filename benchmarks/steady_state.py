@@ -20,6 +20,7 @@ Printed: the denormal share of each Adam state, the median ms per gradient step 
 and the ratios. The training jobs run two at a time (they are not timed); the timed
 processes run one at a time. Needs the ``bench`` extra for ``--sb3``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -53,7 +54,9 @@ def denormal_share(optimizers):
     return tiny / max(total, 1)
 """
 
-TRAIN_OURS = COMMON + """
+TRAIN_OURS = (
+    COMMON
+    + """
 from ablate_rl.build import build
 from bench_speed import Driver
 from bench_timing import Clock
@@ -63,8 +66,11 @@ Driver(built.agent, built.envs).run(n, Clock())
 torch.save(built.agent.checkpoint_state(), path)
 print(json.dumps({"denormal_share": denormal_share(built.agent.optimizers().values())}))
 """
+)
 
-TIME_OURS = COMMON + """
+TIME_OURS = (
+    COMMON
+    + """
 from ablate_rl.build import build
 built = build(run)
 agent = built.agent
@@ -78,8 +84,11 @@ for _ in range(n):
 dt = time.perf_counter() - t
 print(json.dumps({"ms_per_gradient_step": dt / (n * run.algo.gradient_steps) * 1e3}))
 """
+)
 
-TRAIN_SB3 = COMMON + """
+TRAIN_SB3 = (
+    COMMON
+    + """
 from sb3_dmc import make_model
 model = make_model(run)
 model.learn(total_timesteps=n)
@@ -90,8 +99,11 @@ if getattr(model, "ent_coef_optimizer", None) is not None:  # SAC's temperature
     opts.append(model.ent_coef_optimizer)
 print(json.dumps({"denormal_share": denormal_share(opts)}))
 """
+)
 
-TIME_SB3 = COMMON + """
+TIME_SB3 = (
+    COMMON
+    + """
 import stable_baselines3 as sb3
 from sb3_dmc import SB3_ALGOS, DMCGym
 from stable_baselines3.common.env_util import make_vec_env
@@ -110,13 +122,14 @@ for _ in range(n):
 dt = time.perf_counter() - t
 print(json.dumps({"ms_per_gradient_step": dt / (n * g) * 1e3}))
 """
+)
 
 
 def child(code: str, *args) -> dict:
-    env = dict(os.environ, PYTHONPATH=f"{ROOT / 'src'}{os.pathsep}{HERE}", MUJOCO_GL="disable",
-               OMP_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", code, *map(str, args)], env=env, check=True,
-                         capture_output=True, text=True).stdout
+    env = dict(os.environ, PYTHONPATH=f"{ROOT / 'src'}{os.pathsep}{HERE}", MUJOCO_GL="disable", OMP_NUM_THREADS="1")
+    out = subprocess.run(
+        [sys.executable, "-c", code, *map(str, args)], env=env, check=True, capture_output=True, text=True
+    ).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -150,15 +163,18 @@ def main(argv: list[str] | None = None) -> None:
 
         with ThreadPoolExecutor(2) as pool:
             list(pool.map(train, todo))
-        share = {(side, a): json.loads(Path(p + ".json").read_text())["denormal_share"]
-                 for side, a, _, p in jobs}
+        share = {(side, a): json.loads(Path(p + ".json").read_text())["denormal_share"] for side, a, _, p in jobs}
 
-        sides = [("ours ieee", TIME_OURS, "ieee"), ("ours ftz", TIME_OURS, "ftz"), ("sb3", TIME_SB3, "ieee"),
-                 ("sb3 ftz", TIME_SB3, "ftz")]
+        sides = [
+            ("ours ieee", TIME_OURS, "ieee"),
+            ("ours ftz", TIME_OURS, "ftz"),
+            ("sb3", TIME_SB3, "ieee"),
+            ("sb3 ftz", TIME_SB3, "ftz"),
+        ]
         times: dict[tuple[str, str], list[float]] = {}
         for r in range(args.rounds):
             for algo in args.algos:
-                order = sides[r % len(sides):] + sides[:r % len(sides)]
+                order = sides[r % len(sides) :] + sides[: r % len(sides)]
                 for name, code, mode in order:
                     if name.startswith("sb3") and algo not in sb3_algos:
                         continue
@@ -167,8 +183,10 @@ def main(argv: list[str] | None = None) -> None:
                     times.setdefault((name, algo), []).append(ms)
                     print(f"round {r + 1} {algo} {name}: {ms:.3f} ms per gradient step", flush=True)
 
-    print(f"\n{args.task}, after {args.train_steps} env steps of training; median of {args.rounds} "
-          f"round(s), {args.updates} update rounds each\n")
+    print(
+        f"\n{args.task}, after {args.train_steps} env steps of training; median of {args.rounds} "
+        f"round(s), {args.updates} update rounds each\n"
+    )
     print("| algo | side | Adam state denormal | ms per gradient step | ieee / ftz | sb3 / ours ftz |")
     print("|---|---|---:|---:|---:|---:|")
     for algo in args.algos:

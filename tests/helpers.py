@@ -1,4 +1,5 @@
 """Shared test helpers: compose configs like the CLI does, run the CLI for real."""
+
 from __future__ import annotations
 
 import os
@@ -14,8 +15,15 @@ from ablate_rl.config import RunConfig, validate
 from ablate_rl.study import CONF_DIR
 
 #: A budget that makes a real PPO run take about a second.
-TINY = ["steps=2048", "eval.every=1024", "eval.episodes=2", "algo.batch_size=512",
-        "algo.minibatch_size=128", "algo.epochs=2", "progress=false"]
+TINY = [
+    "steps=2048",
+    "eval.every=1024",
+    "eval.episodes=2",
+    "algo.batch_size=512",
+    "algo.minibatch_size=128",
+    "algo.epochs=2",
+    "progress=false",
+]
 
 
 def compose_run(overrides: list[str]) -> RunConfig:
@@ -31,8 +39,9 @@ def composed(overrides: list[str]):
 
 def cli(args: list[str], cwd: Path, check: bool = True, **kw) -> subprocess.CompletedProcess:
     env = {**os.environ, "MUJOCO_GL": "disable", "HYDRA_FULL_ERROR": "0"}
-    proc = subprocess.run([sys.executable, "-m", "ablate_rl", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=300, **kw)
+    proc = subprocess.run(
+        [sys.executable, "-m", "ablate_rl", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=300, **kw
+    )
     if check and proc.returncode != 0:
         raise AssertionError(f"exit {proc.returncode}\n{proc.stdout}\n{proc.stderr}")
     return proc

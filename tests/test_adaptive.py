@@ -1,4 +1,5 @@
 """Each adaptive technique against a hand-computed case."""
+
 import math
 
 import numpy as np
@@ -17,8 +18,9 @@ def test_linear_lr_end_points_and_midpoint():
 
 
 def test_schedule_sets_every_param_group():
-    opt = torch.optim.Adam([{"params": [torch.zeros(1, requires_grad=True)]},
-                            {"params": [torch.zeros(1, requires_grad=True)]}], lr=1.0)
+    opt = torch.optim.Adam(
+        [{"params": [torch.zeros(1, requires_grad=True)]}, {"params": [torch.zeros(1, requires_grad=True)]}], lr=1.0
+    )
     assert adaptive.LinearLR(1.0).apply(opt, 0.25) == 0.75
     assert [g["lr"] for g in opt.param_groups] == [0.75, 0.75]
 
@@ -51,7 +53,7 @@ def test_kl_stop_and_kl_cutoff_differ_on_a_scripted_kl_sequence():
     assert first_stop == 2  # KL-stopping leaves the batch here for good
     cut = adaptive.KLCutoff(0.01, 100.0)
     penalties = [float(cut(torch.tensor(k))) for k in kls]
-    assert penalties == pytest.approx([0, 0, 100 * 0.002 ** 2, 0, 100 * 0.02 ** 2])
+    assert penalties == pytest.approx([0, 0, 100 * 0.002**2, 0, 100 * 0.02**2])
     # KL-cutoff keeps optimising: its penalty is finite and pulls KL down (positive slope)
     k = torch.tensor(0.03, requires_grad=True)
     cut(k).backward()

@@ -1,4 +1,5 @@
 """A tiny PPO run through the CLI on a suite task outside the study and on a Gymnasium task."""
+
 import json
 import math
 
@@ -9,10 +10,13 @@ from helpers import TINY, cli, run_dirs
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("overrides,task", [
-    (["env=dmc", "env.name=finger_spin"], "finger_spin"),
-    (["env=gym", "env.name=Pendulum-v1"], "Pendulum-v1"),
-])
+@pytest.mark.parametrize(
+    "overrides,task",
+    [
+        (["env=dmc", "env.name=finger_spin"], "finger_spin"),
+        (["env=gym", "env.name=Pendulum-v1"], "Pendulum-v1"),
+    ],
+)
 def test_a_tiny_run_on_any_task_completes(overrides, task, tmp_path):
     if "env=gym" in overrides:
         pytest.importorskip("gymnasium")
@@ -29,8 +33,15 @@ def test_a_tiny_run_on_any_task_completes(overrides, task, tmp_path):
 def test_tasks_chosen_by_name_are_the_env_of_expected_jobs_not_an_arm():
     from ablate_rl.analysis.grid import arm_keys, factor_keys, job_entity
 
-    jobs = [job_entity({"dir": f"env.name={task},env=dmc,init={init},seed=1",
-                        "overrides": {"env": "dmc", "env.name": task, "init": init, "seed": "1"}})
-            for task in ("finger_spin", "reacher_easy") for init in ("lecun", "orthogonal")]
+    jobs = [
+        job_entity(
+            {
+                "dir": f"env.name={task},env=dmc,init={init},seed=1",
+                "overrides": {"env": "dmc", "env.name": task, "init": init, "seed": "1"},
+            }
+        )
+        for task in ("finger_spin", "reacher_easy")
+        for init in ("lecun", "orthogonal")
+    ]
     assert [j["values"]["env"] for j in jobs] == ["finger_spin"] * 2 + ["reacher_easy"] * 2
     assert arm_keys(jobs, factor_keys(jobs, None), None) == ["init"]

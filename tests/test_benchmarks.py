@@ -1,4 +1,5 @@
 """The benchmark tools' own logic (the benchmarks themselves are not timed tests)."""
+
 import sys
 from pathlib import Path
 
@@ -12,16 +13,16 @@ import same_results  # noqa: E402
 def _run(folder: Path, ret: float, wall: float) -> Path:
     folder.mkdir()
     pd.DataFrame({"step": [0, 10], "return_mean": [1.0, ret], "wall_time": [0.0, wall]}).to_csv(
-        folder / "eval.csv", index=False)
-    pd.DataFrame({"step": [10], "loss": [float("nan")], "wall_time": [wall]}).to_csv(
-        folder / "train.csv", index=False)
+        folder / "eval.csv", index=False
+    )
+    pd.DataFrame({"step": [10], "loss": [float("nan")], "wall_time": [wall]}).to_csv(folder / "train.csv", index=False)
     return folder
 
 
 def test_same_results_ignores_wall_clock_and_nan_but_catches_the_last_bit(tmp_path):
     a = _run(tmp_path / "a", 2.0, 1.0)
     assert same_results.compare(a, _run(tmp_path / "b", 2.0, 9.0)) is None
-    diff = same_results.compare(a, _run(tmp_path / "c", 2.0 + 2 ** -50, 1.0))
+    diff = same_results.compare(a, _run(tmp_path / "c", 2.0 + 2**-50, 1.0))
     assert diff is not None and "eval.csv:return_mean" in diff and "row 1" in diff
 
 
@@ -29,8 +30,9 @@ def test_same_results_ignores_wall_clock_and_nan_but_catches_the_last_bit(tmp_pa
 def test_steady_state_trains_saves_and_times_both_denormal_modes(tmp_path, capsys):
     import steady_state
 
-    steady_state.main(["--algos", "td3", "--train-steps", "1050", "--updates", "1", "--rounds", "1",
-                       "--keep", str(tmp_path)])
+    steady_state.main(
+        ["--algos", "td3", "--train-steps", "1050", "--updates", "1", "--rounds", "1", "--keep", str(tmp_path)]
+    )
     out = capsys.readouterr().out
     assert "| td3 | ours ieee |" in out and "| td3 | ours ftz |" in out
     assert (tmp_path / "td3_cartpole_swingup_1050.pt.json").exists()  # a second call only times
@@ -40,8 +42,12 @@ def test_calibration_simulates_the_analysis_intervals_and_flags_misses():
     import calibration
 
     rows = calibration.calibrate(reps=400, seeds=(5,), effects=(0.0, 1.0))
-    assert [(r["noise"], r["effect (SD)"]) for r in rows] == [("normal", 0.0), ("normal", 1.0),
-                                                              ("lognormal", 0.0), ("lognormal", 1.0)]
+    assert [(r["noise"], r["effect (SD)"]) for r in rows] == [
+        ("normal", 0.0),
+        ("normal", 1.0),
+        ("lognormal", 0.0),
+        ("lognormal", 1.0),
+    ]
     normal_null = rows[0]
     assert normal_null["diff coverage"] + normal_null["diff false positives"] == 1.0
     assert 0.9 < normal_null["diff coverage"] <= 1 and rows[1]["P(improvement)"] > 0.75
@@ -56,16 +62,19 @@ def test_cgp_flops_by_part_match_a_hand_count():
     import bench_flops
 
     # critic 3-3-1 on obs 2 + act 1: 2 * (3*3 + 3*1) = 24 FLOPs a row; actor 2-3-1: 2 * (2*3 + 3*1) = 18
-    cfg = SimpleNamespace(hidden=[3], batch_size=4, cem_samples=5, cem_iters=2, policy_delay=2,
-                          gradient_steps=3, update_every=6)
+    cfg = SimpleNamespace(
+        hidden=[3], batch_size=4, cem_samples=5, cem_iters=2, policy_delay=2, gradient_steps=3, update_every=6
+    )
     parts = bench_flops.cgp_parts(2, 1, cfg)
     # per env step: one exploration search (2 iters x 5 samples) and half a gradient step, whose
     # searches cover 2 x 5 x 4 = 40 rows; a trained net's first layer skips its input gradient
-    assert parts == {"exploration search": 2 * 5 * 24,
-                     "TD-target search": 0.5 * 2 * 40 * 24,
-                     "policy-target search": 0.5 * 40 * 24 / 2,
-                     "critic fit": 0.5 * 2 * (3 * 4 * 24 - 2 * 4 * 3 * 3),
-                     "policy fit": 0.5 * (3 * 4 * 18 - 2 * 4 * 2 * 3) / 2}
+    assert parts == {
+        "exploration search": 2 * 5 * 24,
+        "TD-target search": 0.5 * 2 * 40 * 24,
+        "policy-target search": 0.5 * 40 * 24 / 2,
+        "critic fit": 0.5 * 2 * (3 * 4 * 24 - 2 * 4 * 3 * 3),
+        "policy fit": 0.5 * (3 * 4 * 18 - 2 * 4 * 2 * 3) / 2,
+    }
     assert sum(parts.values()) == 1698 == bench_flops.per_env_step("cgp", 2, 1, cfg)
 
 
@@ -73,8 +82,11 @@ def test_cgp_flops_by_part_match_a_hand_count():
 def test_cgp_profile_attributes_the_time_to_phases_and_ops():
     import cgp_profile
 
-    r = cgp_profile.measure("cartpole_swingup", 1, ["algo.hidden=[16,16]", "algo.learning_starts=20",
-                                                    "algo.batch_size=8", "algo.cem_samples=8"])
+    r = cgp_profile.measure(
+        "cartpole_swingup",
+        1,
+        ["algo.hidden=[16,16]", "algo.learning_starts=20", "algo.batch_size=8", "algo.cem_samples=8"],
+    )
     assert r["steps"] == 5 and all(v > 0 for v in r["phases"].values())
     assert sum(r["phases"].values()) < 1 and 0 < r["ops_of_wall"] < 1
     assert abs(sum(share for _, _, share in r["ops"]) - 1) < 1e-9

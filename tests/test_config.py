@@ -1,4 +1,5 @@
 """Every config option composes; bad overrides fail in one line before anything runs."""
+
 from pathlib import Path
 
 import pytest
@@ -115,8 +116,10 @@ BAD = [
     (["adaptive=kl_cutoff", "adaptive.kl_cutoff.threshold=0"], ["adaptive.kl_cutoff.threshold", "0"]),
     (["adaptive=kl_stop", "adaptive.kl_stop.scope=epoch"], ["adaptive.kl_stop.scope", "epoch", "minibatch"]),
     (["adaptive=kl_stop", "adaptive.kl_stop.check_every=0"], ["adaptive.kl_stop.check_every", "0"]),
-    (["adaptive=kl_stop", "adaptive.kl_stop.scope=minibatch", "adaptive.kl_stop.check_every=4"],
-     ["adaptive.kl_stop.check_every", "4", "scope=minibatch"]),
+    (
+        ["adaptive=kl_stop", "adaptive.kl_stop.scope=minibatch", "adaptive.kl_stop.check_every=4"],
+        ["adaptive.kl_stop.check_every", "4", "scope=minibatch"],
+    ),
     (["adaptive=kl_stop", "adaptive.kl_stop.margin=0"], ["adaptive.kl_stop.margin", "0"]),
     (["steps=0"], ["steps", "0"]),
     (["eval.every=0"], ["eval.every", "0"]),

@@ -1,4 +1,5 @@
 """The run contract's names agree with the config files and with the code that uses them."""
+
 from __future__ import annotations
 
 import yaml

@@ -1,4 +1,5 @@
 """The cost estimate: its model against hand-computed cases, the dry run, and a real calibration."""
+
 import json
 import math
 import time
@@ -21,20 +22,26 @@ def test_run_seconds_follows_the_stated_model():
     got = rates.run_seconds("td3", "walker_run", 100_000, 10_000, 10)
     assert got == pytest.approx(30 + 100_000 * 0.005 + 11 * 10 * 1000 * 0.0015)  # evals at 0, 10k, ..., 100k
     table = cost.Rates().run_seconds("sac", "walker_run", 100_000, 10_000, 10)  # no calibration: the table
-    assert table == pytest.approx(slurm.STARTUP_S + 100_000 / slurm.train_steps_per_s("sac")
-                                  + 11 * 10 * 1000 / slurm.EVAL_STEPS_PER_S)
+    assert table == pytest.approx(
+        slurm.STARTUP_S + 100_000 / slurm.train_steps_per_s("sac") + 11 * 10 * 1000 / slurm.EVAL_STEPS_PER_S
+    )
 
 
 def test_eval_count_against_hand_counted_schedules():
-    assert slurm.eval_count(100_000, 10_000) == 11   # 0, 10k, ..., 100k
-    assert slurm.eval_count(20_000, 3_000) == 8      # 0, 3k, ..., 18k, and the end
+    assert slurm.eval_count(100_000, 10_000) == 11  # 0, 10k, ..., 100k
+    assert slurm.eval_count(20_000, 3_000) == 8  # 0, 3k, ..., 18k, and the end
     assert slurm.eval_count(150_000, 25_000) == 7
     assert slurm.eval_count(4, 4) == 2
 
 
 def test_a_task_without_a_calibrated_rate_costs_as_the_slowest_and_the_estimate_says_so():
-    rates = cost.Rates({"td3": 0.004}, {"walker_run": 0.001, "cartpole_balance": 0.0002},
-                       {"walker_run": 0.0015, "cartpole_balance": 0.0003}, startup_s=30, source="x")
+    rates = cost.Rates(
+        {"td3": 0.004},
+        {"walker_run": 0.001, "cartpole_balance": 0.0002},
+        {"walker_run": 0.0015, "cartpole_balance": 0.0003},
+        startup_s=30,
+        source="x",
+    )
     slowest = rates.run_seconds("td3", "walker_run", 100_000, 10_000, 10)
     assert rates.run_seconds("td3", "finger_spin", 100_000, 10_000, 10) == slowest
     assert rates.run_seconds("td3", "gym:Pendulum-v1", 100_000, 10_000, 10) == slowest

@@ -1,4 +1,5 @@
 """The dm_control wrapper against dm_control itself."""
+
 import numpy as np
 import pytest
 from dm_control import suite
@@ -13,8 +14,10 @@ def raw_env(domain, task, seed):
     return env
 
 
-@pytest.mark.parametrize("name", ["cartpole_swingup", "walker_run", "hopper_hop",
-                                  "finger_spin", "ball_in_cup_catch", "manipulator_bring_ball"])
+@pytest.mark.parametrize(
+    "name",
+    ["cartpole_swingup", "walker_run", "hopper_hop", "finger_spin", "ball_in_cup_catch", "manipulator_bring_ball"],
+)
 def test_flat_obs_and_steps_match_dm_control(name):
     """The study's tasks and others of the suite, chosen by name (image-shaped fields too)."""
     domain, task = suite_tasks()[name]
@@ -90,7 +93,11 @@ def test_actions_in_unit_range_map_onto_a_suite_tasks_own_limits():
     raw = raw_env("quadruped", "walk", episode_seed(2, 0, 0, 0))
     ours.reset(), raw.reset()
     spec = raw.action_spec()
-    for a, raw_a in [(-np.ones(12), spec.minimum), (np.ones(12), spec.maximum), (np.zeros(12), 0.5 * (spec.minimum + spec.maximum))]:
+    for a, raw_a in [
+        (-np.ones(12), spec.minimum),
+        (np.ones(12), spec.maximum),
+        (np.zeros(12), 0.5 * (spec.minimum + spec.maximum)),
+    ]:
         o, r, *_ = ours.step(a)
         ts = raw.step(raw_a)
         flat = np.concatenate([np.asarray(v, np.float64).ravel() for v in ts.observation.values()])

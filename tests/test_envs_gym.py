@@ -1,4 +1,5 @@
 """The Gymnasium adapter against Gymnasium itself: the contract of the DMC wrapper."""
+
 import sys
 
 import numpy as np
@@ -45,7 +46,8 @@ class EndsAtStep(gymnasium.Env):
     def __init__(self, low=-1.0):
         self.action_space = gymnasium.spaces.Box(low, 1.0, (2,), np.float32)
         self.observation_space = gymnasium.spaces.Dict(
-            {"a": gymnasium.spaces.Box(-5, 5, (2, 2), np.float64), "b": gymnasium.spaces.Box(-5, 5, (1,))})
+            {"a": gymnasium.spaces.Box(-5, 5, (2, 2), np.float64), "b": gymnasium.spaces.Box(-5, 5, (1,))}
+        )
         self.t = 0
 
     def reset(self, seed=None, options=None):
@@ -98,11 +100,14 @@ def test_vec_env_reseeds_each_episode_from_its_counters():
     assert not np.allclose(other_stream, first)
 
 
-@pytest.mark.parametrize("name,words", [
-    ("gym:CartPole-v1", ["gym:CartPole-v1", "Box action space", "Discrete"]),
-    ("gym:NoSuchTask-v0", ["gym:NoSuchTask-v0", "Gymnasium environment id"]),
-    (f"gym:{UNBOUNDED}", ["finite action limits"]),
-])
+@pytest.mark.parametrize(
+    "name,words",
+    [
+        ("gym:CartPole-v1", ["gym:CartPole-v1", "Box action space", "Discrete"]),
+        ("gym:NoSuchTask-v0", ["gym:NoSuchTask-v0", "Gymnasium environment id"]),
+        (f"gym:{UNBOUNDED}", ["finite action limits"]),
+    ],
+)
 def test_tasks_that_break_the_contract_fail_in_one_line(name, words):
     with pytest.raises(ValueError) as e:
         make_env(name, 0)

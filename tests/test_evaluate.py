@@ -1,4 +1,5 @@
 """``python -m ablate_rl.evaluate`` on real tiny runs: it reloads exactly the trained policy."""
+
 from __future__ import annotations
 
 import json
@@ -31,8 +32,9 @@ def ppo_run(tmp_path_factory):
 def replay_last_eval(policy: evaluate.Policy, run_dir) -> tuple[np.ndarray, pd.Series]:
     """The run's last evaluation, replayed from its own eval seeds with the reloaded policy."""
     rows = pd.read_csv(run_dir / "eval.csv")
-    returns = evaluate.episode_returns(policy, policy.run.eval.episodes, policy.run.seed,
-                                       stream=EVAL_STREAM, index=len(rows) - 1)
+    returns = evaluate.episode_returns(
+        policy, policy.run.eval.episodes, policy.run.seed, stream=EVAL_STREAM, index=len(rows) - 1
+    )
     return returns, rows.iloc[-1]
 
 
@@ -118,8 +120,11 @@ def test_unfinished_run_uses_newest_intact_checkpoint(ppo_run, tmp_path, capsys)
     (run / "model.pt").unlink()
 
     def state(step):
-        return {"config_hash": json.loads((run / "status.json").read_text())["config_hash"],
-                "agent": policy.agent.checkpoint_state(), "loop": {"step": step}}
+        return {
+            "config_hash": json.loads((run / "status.json").read_text())["config_hash"],
+            "agent": policy.agent.checkpoint_state(),
+            "loop": {"step": step},
+        }
 
     checkpoint.save(run, state(1024), 1024)
     checkpoint.save(run, state(2048), 2048)
@@ -147,8 +152,19 @@ def test_bad_video_name_and_bad_flags(ppo_run, tmp_path, capsys):
 @pytest.mark.parametrize("algo", sorted(OFF_POLICY))
 @pytest.mark.slow
 def test_off_policy_runs_evaluate(algo, tmp_path):
-    cli([f"algo={algo}", "env=cartpole_swingup", "steps=300", "eval.every=300", "eval.episodes=2",
-         "algo.hidden=[32,32]", "progress=false", *OFF_POLICY[algo]], tmp_path)
+    cli(
+        [
+            f"algo={algo}",
+            "env=cartpole_swingup",
+            "steps=300",
+            "eval.every=300",
+            "eval.episodes=2",
+            "algo.hidden=[32,32]",
+            "progress=false",
+            *OFF_POLICY[algo],
+        ],
+        tmp_path,
+    )
     (run,) = run_dirs(tmp_path)
     policy = evaluate.load_policy(run)
     returns, last = replay_last_eval(policy, run)
@@ -165,8 +181,9 @@ def evaluate_cli(args, env_gl: str | None):
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
     if env_gl:
         env["MUJOCO_GL"] = env_gl
-    return subprocess.run([sys.executable, "-m", "ablate_rl.evaluate", *args], env=env,
-                          capture_output=True, text=True, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-m", "ablate_rl.evaluate", *args], env=env, capture_output=True, text=True, timeout=600
+    )
 
 
 def test_video_gif_shows_the_episode(ppo_run, tmp_path):
@@ -174,8 +191,10 @@ def test_video_gif_shows_the_episode(ppo_run, tmp_path):
     from PIL import Image, ImageSequence
 
     gif = tmp_path / "episode.gif"
-    out = evaluate_cli([str(ppo_run), "--episodes", "2", "--video", str(gif), "--frame-every", "250",
-                        "--out", str(tmp_path)], env_gl=None)
+    out = evaluate_cli(
+        [str(ppo_run), "--episodes", "2", "--video", str(gif), "--frame-every", "250", "--out", str(tmp_path)],
+        env_gl=None,
+    )
     if "rendering is unavailable" in out.stderr:
         pytest.skip(out.stderr.strip())
     assert out.returncode == 0, out.stderr

@@ -1,4 +1,5 @@
 """Fault injection: a full disk, a failing job inside a study, a locked folder."""
+
 import json
 import resource
 import signal
@@ -10,14 +11,24 @@ from filelock import FileLock
 
 from helpers import TINY, cli, run_dirs
 
-RESUMABLE = ["steps=8192", "eval.every=1024", "eval.episodes=1", "algo.num_envs=2", "algo.batch_size=512",
-             "algo.minibatch_size=128", "algo.epochs=1", "checkpoint.every=2000", "progress=false"]
+RESUMABLE = [
+    "steps=8192",
+    "eval.every=1024",
+    "eval.episodes=1",
+    "algo.num_envs=2",
+    "algo.batch_size=512",
+    "algo.minibatch_size=128",
+    "algo.epochs=1",
+    "checkpoint.every=2000",
+    "progress=false",
+]
 
 
 def _small_disk(limit_bytes: int):
     def apply():
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # writes past the limit fail with EFBIG
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+
     return apply
 
 
@@ -25,8 +36,14 @@ def _small_disk(limit_bytes: int):
 def test_full_disk_fails_clearly_and_keeps_logs_and_last_checkpoint(tmp_path):
     root = tmp_path / "full"
     root.mkdir()
-    proc = subprocess.run([sys.executable, "-m", "ablate_rl", *RESUMABLE], cwd=root, capture_output=True,
-                          text=True, preexec_fn=_small_disk(60_000), timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "ablate_rl", *RESUMABLE],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        preexec_fn=_small_disk(60_000),
+        timeout=300,
+    )
     assert proc.returncode == 1
     err = [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")]
     assert len(err) == 1 and "disk full or file-size limit" in err[0], proc.stderr
@@ -63,11 +80,20 @@ def test_killing_a_local_multirun_stops_its_workers_at_a_checkpoint(tmp_path):
     import os
     import time
 
-    args = [sys.executable, "-m", "ablate_rl", "-m", "hydra/launcher=local", "seed=0,1", "steps=400000",
-            "eval.every=200000", "eval.episodes=1", "progress=false"]
+    args = [
+        sys.executable,
+        "-m",
+        "ablate_rl",
+        "-m",
+        "hydra/launcher=local",
+        "seed=0,1",
+        "steps=400000",
+        "eval.every=200000",
+        "eval.episodes=1",
+        "progress=false",
+    ]
     env = {**os.environ, "MUJOCO_GL": "disable", "ABLATE_RL_WORKERS": "2"}
-    launcher = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
+    launcher = subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     workers: dict = {}
     try:
         deadline = time.monotonic() + 240  # generous: a loaded 2-core machine

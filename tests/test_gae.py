@@ -1,4 +1,5 @@
 """GAE against a direct reference, including time-limit truncation."""
+
 import numpy as np
 import pytest
 import torch
@@ -29,8 +30,13 @@ def test_gae_matches_reference_with_terminations_and_truncations(seed):
     r, v, nv = rng.normal(size=T), rng.normal(size=T), rng.normal(size=T)
     term = rng.random(T) < 0.1
     trunc = (~term) & (rng.random(T) < 0.1)
-    adv, ret = gae(*(torch.tensor(x)[:, None] for x in (r, v, nv)), torch.tensor(term)[:, None],
-                   torch.tensor(trunc)[:, None], 0.99, 0.95)
+    adv, ret = gae(
+        *(torch.tensor(x)[:, None] for x in (r, v, nv)),
+        torch.tensor(term)[:, None],
+        torch.tensor(trunc)[:, None],
+        0.99,
+        0.95,
+    )
     expected = reference(r, v, nv, term, trunc, 0.99, 0.95)
     np.testing.assert_allclose(adv[:, 0].numpy(), expected, rtol=1e-10)
     np.testing.assert_allclose(ret[:, 0].numpy(), expected + v, rtol=1e-10)
@@ -58,5 +64,5 @@ def test_envs_are_independent_columns():
     f = torch.zeros(10, 3, dtype=torch.bool)
     adv, _ = gae(r, v, nv, f, f, 0.9, 0.8)
     for i in range(3):
-        a1, _ = gae(r[:, i:i + 1], v[:, i:i + 1], nv[:, i:i + 1], f[:, :1], f[:, :1], 0.9, 0.8)
+        a1, _ = gae(r[:, i : i + 1], v[:, i : i + 1], nv[:, i : i + 1], f[:, :1], f[:, :1], 0.9, 0.8)
         np.testing.assert_allclose(adv[:, i], a1[:, 0])

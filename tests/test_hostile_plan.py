@@ -1,5 +1,6 @@
 """Hostile launches refused in one line before anything runs: path escapes, silent surprises
 of the planner, values that would hang or diverge."""
+
 import json
 import os
 from pathlib import Path
@@ -42,10 +43,13 @@ def test_study_json_goes_where_the_runs_go(tmp_path):
     assert not (tmp_path / "A").exists()
 
 
-@pytest.mark.parametrize("overrides,words", [
-    (["study=a,b"], ["study cannot be swept"]),
-    (["hydra.sweep.subdir=x"], ["hydra.sweep.subdir cannot be changed"]),
-])
+@pytest.mark.parametrize(
+    "overrides,words",
+    [
+        (["study=a,b"], ["study cannot be swept"]),
+        (["hydra.sweep.subdir=x"], ["hydra.sweep.subdir cannot be changed"]),
+    ],
+)
 def test_a_study_cannot_be_split_over_folders(overrides, words):
     msg = refused(overrides)
     assert all(w in msg for w in words), msg
@@ -62,39 +66,51 @@ def test_delete_overrides_are_pre_validated():
 def test_the_cli_refuses_a_bad_job_behind_a_delete_override_before_any_job(tmp_path):
     proc = cli(["-m", "~algo.weight_decay", "algo.gamma=0.9,1.5", *TINY], tmp_path, check=False)
     assert proc.returncode == 2
-    assert [ln for ln in proc.stderr.splitlines() if ln.strip()] == \
-        ["error: algo.gamma=1.5 is not allowed: a number in (0, 1]"]
+    assert [ln for ln in proc.stderr.splitlines() if ln.strip()] == [
+        "error: algo.gamma=1.5 is not allowed: a number in (0, 1]"
+    ]
     assert not (tmp_path / "runs").exists()
 
 
-@pytest.mark.parametrize("overrides,multirun,words", [
-    (["seed=range(0)"], True, ["expands to no job"]),
-    (["seed=0,0,1"], True, ["compute the same run"]),
-    (["adaptive=[lrs,an],[an,lrs]"], True, ["compute the same run"]),
-    (["adaptive=[lrs,lrs]"], True, ["lists lrs twice"]),
-    (["seed=0,-1"], True, ["seed=-1"]),
-    (["seed=0,18446744073709551616"], True, ["seed=18446744073709551616", "4294967295"]),
-])
+@pytest.mark.parametrize(
+    "overrides,multirun,words",
+    [
+        (["seed=range(0)"], True, ["expands to no job"]),
+        (["seed=0,0,1"], True, ["compute the same run"]),
+        (["adaptive=[lrs,an],[an,lrs]"], True, ["compute the same run"]),
+        (["adaptive=[lrs,lrs]"], True, ["lists lrs twice"]),
+        (["seed=0,-1"], True, ["seed=-1"]),
+        (["seed=0,18446744073709551616"], True, ["seed=18446744073709551616", "4294967295"]),
+    ],
+)
 def test_silent_surprises_are_refused(overrides, multirun, words):
     msg = refused(overrides, multirun)
     assert all(w in msg for w in words), msg
 
 
 def test_a_key_given_twice_is_a_warning_naming_the_one_used(tmp_path):
-    assert plan(["seed=1", "seed=2"], multirun=False).warnings == \
-        ["seed is given twice (seed=1, then seed=2): the last one, seed=2, is used"]
+    assert plan(["seed=1", "seed=2"], multirun=False).warnings == [
+        "seed is given twice (seed=1, then seed=2): the last one, seed=2, is used"
+    ]
     proc = cli([*TINY, "steps=1024", "eval.every=1024"], tmp_path)
-    assert "warning: steps is given twice (steps=2048, then steps=1024): the last one, steps=1024, is used" \
-        in proc.stderr
+    assert (
+        "warning: steps is given twice (steps=2048, then steps=1024): the last one, steps=1024, is used" in proc.stderr
+    )
 
 
+STUDY = (
+    "# @package _global_\nstudy: scratch\nsweep_info:\n  baseline: {BASE}\n"
+    "hydra:\n  sweeper:\n    params:\n      init: lecun,orthogonal\n      seed: range(2)\n"
+)
 
-STUDY = ("# @package _global_\nstudy: scratch\nsweep_info:\n  baseline: {BASE}\n"
-         "hydra:\n  sweeper:\n    params:\n      init: lecun,orthogonal\n      seed: range(2)\n")
 
-
-@pytest.mark.parametrize("baseline,words", [("{init: orthogonl}", ["init='orthogonl'", "lecun, orthogonal"]),
-                                            ("{inti: orthogonal}", ["baseline.inti", "not a factor"])])
+@pytest.mark.parametrize(
+    "baseline,words",
+    [
+        ("{init: orthogonl}", ["init='orthogonl'", "lecun, orthogonal"]),
+        ("{inti: orthogonal}", ["baseline.inti", "not a factor"]),
+    ],
+)
 def test_a_baseline_typo_in_a_study_file_is_refused(scratch_sweep, baseline, words):
     name = scratch_sweep("_scratch_baseline", STUDY.replace("{BASE}", baseline))
     msg = refused([f"sweep={name}"])
@@ -112,15 +128,18 @@ def test_a_study_file_with_an_empty_defaults_list(scratch_sweep, defaults):
         assert plan([f"sweep={name}"], multirun=True).study == "scratch"
 
 
-@pytest.mark.parametrize("overrides,words", [
-    (["algo.lr=inf"], ["algo.lr=inf", "a finite number > 0"]),
-    (["algo.lr=nan"], ["algo.lr=nan", "finite"]),
-    (["algo.ent_coef=inf"], ["algo.ent_coef=inf", "finite"]),
-    (["algo=td3", "algo.policy_noise=inf"], ["algo.policy_noise=inf"]),
-    (["eval.episodes=100000"], ["eval.episodes=100000", "at most 1000"]),
-    (["threads=100000"], ["threads=100000", f"at most the {len(os.sched_getaffinity(0))} cores"]),
-    (["seed=18446744073709551616"], ["seed=18446744073709551616", "[0, 4294967295]"]),
-])
+@pytest.mark.parametrize(
+    "overrides,words",
+    [
+        (["algo.lr=inf"], ["algo.lr=inf", "a finite number > 0"]),
+        (["algo.lr=nan"], ["algo.lr=nan", "finite"]),
+        (["algo.ent_coef=inf"], ["algo.ent_coef=inf", "finite"]),
+        (["algo=td3", "algo.policy_noise=inf"], ["algo.policy_noise=inf"]),
+        (["eval.episodes=100000"], ["eval.episodes=100000", "at most 1000"]),
+        (["threads=100000"], ["threads=100000", f"at most the {len(os.sched_getaffinity(0))} cores"]),
+        (["seed=18446744073709551616"], ["seed=18446744073709551616", "[0, 4294967295]"]),
+    ],
+)
 def test_values_that_would_diverge_hang_or_fail_the_build_are_refused(overrides, words):
     msg = refused(overrides, multirun=False)
     assert all(w in msg for w in words), msg

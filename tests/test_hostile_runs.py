@@ -1,5 +1,6 @@
 """Torn state: lost logs and checkpoints, kills inside the last steps, signals, a real full disk,
 resumes under other code. Nothing lost may pass as completed."""
+
 import json
 import os
 import shutil
@@ -59,8 +60,10 @@ def status(run_dir: Path) -> dict:
 
 def same_logs(run_dir: Path, reference: Path) -> None:
     pd.testing.assert_frame_equal(eval_frame(run_dir), eval_frame(reference))
-    pd.testing.assert_frame_equal(pd.read_csv(run_dir / "train.csv").drop(columns="wall_time"),
-                                  pd.read_csv(reference / "train.csv").drop(columns="wall_time"))
+    pd.testing.assert_frame_equal(
+        pd.read_csv(run_dir / "train.csv").drop(columns="wall_time"),
+        pd.read_csv(reference / "train.csv").drop(columns="wall_time"),
+    )
 
 
 # -- lost logs -------------------------------------------------------------------------
@@ -80,8 +83,7 @@ def test_a_deleted_log_is_refused_in_one_line_never_completed(tmp_path, cfg, log
 
 
 @pytest.mark.slow
-def test_a_torn_row_inside_the_checkpointed_rows_resumes_from_the_previous_checkpoint(
-        tmp_path, cfg, reference, capsys):
+def test_a_torn_row_inside_the_checkpointed_rows_resumes_from_the_previous_checkpoint(tmp_path, cfg, reference, capsys):
     run_dir = stopped_after(cfg, tmp_path / "run")
     latest = torch_load(run_dir / "checkpoint.pt")
     previous = torch_load(run_dir / "checkpoint.prev.pt")
@@ -174,17 +176,27 @@ def test_a_resume_under_other_code_keeps_the_history_and_the_analysis_flags_it(t
 
     run_dir = stopped_after(cfg, tmp_path / "runs" / "adhoc" / "run")
     first = status(run_dir)
-    (run_dir / "status.json").write_text(json.dumps({**first, "git_rev": "0ld0ld0", "version": "0.0.1",
-                                                     "history": [{**first["history"][0], "git_rev": "0ld0ld0",
-                                                                  "version": "0.0.1"}]}))
+    (run_dir / "status.json").write_text(
+        json.dumps(
+            {
+                **first,
+                "git_rev": "0ld0ld0",
+                "version": "0.0.1",
+                "history": [{**first["history"][0], "git_rev": "0ld0ld0", "version": "0.0.1"}],
+            }
+        )
+    )
     assert Run(cfg, run_dir).execute() == "completed"
     final = status(run_dir)
     assert final["git_rev"] == loop.git_rev() and final["attempts"] == 2  # top-level keys: this code
     old, new = final["history"]
-    assert (old["git_rev"], old["version"], old["from_step"], old["to_step"]) == \
-        ("0ld0ld0", "0.0.1", 0, first["step"])
-    assert (new["git_rev"], new["from_step"], new["to_step"], new["state"]) == \
-        (final["git_rev"], first["step"], final["step"], "completed")
+    assert (old["git_rev"], old["version"], old["from_step"], old["to_step"]) == ("0ld0ld0", "0.0.1", 0, first["step"])
+    assert (new["git_rev"], new["from_step"], new["to_step"], new["state"]) == (
+        final["git_rev"],
+        first["step"],
+        final["step"],
+        "completed",
+    )
     issues = load.load_runs(tmp_path / "runs", use_cache=False).issues["issue"]
     assert any("resumed under other code" in i and "0ld0ld0" in i for i in issues), list(issues)
 
@@ -194,11 +206,12 @@ def test_a_resume_under_other_code_keeps_the_history_and_the_analysis_flags_it(t
 
 def drive(cwd: Path, patch: str, args: list[str]) -> subprocess.CompletedProcess:
     """``python -m ablate_rl args`` with ``patch`` run first (it may wrap ablate_rl functions)."""
-    code = (f"import os, signal, sys\n{patch}\nfrom ablate_rl.__main__ import main\n"
-            f"sys.argv = ['ablate_rl', *{args!r}]\nmain()\n")
+    code = (
+        f"import os, signal, sys\n{patch}\nfrom ablate_rl.__main__ import main\n"
+        f"sys.argv = ['ablate_rl', *{args!r}]\nmain()\n"
+    )
     env = {**os.environ, "MUJOCO_GL": "disable", "HYDRA_FULL_ERROR": "0"}
-    return subprocess.run([sys.executable, "-c", code], cwd=cwd, env=env, capture_output=True, text=True,
-                          timeout=300)
+    return subprocess.run([sys.executable, "-c", code], cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
 
 
 SELF_SIGNAL_AFTER_FIRST_SAVE = """
@@ -226,8 +239,9 @@ def test_a_double_sigint_is_an_interruption_in_one_line(tmp_path):
     proc = drive(tmp_path, SELF_SIGNAL_AFTER_FIRST_SAVE.format(sig="SIGINT", times=2), RESUMABLE)
     assert proc.returncode == 130
     assert "Traceback" not in proc.stderr
-    assert [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")] == \
-        [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert [ln for ln in proc.stderr.splitlines() if ln.startswith("error:")] == [
+        ln for ln in proc.stderr.splitlines() if ln.strip()
+    ]
     (run_dir,) = run_dirs(tmp_path)
     assert status(run_dir)["state"] == "interrupted" and "second SIGINT" in status(run_dir)["error"]
 
@@ -256,8 +270,9 @@ def small_tmpfs(tmp_path):
     mount.mkdir()
     if shutil.which("mount") is None or os.geteuid() != 0:
         pytest.skip("mounting a tmpfs needs root and mount(8)")
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)],
-                          capture_output=True, text=True)
+    done = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)], capture_output=True, text=True
+    )
     if done.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {done.stderr.strip()}")
     yield mount
@@ -268,8 +283,14 @@ def small_tmpfs(tmp_path):
 def test_a_real_full_disk_fails_in_one_line_and_resumes_once_freed(small_tmpfs):
     args = [a for a in RESUMABLE if not a.startswith(("steps=", "eval.every="))] + ["steps=40000", "eval.every=2000"]
     env = {**os.environ, "MUJOCO_GL": "disable"}
-    proc = subprocess.Popen([sys.executable, "-m", "ablate_rl", *args], cwd=small_tmpfs, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ablate_rl", *args],
+        cwd=small_tmpfs,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 240
     while not list(small_tmpfs.rglob("checkpoint.json")):
         assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()

@@ -1,4 +1,5 @@
 """Every initialisation scheme against its formula, on every role."""
+
 import math
 
 import numpy as np
@@ -61,7 +62,7 @@ def test_orthogonal_rows_are_orthogonal_with_the_activation_gain(activation):
         for w in layer.member_weights():
             w = w.detach().double()
             gram = w @ w.T if w.shape[0] <= w.shape[1] else w.T @ w  # the smaller side is orthonormal
-            np.testing.assert_allclose(gram.numpy(), gain ** 2 * np.eye(gram.shape[0]), atol=1e-6 * max(1, gain ** 2))
+            np.testing.assert_allclose(gram.numpy(), gain**2 * np.eye(gram.shape[0]), atol=1e-6 * max(1, gain**2))
         assert float(layer.bias.abs().max()) == 0.0
 
 

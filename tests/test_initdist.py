@@ -1,5 +1,6 @@
 """The paper's initial action distribution (§5.1): TD3 Kaiming puts more mass at the limits;
 SAC starts at tanh(N(mean, 1)) whatever the scheme."""
+
 import numpy as np
 import pytest
 from scipy import stats
@@ -34,8 +35,9 @@ def cdf_at_edges(frame):
 def test_sac_with_a_vanishing_mean_starts_at_tanh_of_a_standard_normal(scheme):
     """The std is init_std = 1 under every scheme: with the mean head scaled to ~0 the actions
     are tanh(N(0, 1)), whose CDF at a is Phi(atanh(a))."""
-    frame = initial_action_distribution("sac", scheme, n_states=2000, n_policies=5, seed=0,
-                                        overrides=(*SAC_SMALL, "init.policy_head_scale=1e-6"))
+    frame = initial_action_distribution(
+        "sac", scheme, n_states=2000, n_policies=5, seed=0, overrides=(*SAC_SMALL, "init.policy_head_scale=1e-6")
+    )
     edges = np.linspace(-1.0, 1.0, len(frame) + 1)
     expected = stats.norm.cdf(np.arctanh(np.clip(edges, -1 + 1e-12, 1 - 1e-12)))
     assert np.abs(cdf_at_edges(frame) - expected).max() < 0.02  # KS 99.9% band for 10 000 draws: 0.019

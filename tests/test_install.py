@@ -1,6 +1,7 @@
 """The install is part of a run's identity: a known-broken simulator pair stops the CLI in one
 line, status.json records the library versions, a resume under other versions is refused, and
 every failure (env load included) is recorded, counted and makes the launch fail."""
+
 import json
 import os
 import subprocess
@@ -15,10 +16,16 @@ from helpers import TINY, cli, run_dirs
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("dmc, mujoco, broken", [
-    ("1.0.52", "4.1.0", True), ("1.0.40", "4.1.2", True), ("1.0.52", "4.0.1", False),
-    ("1.0.53", "4.1.0", False), ("1.0.52", "5.0", True),
-])
+@pytest.mark.parametrize(
+    "dmc, mujoco, broken",
+    [
+        ("1.0.52", "4.1.0", True),
+        ("1.0.40", "4.1.2", True),
+        ("1.0.52", "4.0.1", False),
+        ("1.0.53", "4.1.0", False),
+        ("1.0.52", "5.0", True),
+    ],
+)
 def test_the_known_broken_simulator_pair_is_refused_with_both_versions(dmc, mujoco, broken):
     if broken:
         with pytest.raises(versions.BrokenInstall) as e:
@@ -58,8 +65,9 @@ def test_the_cli_refuses_a_broken_pair_before_any_folder_is_made(tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(fake), os.environ.get("PYTHONPATH", "")])}
     work = tmp_path / "work"
     work.mkdir()
-    proc = subprocess.run([sys.executable, "-m", "ablate_rl", *TINY], cwd=work, env=env,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "ablate_rl", *TINY], cwd=work, env=env, capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0, proc.stderr
     assert "dm-control 1.0.52" in proc.stderr and "mujoco 4.1.0" in proc.stderr
@@ -102,11 +110,20 @@ def test_an_env_load_failure_is_recorded_counted_and_fails_the_launch(tmp_path):
     site = tmp_path / "site"
     site.mkdir()
     (site / "sitecustomize.py").write_text(SITECUSTOMIZE)
-    env = {**os.environ, "MUJOCO_GL": "disable",
-           "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+    env = {
+        **os.environ,
+        "MUJOCO_GL": "disable",
+        "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")]),
+    }
     tiny = [a for a in TINY if not a.startswith("seed")]
-    proc = subprocess.run([sys.executable, "-m", "ablate_rl", "-m", *tiny, "seed=0,1", "study=broken"],
-                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "ablate_rl", "-m", *tiny, "seed=0,1", "study=broken"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 1, proc.stdout + proc.stderr
     assert "2 of 2 runs of study broken failed" in proc.stderr
     assert "0/2 finished; 2 failed" in proc.stdout
@@ -116,8 +133,24 @@ def test_an_env_load_failure_is_recorded_counted_and_fails_the_launch(tmp_path):
         status = json.loads((run / "status.json").read_text())
         assert status["state"] == "failed"
         assert status["error"] == "AttributeError: 'MjModel' object has no attribute 'flex_solmix'"
-    report = subprocess.run([sys.executable, "-m", "ablate_rl.analysis", "report", "runs", "--study", "broken",
-                             "--out", "figs", "--quiet", "--no-cache"], cwd=tmp_path, capture_output=True,
-                            text=True, timeout=300)
+    report = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ablate_rl.analysis",
+            "report",
+            "runs",
+            "--study",
+            "broken",
+            "--out",
+            "figs",
+            "--quiet",
+            "--no-cache",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert report.returncode == 1, report.stdout + report.stderr
     assert "error: study broken has no usable run (2 failed)" in report.stderr

@@ -1,4 +1,5 @@
 """The training loop's schedule predicates (``ablate_rl.schedule``) against hand-computed steps."""
+
 from __future__ import annotations
 
 from ablate_rl.schedule import Every, Until, next_multiple

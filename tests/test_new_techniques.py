@@ -1,4 +1,5 @@
 """The three techniques added through the registry, each against an independent reference."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -13,6 +14,7 @@ from ablate_rl.techniques.reward_scale import RewardScale
 from ablate_rl.techniques.value_clip import ValueClip
 
 # -- reward scaling ---------------------------------------------------------------------------
+
 
 def reference_scaled(rewards: np.ndarray, dones: np.ndarray, gamma: float, eps: float) -> np.ndarray:
     """Loop by loop: every env's discounted return, the population std of all returns so far."""
@@ -64,7 +66,8 @@ def test_reward_scale_state_is_in_the_agent_checkpoint():
     fresh.load_checkpoint_state(state)
     assert fresh.tech.reward_scale.state_dict()["var"] == agent.tech.reward_scale.state_dict()["var"]
     assert float(agent.buffer.state_dict()["rewards"][2]) == pytest.approx(
-        -1.0 / np.sqrt(np.var([1.0, 0.99 * 1 + 2, 0.99 * (0.99 + 2) - 1]) + 1e-8), rel=1e-5)
+        -1.0 / np.sqrt(np.var([1.0, 0.99 * 1 + 2, 0.99 * (0.99 + 2) - 1]) + 1e-8), rel=1e-5
+    )
 
 
 def test_an_absent_technique_leaves_no_trace():
@@ -74,6 +77,7 @@ def test_an_absent_technique_leaves_no_trace():
 
 
 # -- PPO value-function clipping -----------------------------------------------------------------
+
 
 def test_value_clip_is_the_larger_of_the_two_squared_errors():
     pred, old, target = torch.tensor([1.0, 0.0, 2.0]), torch.tensor([0.5, 0.5, 2.0]), torch.tensor([2.0, -1.0, 0.0])
@@ -86,8 +90,10 @@ def test_value_clip_is_the_larger_of_the_two_squared_errors():
 def test_value_clip_only_for_ppo():
     from ablate_rl.config import ConfigError
 
-    assert compose_run(["algo=ppo", "adaptive=[value_clip]", "adaptive.value_clip.clip=0.5"]).adaptive[
-        "value_clip"].clip == 0.5
+    assert (
+        compose_run(["algo=ppo", "adaptive=[value_clip]", "adaptive.value_clip.clip=0.5"]).adaptive["value_clip"].clip
+        == 0.5
+    )
     with pytest.raises(ConfigError, match="algo=trpo does not use it"):
         compose_run(["algo=trpo", "adaptive=[value_clip]"])
     with pytest.raises(ConfigError, match="adaptive.value_clip.clip"):
@@ -95,6 +101,7 @@ def test_value_clip_only_for_ppo():
 
 
 # -- layer norm in the critics ----------------------------------------------------------------
+
 
 def test_critic_layer_norm_matches_torch_modules():
     torch.manual_seed(0)
@@ -123,9 +130,19 @@ def test_critic_layer_norm_matches_torch_modules():
 def test_critic_layer_norm_trains_its_gains(algo):
     from ablate_rl.build import build
 
-    built = build(compose_run([f"algo={algo}", "adaptive=[critic_layer_norm]", "steps=1000",
-                               "eval.every=1000", "eval.episodes=1", "algo.learning_starts=10",
-                               "algo.batch_size=8"]))
+    built = build(
+        compose_run(
+            [
+                f"algo={algo}",
+                "adaptive=[critic_layer_norm]",
+                "steps=1000",
+                "eval.every=1000",
+                "eval.episodes=1",
+                "algo.learning_starts=10",
+                "algo.batch_size=8",
+            ]
+        )
+    )
     agent, envs = built.agent, built.envs
     obs = envs.reset()
     gains = [g.detach().clone() for g in agent.critic.gains]

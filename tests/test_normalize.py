@@ -1,4 +1,5 @@
 """Welford's running statistics against numpy; agent state semantics."""
+
 import io
 
 import numpy as np
@@ -13,7 +14,7 @@ def test_streamed_uneven_batches_match_numpy():
     norm = ObsNormalizer(4)
     i = 0
     for size in [1, 7, 100, 3, 389, 500]:
-        norm.update(torch.tensor(data[i:i + size]))
+        norm.update(torch.tensor(data[i : i + size]))
         i += size
     assert i == 1000
     np.testing.assert_allclose(norm.mean.numpy(), data.mean(0), rtol=1e-12)

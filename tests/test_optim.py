@@ -1,4 +1,5 @@
 """LeanAdam against torch's own fused Adam: the same bits, step after step."""
+
 import copy
 
 import pytest

@@ -1,6 +1,7 @@
 """The built wheel works on its own: installed into a fresh venv, it runs a small study from an
 unrelated folder, with the shipped configs and an option from that folder's conf/, and analyses
 it with the shipped recipes; the source tree is never imported."""
+
 from __future__ import annotations
 
 import os
@@ -48,8 +49,22 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
     shutil.copytree(ROOT / "src", source / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, source)
-    run([UV, "build", "--wheel", "--offline", "--no-build-isolation", "--python", sys.executable, "-o",
-         tmp_path / "dist", source], tmp_path, env)
+    run(
+        [
+            UV,
+            "build",
+            "--wheel",
+            "--offline",
+            "--no-build-isolation",
+            "--python",
+            sys.executable,
+            "-o",
+            tmp_path / "dist",
+            source,
+        ],
+        tmp_path,
+        env,
+    )
     (wheel,) = (tmp_path / "dist").glob("ablate_rl-*.whl")
     venv = tmp_path / "venv"
     python = fresh_venv(venv)
@@ -62,15 +77,47 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
     for p in paths:
         assert p.is_file() and p.is_relative_to(venv), p  # installed, not the source tree
 
-    run([python, "-m", "ablate_rl", "-m", "algo=ppo", "env=cartpole_balance", "debug=smoke", "+tuned=tiny",
-         "seed=0,1", "study=pkg", "hydra/launcher=local", "hydra.launcher.n_jobs=1"], work, env, timeout=600)
+    run(
+        [
+            python,
+            "-m",
+            "ablate_rl",
+            "-m",
+            "algo=ppo",
+            "env=cartpole_balance",
+            "debug=smoke",
+            "+tuned=tiny",
+            "seed=0,1",
+            "study=pkg",
+            "hydra/launcher=local",
+            "hydra.launcher.n_jobs=1",
+        ],
+        work,
+        env,
+        timeout=600,
+    )
     study = work / "runs_smoke" / "pkg"
     assert sorted(p.name for p in study.iterdir() if p.is_dir()) == FOLDERS
     for folder in FOLDERS:
         assert len(pd.read_csv(study / folder / "eval.csv")) >= 2
         assert yaml.safe_load((study / folder / ".hydra" / "config.yaml").read_text())["eval"]["episodes"] == 1
 
-    run([python, "-m", "ablate_rl.analysis", "report", "runs_smoke", "--study", "pkg", "--out", "figs", "--quiet",
-         "--no-cache"], work, env)
+    run(
+        [
+            python,
+            "-m",
+            "ablate_rl.analysis",
+            "report",
+            "runs_smoke",
+            "--study",
+            "pkg",
+            "--out",
+            "figs",
+            "--quiet",
+            "--no-cache",
+        ],
+        work,
+        env,
+    )
     assert (work / "figs" / "report.md").is_file()
     assert sorted(p.name for p in work.iterdir()) == ["conf", "figs", "runs_smoke"]  # nothing else written

@@ -1,4 +1,5 @@
 """The technique registry: compatibility by hooks, absent techniques leave no trace, clashes fail."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -12,8 +13,9 @@ from ablate_rl.techniques import adaptive, registry
 
 
 def test_every_technique_module_is_found_without_a_list():
-    assert {"lrs", "an", "grad_clip", "kl_stop", "kl_cutoff", "reward_scale", "value_clip",
-            "critic_layer_norm"} <= set(registry.load())
+    assert {"lrs", "an", "grad_clip", "kl_stop", "kl_cutoff", "reward_scale", "value_clip", "critic_layer_norm"} <= set(
+        registry.load()
+    )
     assert list(registry.load())[:5] == list(adaptive.NAMES)  # the paper's order first
 
 

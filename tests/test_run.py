@@ -1,4 +1,5 @@
 """Real PPO runs: the run contract, determinism, resume after kills, faults."""
+
 import json
 import math
 import signal
@@ -15,8 +16,17 @@ from ablate_rl.loop import Run, RunLocked
 from helpers import TINY, cli, compose_run, eval_frame, run_dirs
 
 # Two envs: episode boundaries (where checkpoints are taken) every 2000 env steps.
-RESUMABLE = ["steps=8192", "eval.every=1024", "eval.episodes=2", "algo.num_envs=2", "algo.batch_size=512",
-             "algo.minibatch_size=128", "algo.epochs=2", "checkpoint.every=2000", "progress=false"]
+RESUMABLE = [
+    "steps=8192",
+    "eval.every=1024",
+    "eval.episodes=2",
+    "algo.num_envs=2",
+    "algo.batch_size=512",
+    "algo.minibatch_size=128",
+    "algo.epochs=2",
+    "checkpoint.every=2000",
+    "progress=false",
+]
 
 
 def test_short_run_writes_the_run_contract(tmp_path):
@@ -28,8 +38,19 @@ def test_short_run_writes_the_run_contract(tmp_path):
     assert ev.step.tolist() == [0, 1024, 2048] and (ev.episodes == 2).all()
     assert ev.return_mean.between(0, 1000).all()
     tr = pd.read_csv(run / "train.csv")
-    for col in ("step", "policy_loss", "value_loss", "approx_kl", "kl", "entropy", "clip_fraction",
-                "grad_norm", "lr", "epochs", "kl_stopped"):
+    for col in (
+        "step",
+        "policy_loss",
+        "value_loss",
+        "approx_kl",
+        "kl",
+        "entropy",
+        "clip_fraction",
+        "grad_norm",
+        "lr",
+        "epochs",
+        "kl_stopped",
+    ):
         assert col in tr.columns
     assert tr.step.tolist() == [512, 1024, 1536, 2048]
     assert tr.lr.is_monotonic_decreasing  # lrs is in PPO's default adaptive set
@@ -58,8 +79,13 @@ def test_same_config_and_seed_give_identical_logs(tmp_path):
 
 
 def _launch(cwd, extra=()):
-    return subprocess.Popen([sys.executable, "-m", "ablate_rl", *RESUMABLE, *extra], cwd=cwd,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "ablate_rl", *RESUMABLE, *extra],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -79,8 +105,17 @@ def _wait_for_checkpoint(root, proc, name="checkpoint.json"):
 # One of each family: on-policy (rollout buffer) and replay-based (replay buffer, targets).
 FAMILIES = {
     "ppo": RESUMABLE,
-    "td3": ["algo=td3", "algo.hidden=[32,32]", "algo.learning_starts=500", "steps=4000", "eval.every=1000",
-            "eval.episodes=1", "checkpoint.every=1000", "log.train_every=500", "progress=false"],
+    "td3": [
+        "algo=td3",
+        "algo.hidden=[32,32]",
+        "algo.learning_starts=500",
+        "steps=4000",
+        "eval.every=1000",
+        "eval.episodes=1",
+        "checkpoint.every=1000",
+        "log.train_every=500",
+        "progress=false",
+    ],
 }
 
 
@@ -92,8 +127,13 @@ def test_sigkill_then_relaunch_resumes_and_equals_an_uninterrupted_run(tmp_path,
     ref_root.mkdir()
     cli(args, ref_root)
     (reference,) = run_dirs(ref_root)
-    proc = subprocess.Popen([sys.executable, "-m", "ablate_rl", *args], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ablate_rl", *args],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     _wait_for_checkpoint(tmp_path, proc)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
@@ -105,8 +145,10 @@ def test_sigkill_then_relaunch_resumes_and_equals_an_uninterrupted_run(tmp_path,
     ev = eval_frame(run)
     assert ev.step.is_unique and ev.step.tolist() == eval_frame(reference).step.tolist()
     pd.testing.assert_frame_equal(ev, eval_frame(reference))
-    pd.testing.assert_frame_equal(pd.read_csv(run / "train.csv").drop(columns="wall_time"),
-                                  pd.read_csv(reference / "train.csv").drop(columns="wall_time"))
+    pd.testing.assert_frame_equal(
+        pd.read_csv(run / "train.csv").drop(columns="wall_time"),
+        pd.read_csv(reference / "train.csv").drop(columns="wall_time"),
+    )
 
 
 @pytest.mark.slow

@@ -1,4 +1,5 @@
 """Runs shared across studies: an identical, finished run of another study is linked, not retrained."""
+
 import json
 import os
 

@@ -1,4 +1,5 @@
 """Live sinks: fed from the CSV rows, bookkeeping only, each point exactly once after kill + resume."""
+
 from __future__ import annotations
 
 import csv
@@ -17,8 +18,17 @@ from ablate_rl.loop import config_hash
 from ablate_rl.study import plan
 from tests.helpers import TINY, cli, compose_run, run_dirs
 
-RESUMABLE = ["steps=8192", "eval.every=1024", "eval.episodes=1", "algo.num_envs=2", "algo.batch_size=512",
-             "algo.minibatch_size=128", "algo.epochs=1", "checkpoint.every=2000", "progress=false"]
+RESUMABLE = [
+    "steps=8192",
+    "eval.every=1024",
+    "eval.episodes=1",
+    "algo.num_envs=2",
+    "algo.batch_size=512",
+    "algo.minibatch_size=128",
+    "algo.epochs=1",
+    "checkpoint.every=2000",
+    "progress=false",
+]
 
 
 def test_sink_keys_are_bookkeeping(tmp_runs):
@@ -32,8 +42,10 @@ def test_sink_keys_are_bookkeeping(tmp_runs):
 def test_selected_but_missing_sink_is_one_line_before_training(tmp_path):
     proc = cli([*TINY, "log.wandb=true"], tmp_path, check=False)
     assert proc.returncode == 2
-    assert proc.stderr.strip() == ("error: log.wandb=true needs the wandb package, which is not installed: "
-                                   "pip install -e '.[wandb]' (or set log.wandb=false)")
+    assert proc.stderr.strip() == (
+        "error: log.wandb=true needs the wandb package, which is not installed: "
+        "pip install -e '.[wandb]' (or set log.wandb=false)"
+    )
     assert not (tmp_path / "runs").exists()
 
 
@@ -63,8 +75,13 @@ def test_tensorboard_holds_each_point_once_after_kill_and_resume(tmp_path):
 
     args = [*RESUMABLE, "log.tensorboard=true"]
     env = {**os.environ, "MUJOCO_GL": "disable"}
-    proc = subprocess.Popen([sys.executable, "-m", "ablate_rl", *args], cwd=tmp_path, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ablate_rl", *args],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.monotonic() + 400
         while True:  # kill once rows past the checkpoint exist: they will be written again
@@ -88,8 +105,9 @@ def test_tensorboard_holds_each_point_once_after_kill_and_resume(tmp_path):
     got = tb_scalars(run / "tensorboard")
     evals = read_csv(run / "eval.csv")
     assert [int(r["step"]) for r in evals] == list(range(0, 8193, 1024))
-    assert got["eval/return_mean"] == [(int(r["step"]), pytest.approx(float(r["return_mean"]), rel=1e-6))
-                                       for r in evals]
+    assert got["eval/return_mean"] == [
+        (int(r["step"]), pytest.approx(float(r["return_mean"]), rel=1e-6)) for r in evals
+    ]
     train = read_csv(run / "train.csv")
     loss = [(int(r["step"]), float(r["value_loss"])) for r in train if r["value_loss"] != "nan"]
     assert got["train/value_loss"] == [(s, pytest.approx(v, rel=1e-6, abs=1e-9)) for s, v in loss]
@@ -143,6 +161,8 @@ def test_wandb_offline_grouped_tagged_and_replayed_on_resume(tmp_path, monkeypat
     sinks.open_sinks(cfg, run_dir, eval_log, CSVLog(run_dir / "train.csv", resume_rows=0))
     eval_log.write({"step": 2048, "return_mean": 204.8, "train_return": 1.0})
     assert not (run_dir / "wandb").exists()  # the offline run is rewritten, not appended to
-    assert fake.runs[1].logged == [{"eval/return_mean": 0.0, "eval/step": 0},
-                                   {"eval/return_mean": 102.4, "eval/step": 1024},
-                                   {"eval/return_mean": 204.8, "eval/train_return": 1.0, "eval/step": 2048}]
+    assert fake.runs[1].logged == [
+        {"eval/return_mean": 0.0, "eval/step": 0},
+        {"eval/return_mean": 102.4, "eval/step": 1024},
+        {"eval/return_mean": 204.8, "eval/train_return": 1.0, "eval/step": 2048},
+    ]

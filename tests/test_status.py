@@ -1,4 +1,5 @@
 """``python -m ablate_rl.status``: true counts from what runs write, mid-study and after."""
+
 from __future__ import annotations
 
 import json
@@ -35,19 +36,34 @@ def synthetic(tmp_path):
     study = tmp_path / "st"
     jobs = [("a", s) for s in range(4)] + [("b", s) for s in range(3)]
     study.mkdir()
-    (study / "study.json").write_text(json.dumps({"study": "st", "jobs": [
-        {"dir": f"algo={arm},seed={s}", "overrides": {"algo": arm, "seed": str(s)}} for arm, s in jobs]}))
+    (study / "study.json").write_text(
+        json.dumps(
+            {
+                "study": "st",
+                "jobs": [
+                    {"dir": f"algo={arm},seed={s}", "overrides": {"algo": arm, "seed": str(s)}} for arm, s in jobs
+                ],
+            }
+        )
+    )
     write_run(study, "algo=a,seed=0", state="completed", step=1000, steps=1000, wall_time=10.0)
-    write_run(study, "algo=a,seed=1", state="running", step=500, steps=1000, wall_time=5.0,
-              pid=os.getpid(), host=HOST)
+    write_run(study, "algo=a,seed=1", state="running", step=500, steps=1000, wall_time=5.0, pid=os.getpid(), host=HOST)
     (study / "algo=a,seed=1" / "eval.csv").write_text(
-        "step,return_mean,wall_time\n0,1.0,0.5\n600,2.0,4.0\n700,3.0,9")  # last line torn: ignored
-    write_run(study, "algo=a,seed=2", state="running", step=200, steps=1000, wall_time=2.0,
-              pid=dead_pid(), host=HOST)
-    write_run(study, "algo=b,seed=0", state="failed", step=300, steps=1000, wall_time=3.0,
-              error="RuntimeError: boom\n  second line")
-    write_run(study, "algo=b,seed=1", state="diverged", step=400, steps=1000, wall_time=4.0,
-              error="loss is inf at step 400")
+        "step,return_mean,wall_time\n0,1.0,0.5\n600,2.0,4.0\n700,3.0,9"
+    )  # last line torn: ignored
+    write_run(study, "algo=a,seed=2", state="running", step=200, steps=1000, wall_time=2.0, pid=dead_pid(), host=HOST)
+    write_run(
+        study,
+        "algo=b,seed=0",
+        state="failed",
+        step=300,
+        steps=1000,
+        wall_time=3.0,
+        error="RuntimeError: boom\n  second line",
+    )
+    write_run(
+        study, "algo=b,seed=1", state="diverged", step=400, steps=1000, wall_time=4.0, error="loss is inf at step 400"
+    )
     return study
 
 
@@ -74,16 +90,28 @@ def test_screen_lists_failed_diverged_and_stale_runs_with_their_first_error_line
     assert f"diverged: {synthetic / 'algo=b,seed=1'}\n    loss is inf at step 400" in out
     assert f"stale: its process is gone, relaunch to resume: {synthetic / 'algo=a,seed=2'}" in out
     assert "ETA 0m 21s" in out  # 3200 steps at 150/s
-    assert [ln.split()[:3] for ln in out.splitlines()[2:5]] == [["algo=a", "1", "1"], ["algo=b", "0", "0"],
-                                                                ["all", "1", "1"]]
+    assert [ln.split()[:3] for ln in out.splitlines()[2:5]] == [
+        ["algo=a", "1", "1"],
+        ["algo=b", "0", "0"],
+        ["all", "1", "1"],
+    ]
     assert status.main([str(synthetic), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["total"]["failed"] == 1 and data["total"]["queued"] == 2
 
 
 def test_squeue_decides_for_slurm_runs(synthetic):
-    write_run(synthetic, "algo=b,seed=2", state="running", step=10, steps=1000, wall_time=1.0,
-              pid=dead_pid(), host="node7", slurm_job_id="4242")
+    write_run(
+        synthetic,
+        "algo=b,seed=2",
+        state="running",
+        step=10,
+        steps=1000,
+        wall_time=1.0,
+        pid=dead_pid(),
+        host="node7",
+        slurm_job_id="4242",
+    )
     by_dir = lambda views: {v.dir: v.state for v in views}  # noqa: E731
     assert by_dir(status.collect(synthetic, squeue={"4242", "17_3"}))["algo=b,seed=2"] == "running"
     assert by_dir(status.collect(synthetic, squeue={"17_3"}))["algo=b,seed=2"] == "interrupted"
@@ -109,21 +137,34 @@ def test_a_real_study_mid_run_with_a_failing_run(tmp_path, monkeypatch):
     assert "seed=1" in failing.name
     (failing / "checkpoint.pt.tmp").mkdir(parents=True)
     env = {**os.environ, "MUJOCO_GL": "disable"}
-    proc = subprocess.Popen([sys.executable, "-m", "ablate_rl", "-m", *args], cwd=tmp_path, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ablate_rl", "-m", *args],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     study = tmp_path / "runs" / "st"
     try:
         deadline = time.monotonic() + 400
         third = launch.jobs[2].dir / "status.json"
-        while not (third.exists() and json.loads(third.read_text())["state"] == "running"
-                   and (launch.jobs[2].dir / "eval.csv").exists()):
+        while not (
+            third.exists()
+            and json.loads(third.read_text())["state"] == "running"
+            and (launch.jobs[2].dir / "eval.csv").exists()
+        ):
             assert time.monotonic() < deadline and proc.poll() is None, "the third run never started"
             time.sleep(0.2)
         views = status.collect(study)
         arms, total = status.summarize(views)
         assert (total["completed"], total["failed"], total["running"], total["queued"]) == (1, 1, 1, 1)
         failed = next(v for v in views if v.state == "failed")
-        assert failed.dir == failing.name and failed.error.startswith("IsADirectoryError") and "checkpoint.pt.tmp" in failed.error
+        assert (
+            failed.dir == failing.name
+            and failed.error.startswith("IsADirectoryError")
+            and "checkpoint.pt.tmp" in failed.error
+        )
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()

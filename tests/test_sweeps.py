@@ -1,12 +1,21 @@
 """Every study file composes, validates every job, and expands to its grid."""
+
 import pytest
 
 from ablate_rl.study import CONF_DIR, plan
 
 TASKS, SEEDS = 6, 10
 EXPECTED = {  # arms per study
-    "td3_init": 3, "sac_init": 3, "trpo_init": 3, "cgp_init": 3, "td3_warmstart": 4,
-    "trpo_norm": 2, "td3_norm": 2, "sac_norm": 2, "ppo_adaptive": 4, "ppo_adaptive_extra": 4,
+    "td3_init": 3,
+    "sac_init": 3,
+    "trpo_init": 3,
+    "cgp_init": 3,
+    "td3_warmstart": 4,
+    "trpo_norm": 2,
+    "td3_norm": 2,
+    "sac_norm": 2,
+    "ppo_adaptive": 4,
+    "ppo_adaptive_extra": 4,
 }
 STUDIES = sorted(p.stem for p in (CONF_DIR / "sweep").glob("*.yaml"))
 
@@ -59,13 +68,15 @@ def test_command_line_narrows_a_study():
     assert len(launch.jobs) == 3 * 2
 
 
-
-@pytest.mark.parametrize("text,words", [
-    ("# @package _global_\nstudy: [unclosed\n", ["_scratch_bad"]),
-    ("# @package _global_\nhydra:\n  sweeper:\n    params:\n      init: lecun,he\n", ["init", "he", "orthogonal"]),
-    ("# @package _global_\nhydra:\n  sweeper:\n    params:\n      algo.lr: 1e-3,-1\n", ["algo.lr", "-1"]),
-    ("# @package _global_\nhydra:\n  sweeper:\n    params:\n      seed: range(\n", ["seed"]),
-])
+@pytest.mark.parametrize(
+    "text,words",
+    [
+        ("# @package _global_\nstudy: [unclosed\n", ["_scratch_bad"]),
+        ("# @package _global_\nhydra:\n  sweeper:\n    params:\n      init: lecun,he\n", ["init", "he", "orthogonal"]),
+        ("# @package _global_\nhydra:\n  sweeper:\n    params:\n      algo.lr: 1e-3,-1\n", ["algo.lr", "-1"]),
+        ("# @package _global_\nhydra:\n  sweeper:\n    params:\n      seed: range(\n", ["seed"]),
+    ],
+)
 def test_malformed_study_files_fail_in_one_line(scratch_sweep, text, words):
     from ablate_rl.config import ConfigError
 

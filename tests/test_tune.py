@@ -1,4 +1,5 @@
 """``python -m ablate_rl.tune``: a small real tuning run, killed and resumed, whose override file a study uses."""
+
 from __future__ import annotations
 
 import json
@@ -31,7 +32,9 @@ def test_param_spaces_parse_and_reject_in_one_line():
 def test_objective_is_mean_or_iqm_over_seeds():
     t = tune.Tuner("x", [], [], 5, "iqm", "basic", tune.tuned_path("x"))
     scores = [0.0, 10.0, 20.0, 30.0, 1000.0]
-    assert t.aggregate(scores) == pytest.approx(np.mean([10.0, 20.0, 30.0]))  # trim_mean(., 0.25) of 5 drops 1 each side
+    assert t.aggregate(scores) == pytest.approx(
+        np.mean([10.0, 20.0, 30.0])
+    )  # trim_mean(., 0.25) of 5 drops 1 each side
     t.objective = "mean"
     assert t.aggregate(scores) == pytest.approx(212.0)
 
@@ -64,8 +67,25 @@ def test_bad_arm_fails_before_any_trial(tmp_runs, capsys):
 
 
 def tuner(name: str, cwd, out):
-    cmd = [sys.executable, "-m", "ablate_rl.tune", name, "--param", "algo.lr=log:1e-4:3e-3", "--trials", "3",
-           "--seeds", "2", "--objective", "mean", "--launcher", "local", "--", *TINY, "hydra.launcher.n_jobs=1"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "ablate_rl.tune",
+        name,
+        "--param",
+        "algo.lr=log:1e-4:3e-3",
+        "--trials",
+        "3",
+        "--seeds",
+        "2",
+        "--objective",
+        "mean",
+        "--launcher",
+        "local",
+        "--",
+        *TINY,
+        "hydra.launcher.n_jobs=1",
+    ]
     env = {**os.environ, "MUJOCO_GL": "disable"}
     return subprocess.Popen(cmd, cwd=cwd, env=env, stdout=out, stderr=subprocess.STDOUT)
 

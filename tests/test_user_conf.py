@@ -1,5 +1,6 @@
 """The user's config folder (``conf/`` of the working directory) adds options to the shipped
 groups, as ``python -m ablate_rl.tune`` and one's own study files need; a shipped name wins."""
+
 from __future__ import annotations
 
 import pytest
@@ -33,12 +34,19 @@ def test_a_tuned_file_of_the_working_directory_is_selected(tmp_runs):
 
 
 def test_a_study_of_ones_own_plans_and_its_folders_are_named_as_usual(tmp_runs):
-    write(tmp_runs, "sweep/mine.yaml", "# @package _global_\nstudy: mine\nhydra:\n  sweeper:\n    params:\n"
-                                      "      init: lecun,orthogonal\n      seed: range(2)\n")
+    write(
+        tmp_runs,
+        "sweep/mine.yaml",
+        "# @package _global_\nstudy: mine\nhydra:\n  sweeper:\n    params:\n"
+        "      init: lecun,orthogonal\n      seed: range(2)\n",
+    )
     launch = plan(["sweep=mine"], multirun=True)
     assert [j.dir.as_posix() for j in launch.jobs] == [
-        "runs/mine/init=lecun,seed=0", "runs/mine/init=lecun,seed=1",
-        "runs/mine/init=orthogonal,seed=0", "runs/mine/init=orthogonal,seed=1"]
+        "runs/mine/init=lecun,seed=0",
+        "runs/mine/init=lecun,seed=1",
+        "runs/mine/init=orthogonal,seed=0",
+        "runs/mine/init=orthogonal,seed=1",
+    ]
 
 
 def test_a_shipped_option_wins_over_a_user_file_of_the_same_name(tmp_runs):

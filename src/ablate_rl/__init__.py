@@ -2,6 +2,7 @@
 
 Importing the package is cheap and never imports torch (the analysis relies on that).
 """
+
 import os as _os
 
 # State-only runs never render: keep MuJoCo from probing for a display.

@@ -3,6 +3,7 @@
 Accepts ``-m``/``--multirun`` anywhere (Hydra's own parser wants it first), checks
 every job of the launch before any starts, and leaves the rest to ``@hydra.main``.
 """
+
 from __future__ import annotations
 
 import os
@@ -27,8 +28,7 @@ def normalize_argv(argv: list[str]) -> tuple[list[str], bool]:
 def is_plain(argv: list[str]) -> bool:
     """Only overrides (``key=value``, ``~key``) and -m: the case we pre-validate. Hydra flags pass
     straight through."""
-    return all(a in MULTIRUN_FLAGS or (not a.startswith("-") and ("=" in a or a.startswith("~")))
-               for a in argv)
+    return all(a in MULTIRUN_FLAGS or (not a.startswith("-") and ("=" in a or a.startswith("~"))) for a in argv)
 
 
 def check_install() -> None:
@@ -69,8 +69,15 @@ def main(argv: list[str] | None = None) -> None:
             from ablate_rl.share import share
 
             shared = share(launch.jobs, launch.root.parent, launch.study, dry_run=dry_run)
-            print(launch.summary() + (f"; {len(shared)} of them {'would be' if dry_run else 'are'} shared with "
-                                      f"finished runs of other studies (not trained again)" if shared else ""))
+            print(
+                launch.summary()
+                + (
+                    f"; {len(shared)} of them {'would be' if dry_run else 'are'} shared with "
+                    f"finished runs of other studies (not trained again)"
+                    if shared
+                    else ""
+                )
+            )
             print(launch.cost(exclude=set(shared)).text(launch.launcher, launch.workers), flush=True)
         if dry_run:
             print("dry run: nothing was started")
@@ -86,8 +93,11 @@ def main(argv: list[str] | None = None) -> None:
     if launch is not None and multirun:
         failed = launch.counts().get("failed", 0)
         if failed:  # the study went on with its other runs; the launch as a whole did not succeed
-            print(f"error: {failed} of {len(launch.jobs)} runs of study {launch.study} failed "
-                  f"(their status.json and run.log say why; relaunch to retry them)", file=sys.stderr)
+            print(
+                f"error: {failed} of {len(launch.jobs)} runs of study {launch.study} failed "
+                f"(their status.json and run.log say why; relaunch to retry them)",
+                file=sys.stderr,
+            )
             sys.exit(1)
 
 

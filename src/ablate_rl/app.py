@@ -1,4 +1,5 @@
 """The Hydra task: the only module that touches ``HydraConfig``."""
+
 from __future__ import annotations
 
 import logging
@@ -36,8 +37,11 @@ def hydra_main(cfg: DictConfig) -> str:
     try:
         state = Run(run, out, progress).execute()
     except KeyboardInterrupt:  # a second Ctrl-C: status.json says interrupted; stop the launch
-        print(f"error: run {out} stopped at once by a second SIGINT (status interrupted; relaunch to "
-              f"resume)", file=sys.stderr, flush=True)
+        print(
+            f"error: run {out} stopped at once by a second SIGINT (status interrupted; relaunch to resume)",
+            file=sys.stderr,
+            flush=True,
+        )
         sys.exit(130)
     except RunLocked as e:  # another launch owns the folder: leave it alone
         print(f"error: {e}", file=sys.stderr, flush=True)
@@ -46,8 +50,12 @@ def hydra_main(cfg: DictConfig) -> str:
         return "locked"
     except Exception as e:  # status.json says "failed"; a study goes on with its other runs
         logging.getLogger("ablate_rl.trace").exception("run failed")  # the traceback goes to run.log
-        print(f"error: run {out} failed: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''} "
-              f"(traceback in run.log)", file=sys.stderr, flush=True)
+        print(
+            f"error: run {out} failed: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''} "
+            f"(traceback in run.log)",
+            file=sys.stderr,
+            flush=True,
+        )
         if hc.mode == RunMode.RUN:
             sys.exit(1)
         return "failed"

@@ -1,13 +1,20 @@
 """Data stores: GAE, the on-policy rollout buffer and the off-policy replay ring."""
+
 from __future__ import annotations
 
 import numpy as np
 import torch
 
 
-def gae(rewards: torch.Tensor, values: torch.Tensor, next_values: torch.Tensor,
-        terminated: torch.Tensor, truncated: torch.Tensor, gamma: float, lam: float
-        ) -> tuple[torch.Tensor, torch.Tensor]:
+def gae(
+    rewards: torch.Tensor,
+    values: torch.Tensor,
+    next_values: torch.Tensor,
+    terminated: torch.Tensor,
+    truncated: torch.Tensor,
+    gamma: float,
+    lam: float,
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Generalised advantage estimation over a ``(T, N)`` rollout.
 
     ``next_values[t]`` is V of the true successor of step ``t`` (the final observation
@@ -37,9 +44,14 @@ class RolloutBuffer:
 
     def __init__(self, steps_per_env: int, num_envs: int, obs_dim: int, act_dim: int):
         t, n = steps_per_env, num_envs
-        shapes = {"obs": ((t, n, obs_dim), np.float32), "actions": ((t, n, act_dim), np.float32),
-                  "rewards": ((t, n), np.float32), "next_obs": ((t, n, obs_dim), np.float32),
-                  "terminated": ((t, n), np.bool_), "truncated": ((t, n), np.bool_)}
+        shapes = {
+            "obs": ((t, n, obs_dim), np.float32),
+            "actions": ((t, n, act_dim), np.float32),
+            "rewards": ((t, n), np.float32),
+            "next_obs": ((t, n, obs_dim), np.float32),
+            "terminated": ((t, n), np.bool_),
+            "truncated": ((t, n), np.bool_),
+        }
         self._rows: list[np.ndarray] = [np.zeros(shape, dtype) for shape, dtype in shapes.values()]
         for f, a in zip(self.FIELDS, self._rows):
             setattr(self, f, torch.from_numpy(a))
@@ -108,8 +120,7 @@ class ReplayBuffer:
     def state_dict(self) -> dict:
         """The filled part only (a 1e6 buffer is mostly empty early in a run)."""
         n = self.size
-        return {"pos": self.pos, "size": n,
-                **{f: torch.from_numpy(getattr(self, f)[:n].copy()) for f in self.FIELDS}}
+        return {"pos": self.pos, "size": n, **{f: torch.from_numpy(getattr(self, f)[:n].copy()) for f in self.FIELDS}}
 
     def load_state_dict(self, state: dict) -> None:
         self.pos, self.size = int(state["pos"]), int(state["size"])

@@ -1,4 +1,5 @@
 """The only place that instantiates: a validated ``RunConfig`` -> envs, agent, techniques."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -20,8 +21,11 @@ def make_techniques(run: RunConfig) -> Techniques:
     norm, known = run.normalization, registry.load()
     return Techniques(
         init=run.init,
-        normalizer=(partial(ObsNormalizer, clip=norm.clip, eps=norm.eps) if norm.name == "obs"
-                    else lambda dim: IdentityNormalizer()),
+        normalizer=(
+            partial(ObsNormalizer, clip=norm.clip, eps=norm.eps)
+            if norm.name == "obs"
+            else lambda dim: IdentityNormalizer()
+        ),
         **{name: known[name].build(cfg) for name, cfg in run.adaptive.items()},
     )
 
@@ -47,6 +51,7 @@ def build(run: RunConfig) -> Built:
     n = num_envs(run)
     envs = make_vec_env(run.env, n, run.seed, TRAIN_STREAM)
     eval_envs = make_vec_env(run.env, run.eval.episodes, run.seed, EVAL_STREAM)
-    agent = algos.agent_class(run.algo.name)(envs.obs_dim, envs.act_dim, run.algo, make_techniques(run),
-                                             run.steps, n, run.seed)
+    agent = algos.agent_class(run.algo.name)(
+        envs.obs_dim, envs.act_dim, run.algo, make_techniques(run), run.steps, n, run.seed
+    )
     return Built(envs, eval_envs, agent)

@@ -1,4 +1,5 @@
 """Hydra callbacks: a study prints how many of its runs are done as it goes."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -31,8 +32,11 @@ def progress_line(study_dir: Path) -> str:
     done = sum(c.get(s, 0) for s in C.FINAL_STATES)
     finished = ", ".join(f"{c[k]} {k}" for k in C.FINAL_STATES if c.get(k))
     others = "; ".join(f"{v} {k}" for k, v in sorted(c.items()) if k not in C.FINAL_STATES)
-    return (f"[study {study_dir.name}] {done}/{total} finished" + (f" ({finished})" if finished else "")
-            + (f"; {others}" if others else ""))
+    return (
+        f"[study {study_dir.name}] {done}/{total} finished"
+        + (f" ({finished})" if finished else "")
+        + (f"; {others}" if others else "")
+    )
 
 
 class StudyProgress(Callback):

@@ -8,6 +8,7 @@ to the previous one, with a warning, when it is truncated, corrupt or refused by
 caller (``accept``); discarding every checkpoint is warned about too. Loading uses
 ``torch.load(weights_only=True)``.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -41,8 +42,10 @@ def save(run_dir: Path, state: dict, step: int) -> None:
             os.fsync(f.fileno())
     except (OSError, RuntimeError) as e:  # torch reports a short write as RuntimeError
         tmp.unlink(missing_ok=True)
-        raise OSError(f"could not write a checkpoint in {run_dir} (disk full or file-size limit?): "
-                      f"{str(e).splitlines()[0]}; the previous checkpoint is intact") from e
+        raise OSError(
+            f"could not write a checkpoint in {run_dir} (disk full or file-size limit?): "
+            f"{str(e).splitlines()[0]}; the previous checkpoint is intact"
+        ) from e
     record = {"file": f"{LATEST}.pt", "size": tmp.stat().st_size, "sha256": _sha256(tmp), "step": step}
     if _verified(run_dir, LATEST) is not None:  # the record first: prev.json always describes prev.pt
         prev = cast(dict, read_json(run_dir / f"{LATEST}.json"))  # not None: _verified just read it
@@ -97,8 +100,9 @@ def load(run_dir: Path, accept=None) -> dict | None:
     if refusals:
         raise Unusable(f"{run_dir}: no checkpoint can be resumed: {'; '.join(skipped)}")
     if skipped:
-        warnings.warn(f"{run_dir}: {'; '.join(skipped)}; no intact checkpoint is left: "
-                      f"training again from step 0", stacklevel=2)
+        warnings.warn(
+            f"{run_dir}: {'; '.join(skipped)}; no intact checkpoint is left: training again from step 0", stacklevel=2
+        )
     return None
 
 

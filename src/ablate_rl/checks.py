@@ -1,5 +1,6 @@
 """The one-line range checks every config dataclass uses (ablate_rl.config and the algorithms'
 own configs). It imports nothing of the package, so any module may use it."""
+
 from __future__ import annotations
 
 import math
@@ -43,6 +44,10 @@ def one_of(key: str, value: Any, allowed: Iterable) -> None:
 
 
 def check_network(key: str, hidden: list, activation: str) -> None:
-    check(len(hidden) >= 1 and all(int(h) >= 1 for h in hidden), f"{key}.hidden", list(hidden),
-          "a non-empty list of layer widths >= 1")
+    check(
+        len(hidden) >= 1 and all(int(h) >= 1 for h in hidden),
+        f"{key}.hidden",
+        list(hidden),
+        "a non-empty list of layer widths >= 1",
+    )
     one_of(f"{key}.activation", activation, ("tanh", "relu"))

@@ -5,20 +5,19 @@
 ``__post_init__``. Every failure is a ``ConfigError`` whose message is one line naming
 the key, the bad value and what is allowed, raised before anything is built.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import os
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from ablate_rl.checks import (ConfigError, check, check_network, finite, non_negative, one_of,  # noqa: F401
-                              positive, unit_interval, whole)
+from ablate_rl.checks import ConfigError, check, positive, whole
 from ablate_rl.names import unsafe
-
 
 SEED_MAX = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
 EPISODES_MAX = 1000  # eval.episodes: one simulator each, all built up front
@@ -43,8 +42,12 @@ class EvalConfig:
     def __post_init__(self):
         check(self.every >= 1, "eval.every", self.every, "a whole number of env steps >= 1")
         whole("eval.episodes", self.episodes)
-        check(self.episodes <= EPISODES_MAX, "eval.episodes", self.episodes,
-              f"at most {EPISODES_MAX} (one simulator per episode, all built before training)")
+        check(
+            self.episodes <= EPISODES_MAX,
+            "eval.episodes",
+            self.episodes,
+            f"at most {EPISODES_MAX} (one simulator per episode, all built before training)",
+        )
 
 
 @dataclass
@@ -80,8 +83,23 @@ class NormalizationConfig:
         positive("normalization.eps", self.eps)
 
 
-TOP_LEVEL = {"study", "run_root", "seed", "steps", "threads", "eval", "checkpoint", "log",
-             "progress", "algo", "env", "init", "normalization", "adaptive", "sweep_info"}
+TOP_LEVEL = {
+    "study",
+    "run_root",
+    "seed",
+    "steps",
+    "threads",
+    "eval",
+    "checkpoint",
+    "log",
+    "progress",
+    "algo",
+    "env",
+    "init",
+    "normalization",
+    "adaptive",
+    "sweep_info",
+}
 
 
 @dataclass
@@ -93,7 +111,7 @@ class Scalars:
     seed: int = 0
     steps: int = 1_000_000
     threads: int = 1
-    progress: Optional[bool] = None  # None: a bar on interactive single runs only
+    progress: bool | None = None  # None: a bar on interactive single runs only
 
 
 @dataclass
@@ -110,7 +128,7 @@ class RunConfig:
     seed: int = 0
     steps: int = 1_000_000
     threads: int = 1
-    progress: Optional[bool] = None
+    progress: bool | None = None
     eval: EvalConfig = field(default_factory=EvalConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     log: LogConfig = field(default_factory=LogConfig)
@@ -119,12 +137,15 @@ class RunConfig:
         check(self.steps >= 1, "steps", self.steps, "a whole number of env steps >= 1")
         check_seed(self.seed)
         whole("threads", self.threads)
-        check(self.threads <= cores(), "threads", self.threads,
-              f"at most the {cores()} cores this process may use")
+        check(self.threads <= cores(), "threads", self.threads, f"at most the {cores()} cores this process may use")
         problem = unsafe(self.study)
         check(problem is None, "study", self.study, (problem or "").split(": ", 1)[-1])
-        check(self.eval.every <= self.steps, "eval.every", self.eval.every,
-              f"at most steps={self.steps} (otherwise only steps 0 and the end are evaluated)")
+        check(
+            self.eval.every <= self.steps,
+            "eval.every",
+            self.eval.every,
+            f"at most steps={self.steps} (otherwise only steps 0 and the end are evaluated)",
+        )
 
 
 def typed(schema: type, node: Any, key: str):
@@ -132,8 +153,12 @@ def typed(schema: type, node: Any, key: str):
     if isinstance(node, DictConfig):  # a node typed by ``schema`` already would drop a key added with +
         names = [f.name for f in dataclasses.fields(schema)]
         extra = [k for k in node if k not in names]
-        check(not extra, f"{key}.{extra[0]}" if extra else key, "(new key)",
-              f"not a key of {key}; allowed: {', '.join(names)}")
+        check(
+            not extra,
+            f"{key}.{extra[0]}" if extra else key,
+            "(new key)",
+            f"not a key of {key}; allowed: {', '.join(names)}",
+        )
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), node if node is not None else {})
         return OmegaConf.to_object(merged)
@@ -159,8 +184,12 @@ def validate(cfg: DictConfig) -> RunConfig:
     from ablate_rl.techniques.init import InitScheme
 
     unknown = set(cfg.keys()) - TOP_LEVEL
-    check(not unknown, sorted(unknown)[0] if unknown else "", "(new key)",
-          f"not a key of the run config; allowed: {', '.join(sorted(TOP_LEVEL))}")
+    check(
+        not unknown,
+        sorted(unknown)[0] if unknown else "",
+        "(new key)",
+        f"not a key of the run config; allowed: {', '.join(sorted(TOP_LEVEL))}",
+    )
     algo_name = cfg.algo.get("name") if isinstance(cfg.get("algo"), DictConfig) else None
     check(algo_name in algos.load(), "algo", algo_name, f"one of {', '.join(algos.names())}")
     env_name = task_of(cfg.get("env"))
@@ -199,17 +228,29 @@ def check_compatible(run: RunConfig) -> None:
     agent = algos.agent_class(run.algo.name)
     uses = registry.supported(agent.HOOKS)
     for name in run.adaptive:
-        check(name in uses, "adaptive", name,
-              f"algo={run.algo.name} does not use it; it supports adaptive="
-              f"[{', '.join(sorted(uses))}]" if uses else
-              f"algo={run.algo.name} uses no adaptive technique (adaptive=[])")
+        check(
+            name in uses,
+            "adaptive",
+            name,
+            f"algo={run.algo.name} does not use it; it supports adaptive=[{', '.join(sorted(uses))}]"
+            if uses
+            else f"algo={run.algo.name} uses no adaptive technique (adaptive=[])",
+        )
     hooks = [h for name in run.adaptive for h in registry.TECHNIQUES[name].hooks if h in registry.SINGLE]
     clash = sorted({h for h in hooks if hooks.count(h) > 1})
-    check(not clash, "adaptive", sorted(run.adaptive),
-          f"at most one technique of {', '.join(clash)} (each replaces the same computation)")
+    check(
+        not clash,
+        "adaptive",
+        sorted(run.adaptive),
+        f"at most one technique of {', '.join(clash)} (each replaces the same computation)",
+    )
     if run.normalization.name != "none":
-        check(agent.NORMALIZES, "normalization", run.normalization.name,
-              f"algo={run.algo.name} supports normalization=none only")
+        check(
+            agent.NORMALIZES,
+            "normalization",
+            run.normalization.name,
+            f"algo={run.algo.name} supports normalization=none only",
+        )
 
 
 def to_dict(run: RunConfig) -> dict:

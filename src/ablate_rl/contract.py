@@ -3,6 +3,7 @@ keys that are bookkeeping rather than part of what a run computes (docs/run_cont
 
 Imported by the loop, the study planner, the callbacks and the analysis; it imports nothing.
 """
+
 from __future__ import annotations
 
 # -- run states (``status.json`` "state") ------------------------------------------------------
@@ -12,7 +13,7 @@ DIVERGED = "diverged"
 FAILED = "failed"
 INTERRUPTED = "interrupted"
 SKIPPED = "skipped"  # what a launch returns for a run that was already complete (never recorded)
-QUEUED = "queued"    # listed in study.json, no status.json yet (the status view's only)
+QUEUED = "queued"  # listed in study.json, no status.json yet (the status view's only)
 UNKNOWN = "unknown"  # the analysis's label for a run folder without a readable state
 #: states a relaunch cannot change: the run trained to its end (or diverged on the way)
 FINAL_STATES = (COMPLETED, DIVERGED)
@@ -37,11 +38,39 @@ HASH_EXCLUDED_LOG = ("train_every", "tensorboard", "wandb")
 #: overrides left out of a job's folder name (``hydra.job.config.override_dirname.exclude_keys``
 #: in conf/config.yaml, which must list exactly these). ``checkpoint.every`` is not among them:
 #: runs launched before it could be excluded keep their folder names and hashes.
-FOLDER_EXCLUDED = ("sweep", "budget", "study", "run_root", "progress", "threads", "debug",
-                   "hydra.launcher", "hydra/launcher", "hydra.launcher.n_jobs",
-                   "hydra.launcher.partition", "hydra.launcher.timeout_min", "hydra.sweep.dir",
-                   "hydra.run.dir", "log.train_every", "log.tensorboard", "log.wandb")
+FOLDER_EXCLUDED = (
+    "sweep",
+    "budget",
+    "study",
+    "run_root",
+    "progress",
+    "threads",
+    "debug",
+    "hydra.launcher",
+    "hydra/launcher",
+    "hydra.launcher.n_jobs",
+    "hydra.launcher.partition",
+    "hydra.launcher.timeout_min",
+    "hydra.sweep.dir",
+    "hydra.run.dir",
+    "log.train_every",
+    "log.tensorboard",
+    "log.wandb",
+)
 #: overrides that never define an arm of the analysis: bookkeeping, budget and run-time keys
-NON_FACTOR_KEYS = frozenset({"seed", "study", "sweep", "run_root", "steps", "eval.every",
-                             "eval.episodes", "progress", "threads", "debug", "log.train_every",
-                             "checkpoint.every"})
+NON_FACTOR_KEYS = frozenset(
+    {
+        "seed",
+        "study",
+        "sweep",
+        "run_root",
+        "steps",
+        "eval.every",
+        "eval.episodes",
+        "progress",
+        "threads",
+        "debug",
+        "log.train_every",
+        "checkpoint.every",
+    }
+)

@@ -13,6 +13,7 @@ library versions. Without a calibration the built-in table (the rates the algori
 ``python -m ablate_rl ... -m --dry-run`` prints the plan and this estimate and stops;
 every multirun prints it before its first job.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -72,8 +73,13 @@ def load_rates() -> Rates:
         data = None
     if not isinstance(data, dict):
         return Rates()
-    return Rates(data.get("agent_s", {}), data.get("env_s", {}), data.get("eval_env_s", {}),
-                 float(data.get("startup_s", slurm.STARTUP_S)), data.get("source", "calibration"))
+    return Rates(
+        data.get("agent_s", {}),
+        data.get("env_s", {}),
+        data.get("eval_env_s", {}),
+        float(data.get("startup_s", slurm.STARTUP_S)),
+        data.get("source", "calibration"),
+    )
 
 
 def save_rates(rates: Rates) -> Path:
@@ -83,8 +89,13 @@ def save_rates(rates: Rates) -> Path:
         data = json.loads(path.read_text())
     except (OSError, ValueError):
         data = {}
-    data[machine_key()] = {"agent_s": rates.agent_s, "env_s": rates.env_s, "eval_env_s": rates.eval_env_s,
-                           "startup_s": rates.startup_s, "source": rates.source}
+    data[machine_key()] = {
+        "agent_s": rates.agent_s,
+        "env_s": rates.env_s,
+        "eval_env_s": rates.eval_env_s,
+        "startup_s": rates.startup_s,
+        "source": rates.source,
+    }
     path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
     return path
 
@@ -148,9 +159,22 @@ def measure_startup() -> float:
 
     with tempfile.TemporaryDirectory() as root:
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "ablate_rl", "algo=ppo", "env=cartpole_balance", "steps=4",
-                        "eval.every=4", "eval.episodes=1", f"run_root={root}", "study=startup"],
-                       check=True, capture_output=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "ablate_rl",
+                "algo=ppo",
+                "env=cartpole_balance",
+                "steps=4",
+                "eval.every=4",
+                "eval.episodes=1",
+                f"run_root={root}",
+                "study=startup",
+            ],
+            check=True,
+            capture_output=True,
+        )
         total = time.perf_counter() - t0
         (status,) = Path(root).glob(f"startup/*/{C.STATUS}")
         return max(total - float(json.loads(status.read_text())["wall_time"]), 0.0)
@@ -169,8 +193,10 @@ def calibrate(algos: list[str], envs: list[str], seconds: float = 20.0, progress
         agent_s[algo] = max(total - env_s[CALIBRATION_ENV], 0.0)
         progress(f"  agent {algo}: {agent_s[algo] * 1e3:.3f} ms per env step (besides the env)")
     cpu = cpu_info()
-    source = (f"calibrated on {cpu['model']} (native bf16: {cpu['native_bf16']}) "
-              f"on {time.strftime('%Y-%m-%d')}; python -m ablate_rl.cost --calibrate to redo")
+    source = (
+        f"calibrated on {cpu['model']} (native bf16: {cpu['native_bf16']}) "
+        f"on {time.strftime('%Y-%m-%d')}; python -m ablate_rl.cost --calibrate to redo"
+    )
     # evaluation acts deterministically with no updates: the env step dominates; 1.5x for acting
     return Rates(agent_s, env_s, {e: 1.5 * s for e, s in env_s.items()}, startup_s, source)
 
@@ -188,8 +214,8 @@ def makespan(durations: list[float], workers: int) -> float:
 
 @dataclass
 class Estimate:
-    seconds: list[float]          # per run still to train
-    skipped: int                  # runs already finished (or shared)
+    seconds: list[float]  # per run still to train
+    skipped: int  # runs already finished (or shared)
     rates: Rates
     uncalibrated: list[str] = field(default_factory=list)  # tasks costed at the slowest calibrated rate
 
@@ -199,17 +225,26 @@ class Estimate:
 
     def text(self, launcher: str, workers: int, cores_per_node: int = 32) -> str:
         n = len(self.seconds)
-        head = (f"cost: {n} runs to train ({self.skipped} already done), {self.core_hours:.1f} core-hours, "
-                f"longest run {max(self.seconds, default=0) / 3600:.2f} h; rates: {self.rates.source}")
+        head = (
+            f"cost: {n} runs to train ({self.skipped} already done), {self.core_hours:.1f} core-hours, "
+            f"longest run {max(self.seconds, default=0) / 3600:.2f} h; rates: {self.rates.source}"
+        )
         if self.uncalibrated:
-            head += (f"\n  no calibrated rate for {', '.join(self.uncalibrated)}: costed as the slowest "
-                     f"calibrated task, with {EPISODE_STEPS}-step evaluation episodes")
+            head += (
+                f"\n  no calibrated rate for {', '.join(self.uncalibrated)}: costed as the slowest "
+                f"calibrated task, with {EPISODE_STEPS}-step evaluation episodes"
+            )
         if launcher == "slurm":
-            walls = ", ".join(f"{k} node{'s' if k > 1 else ''} x {cores_per_node} cores: "
-                              f"{makespan(self.seconds, k * cores_per_node) / 3600:.1f} h" for k in NODE_COUNTS)
+            walls = ", ".join(
+                f"{k} node{'s' if k > 1 else ''} x {cores_per_node} cores: "
+                f"{makespan(self.seconds, k * cores_per_node) / 3600:.1f} h"
+                for k in NODE_COUNTS
+            )
             return f"{head}\n  wall-clock on SLURM (one core per run, queue waits not included): {walls}"
-        return f"{head}\n  wall-clock on {workers} local worker{'s' if workers > 1 else ''}: " \
-               f"{makespan(self.seconds, workers) / 3600:.1f} h"
+        return (
+            f"{head}\n  wall-clock on {workers} local worker{'s' if workers > 1 else ''}: "
+            f"{makespan(self.seconds, workers) / 3600:.1f} h"
+        )
 
 
 def estimate(jobs, rates: Rates | None = None) -> Estimate:
@@ -226,20 +261,34 @@ def estimate(jobs, rates: Rates | None = None) -> Estimate:
     return Estimate(seconds, skipped, rates, uncalibrated)
 
 
-PAPER_STUDIES = ("td3_init", "sac_init", "trpo_init", "cgp_init", "td3_warmstart", "trpo_norm", "td3_norm",
-                 "sac_norm", "ppo_adaptive", "ppo_adaptive_extra")
+PAPER_STUDIES = (
+    "td3_init",
+    "sac_init",
+    "trpo_init",
+    "cgp_init",
+    "td3_warmstart",
+    "trpo_norm",
+    "td3_norm",
+    "sac_norm",
+    "ppo_adaptive",
+    "ppo_adaptive_extra",
+)
 
 
-def grid_table(studies=PAPER_STUDIES, overrides: tuple[str, ...] = (), rates: Rates | None = None,
-               cores_per_node: int = 32) -> str:
+def grid_table(
+    studies=PAPER_STUDIES, overrides: tuple[str, ...] = (), rates: Rates | None = None, cores_per_node: int = 32
+) -> str:
     """Markdown: each study's runs, the runs it shares with a study above it (same config hash:
     trained once), core-hours before and after sharing, and wall-clock on 1/10/100 nodes."""
     from ablate_rl.study import plan
 
     rates = rates or load_rates()
     seen: set[str] = set()
-    head = ("| study | runs | shared with a study above | core-hours | core-hours, shared runs once | "
-            + " | ".join(f"wall-clock, {k} node{'s' if k > 1 else ''}" for k in NODE_COUNTS) + " |")
+    head = (
+        "| study | runs | shared with a study above | core-hours | core-hours, shared runs once | "
+        + " | ".join(f"wall-clock, {k} node{'s' if k > 1 else ''}" for k in NODE_COUNTS)
+        + " |"
+    )
     lines = [head, "|" + "---|" * (5 + len(NODE_COUNTS))]
     total_all = total_once = 0.0
     every = []
@@ -257,8 +306,10 @@ def grid_table(studies=PAPER_STUDIES, overrides: tuple[str, ...] = (), rates: Ra
         every += once_s
         total_all, total_once = total_all + sum(all_s), total_once + sum(once_s)
         walls = " | ".join(f"{makespan(once_s, k * cores_per_node) / 3600:.1f} h" for k in NODE_COUNTS)
-        lines.append(f"| {study} | {len(all_s)} | {len(all_s) - len(once_s)} | {sum(all_s) / 3600:.1f} | "
-                     f"{sum(once_s) / 3600:.1f} | {walls} |")
+        lines.append(
+            f"| {study} | {len(all_s)} | {len(all_s) - len(once_s)} | {sum(all_s) / 3600:.1f} | "
+            f"{sum(once_s) / 3600:.1f} | {walls} |"
+        )
     walls = " | ".join(f"{makespan(every, k * cores_per_node) / 3600:.1f} h" for k in NODE_COUNTS)
     lines.append(f"| **all** | | | **{total_all / 3600:.1f}** | **{total_once / 3600:.1f}** | {walls} |")
     return "\n".join(lines) + f"\n\nRates: {rates.source}. Nodes of {cores_per_node} cores, one core per run.\n"
@@ -273,8 +324,13 @@ def main(argv: list[str] | None = None) -> int:
     algos = sorted(registry.load())
     p.add_argument("--algos", nargs="+", default=algos, choices=algos)
     p.add_argument("--seconds", type=float, default=20.0, help="timed seconds per algorithm (default 20)")
-    p.add_argument("--grid", nargs="*", metavar="OVERRIDE", default=None,
-                   help="cost of every study of the paper (Markdown table), e.g. --grid budget=reduced")
+    p.add_argument(
+        "--grid",
+        nargs="*",
+        metavar="OVERRIDE",
+        default=None,
+        help="cost of every study of the paper (Markdown table), e.g. --grid budget=reduced",
+    )
     args = p.parse_args(argv)
     if args.grid is not None:
         print(grid_table(overrides=tuple(args.grid)))
@@ -292,8 +348,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"rates ({rates.source}):")
     for algo in algos:
         per_run = rates.run_seconds(algo, CALIBRATION_ENV, 1_000_000, 10_000, 10)
-        print(f"  {algo}: one 1M-step {CALIBRATION_ENV} run with 10-episode evals every 10k steps = "
-              f"{per_run / 3600:.2f} core-hours")
+        print(
+            f"  {algo}: one 1M-step {CALIBRATION_ENV} run with 10-episode evals every 10k steps = "
+            f"{per_run / 3600:.2f} core-hours"
+        )
     return 0
 
 

@@ -13,6 +13,7 @@ the run folder or ``--out``. ``--video`` films the first scored episode (MP4 thr
 imageio-ffmpeg, GIF through Pillow), rendering every k-th control step with
 ``MUJOCO_GL=egl``: training never renders (the package sets ``MUJOCO_GL=disable``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -92,8 +93,7 @@ def _weights(run_dir: Path) -> tuple[dict, str, int | None]:
         print(f"warning: {w.message}", file=sys.stderr)
     if state is None:
         present = [f"{n}.pt" for n in (checkpoint.LATEST, checkpoint.PREVIOUS) if (run_dir / f"{n}.pt").exists()]
-        why = (f"{', '.join(present)} fail their size/sha256 record" if present
-               else "no model.pt and no checkpoint.pt")
+        why = f"{', '.join(present)} fail their size/sha256 record" if present else "no model.pt and no checkpoint.pt"
         raise EvaluateError(f"{run_dir} has no intact policy to evaluate: {why}")
     source = (read_json(run_dir / "checkpoint.json") or {}).get("file", "checkpoint")
     return {"agent": state["agent"]["modules"], "config_hash": state["config_hash"]}, source, state["loop"]["step"]
@@ -110,9 +110,11 @@ def load_policy(run_dir: Path) -> Policy:
     run = load_config(run_dir)
     state, source, step = _weights(run_dir)
     if state.get("config_hash") != config_hash(run):
-        raise EvaluateError(f"{run_dir / source} belongs to another configuration than "
-                            f"{run_dir / '.hydra/config.yaml'} (config_hash {state.get('config_hash')} "
-                            f"!= {config_hash(run)})")
+        raise EvaluateError(
+            f"{run_dir / source} belongs to another configuration than "
+            f"{run_dir / '.hydra/config.yaml'} (config_hash {state.get('config_hash')} "
+            f"!= {config_hash(run)})"
+        )
     agent = build(dataclasses.replace(run, eval=dataclasses.replace(run.eval, episodes=1))).agent
     try:
         agent.load_state_dict(state["agent"])
@@ -122,8 +124,9 @@ def load_policy(run_dir: Path) -> Policy:
     return Policy(run, agent, source, step)
 
 
-def episode_returns(policy: Policy, episodes: int, seed: int, stream: int = EVALUATE_STREAM,
-                    index: int = 0) -> np.ndarray:
+def episode_returns(
+    policy: Policy, episodes: int, seed: int, stream: int = EVALUATE_STREAM, index: int = 0
+) -> np.ndarray:
     """Returns of ``episodes`` deterministic episodes, env ``i`` starting from
     ``episode_seed(seed, stream, i, index)`` (``stream=EVAL_STREAM, index=k`` replays the
     run's k-th evaluation)."""
@@ -141,9 +144,17 @@ def summarize(returns: np.ndarray) -> dict:
 
     x = np.asarray(returns, dtype=float)
     low, high = mean_ci(x, confidence=CONFIDENCE)
-    return {"episodes": len(x), "mean": float(x.mean()), "std": float(x.std(ddof=1)) if len(x) > 1 else float("nan"),
-            "iqm": float(iqm(x)), "ci_low": float(low), "ci_high": float(high), "confidence": CONFIDENCE,
-            "min": float(x.min()), "max": float(x.max())}
+    return {
+        "episodes": len(x),
+        "mean": float(x.mean()),
+        "std": float(x.std(ddof=1)) if len(x) > 1 else float("nan"),
+        "iqm": float(iqm(x)),
+        "ci_low": float(low),
+        "ci_high": float(high),
+        "confidence": CONFIDENCE,
+        "min": float(x.min()),
+        "max": float(x.max()),
+    }
 
 
 # -- video ----------------------------------------------------------------------
@@ -160,8 +171,10 @@ def _render(env, width: int, height: int) -> np.ndarray:
         return env._env.physics.render(height=height, width=width, camera_id=0)
     except Exception as e:
         sys.unraisablehook = lambda _: None  # the half-made GL context's __del__ fails too: one line is enough
-        raise EvaluateError(f"rendering is unavailable (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): "
-                            f"{_first_line(e)}; install EGL (libegl1) or try MUJOCO_GL=osmesa") from None
+        raise EvaluateError(
+            f"rendering is unavailable (MUJOCO_GL={os.environ.get('MUJOCO_GL')}): "
+            f"{_first_line(e)}; install EGL (libegl1) or try MUJOCO_GL=osmesa"
+        ) from None
 
 
 def record(policy: Policy, path: Path, seed: int, every: int, width: int = 320, height: int = 240) -> dict:
@@ -196,13 +209,21 @@ def record(policy: Policy, path: Path, seed: int, every: int, width: int = 320, 
         try:
             import imageio.v2 as imageio
         except ImportError:
-            raise EvaluateError("--video *.mp4 needs imageio and imageio-ffmpeg: pip install 'ablate_rl[video]' "
-                                "(or write a .gif)") from None
+            raise EvaluateError(
+                "--video *.mp4 needs imageio and imageio-ffmpeg: pip install 'ablate_rl[video]' (or write a .gif)"
+            ) from None
         with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
             for f in frames:
                 writer.append_data(f)  # type: ignore[attr-defined]  # imageio types v2's get_writer as its base class
-    return {"video": str(path), "frames": len(frames), "every": every, "fps": fps, "steps": t,
-            "return": total, "size": f"{width}x{height}"}
+    return {
+        "video": str(path),
+        "frames": len(frames),
+        "every": every,
+        "fps": fps,
+        "steps": t,
+        "return": total,
+        "size": f"{width}x{height}",
+    }
 
 
 # -- command line ---------------------------------------------------------------
@@ -251,19 +272,33 @@ def main(argv: list[str] | None = None) -> int:
     except EvaluateError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    summary = {**summarize(returns), "run_dir": str(args.run_dir), "source": policy.source,
-               "trained_steps": policy.step, "algo": policy.run.algo.name, "env": policy.run.env,
-               "seed": seed, "stream": EVALUATE_STREAM, "video": video}
+    summary = {
+        **summarize(returns),
+        "run_dir": str(args.run_dir),
+        "source": policy.source,
+        "trained_steps": policy.step,
+        "algo": policy.run.algo.name,
+        "env": policy.run.env,
+        "seed": seed,
+        "stream": EVALUATE_STREAM,
+        "video": video,
+    }
     write_results(args.out or args.run_dir, summary, returns)
     s = summary
-    print(f"{s['algo']}/{s['env']} {args.run_dir} ({s['source']}, step {s['trained_steps']}): "
-          f"{s['episodes']} deterministic episodes on fresh seeds (seed {seed}, stream {EVALUATE_STREAM})")
-    print(f"  mean {s['mean']:.2f}  std {s['std']:.2f}  IQM {s['iqm']:.2f}  "
-          f"{CONFIDENCE:.0%} bootstrap CI of the mean [{s['ci_low']:.2f}, {s['ci_high']:.2f}]  "
-          f"min {s['min']:.2f}  max {s['max']:.2f}")
+    print(
+        f"{s['algo']}/{s['env']} {args.run_dir} ({s['source']}, step {s['trained_steps']}): "
+        f"{s['episodes']} deterministic episodes on fresh seeds (seed {seed}, stream {EVALUATE_STREAM})"
+    )
+    print(
+        f"  mean {s['mean']:.2f}  std {s['std']:.2f}  IQM {s['iqm']:.2f}  "
+        f"{CONFIDENCE:.0%} bootstrap CI of the mean [{s['ci_low']:.2f}, {s['ci_high']:.2f}]  "
+        f"min {s['min']:.2f}  max {s['max']:.2f}"
+    )
     if video:
-        print(f"  video {video['video']}: episode 0 (return {video['return']:.2f}), every {video['every']}th "
-              f"of {video['steps']} control steps rendered -> {video['frames']} frames at {video['fps']} fps")
+        print(
+            f"  video {video['video']}: episode 0 (return {video['return']:.2f}), every {video['every']}th "
+            f"of {video['steps']} control steps rendered -> {video['frames']} frames at {video['fps']} fps"
+        )
     print(f"  wrote {(args.out or args.run_dir) / 'evaluate.json'} and evaluate.csv")
     return 0
 

@@ -5,6 +5,7 @@ calls the very functions Hydra calls: the override-dirname formatting of its con
 the grid expansion of its BasicSweeper. ``tests/test_hydra_compat.py`` pins their signatures and
 outputs, so a Hydra release that changes them fails there, not in a renamed run folder.
 """
+
 from __future__ import annotations
 
 from hydra._internal.config_loader_impl import get_overrides_dirname as _get_overrides_dirname

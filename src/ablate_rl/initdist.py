@@ -11,6 +11,7 @@ the means" the paper's text compares across schemes.
     python -m ablate_rl.initdist --algo td3 --schemes lecun,kaiming,orthogonal \\
         --out figures/data/initdist_td3.csv
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,15 +31,24 @@ def initial_actions(run, states: np.ndarray, act_dim: int, seed: int) -> tuple[n
     """One freshly initialised policy of ``run``: its exploration actions, clipped to
     [-1, 1], and its evaluation actions (unclipped)."""
     torch.manual_seed(seed)
-    agent = registry.agent_class(run.algo.name)(states.shape[1], act_dim, run.algo, make_techniques(run),
-                                                run.steps, 1, seed)
+    agent = registry.agent_class(run.algo.name)(
+        states.shape[1], act_dim, run.algo, make_techniques(run), run.steps, 1, seed
+    )
     x = states.astype(np.float32)
     return np.clip(agent.act(x, explore=True), -1.0, 1.0), agent.act(x, explore=False)
 
 
-def initial_action_distribution(algo: str, scheme: str, obs_dim: int = 5, act_dim: int = 1,
-                                n_states: int = 5000, n_policies: int = 100, bins: int = 50,
-                                seed: int = 0, overrides: tuple[str, ...] = ()) -> pd.DataFrame:
+def initial_action_distribution(
+    algo: str,
+    scheme: str,
+    obs_dim: int = 5,
+    act_dim: int = 1,
+    n_states: int = 5000,
+    n_policies: int = 100,
+    bins: int = 50,
+    seed: int = 0,
+    overrides: tuple[str, ...] = (),
+) -> pd.DataFrame:
     """Averaged action histogram; columns ``algo, scheme, bin_center, density,
     mass_at_limits, mean_action_std``.
 
@@ -59,9 +69,16 @@ def initial_action_distribution(algo: str, scheme: str, obs_dim: int = 5, act_di
         at_limits += float(np.mean(np.abs(a) >= 1.0 - LIMIT_TOL))
         means.append(mean.ravel())
     centers = 0.5 * (edges[:-1] + edges[1:])
-    return pd.DataFrame({"algo": algo, "scheme": scheme, "bin_center": centers,
-                         "density": density / n_policies, "mass_at_limits": at_limits / n_policies,
-                         "mean_action_std": float(np.std(np.concatenate(means)))})
+    return pd.DataFrame(
+        {
+            "algo": algo,
+            "scheme": scheme,
+            "bin_center": centers,
+            "density": density / n_policies,
+            "mass_at_limits": at_limits / n_policies,
+            "mean_action_std": float(np.std(np.concatenate(means))),
+        }
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -73,8 +90,10 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
     torch.set_num_threads(1)
-    frames = [initial_action_distribution(args.algo, s, n_states=args.states, n_policies=args.policies)
-              for s in args.schemes.split(",")]
+    frames = [
+        initial_action_distribution(args.algo, s, n_states=args.states, n_policies=args.policies)
+        for s in args.schemes.split(",")
+    ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     out = pd.concat(frames, ignore_index=True)
     out.to_csv(args.out, index=False)

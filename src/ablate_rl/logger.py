@@ -1,4 +1,5 @@
 """The run's record of truth: flushed CSV logs and an atomic ``status.json``."""
+
 from __future__ import annotations
 
 import csv
@@ -54,8 +55,12 @@ class RunLogHandler(logging.FileHandler):
         if not getattr(self, "_failed", False):
             self._failed = True
             error = sys.exc_info()[1]
-            print(f"warning: cannot write {self.baseFilename} ({getattr(error, 'strerror', None) or error}); "
-                  f"its records are dropped", file=sys.stderr, flush=True)
+            print(
+                f"warning: cannot write {self.baseFilename} ({getattr(error, 'strerror', None) or error}); "
+                f"its records are dropped",
+                file=sys.stderr,
+                flush=True,
+            )
 
 
 def complete_rows(path: Path) -> int | None:
@@ -107,8 +112,7 @@ class CSVLog:
             self.path.write_text("")
             return
         if len(complete) - 1 < rows:
-            raise RuntimeError(f"{self.path} has {len(complete) - 1} complete rows, "
-                               f"the checkpoint expects {rows}")
+            raise RuntimeError(f"{self.path} has {len(complete) - 1} complete rows, the checkpoint expects {rows}")
         keep = complete[: rows + 1]
         atomic_write_text(self.path, "".join(keep))
         self.columns = next(csv.reader(keep[:1]))

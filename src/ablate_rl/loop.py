@@ -10,6 +10,7 @@ SIGTERM/SIGINT/SIGHUP/SIGUSR1 ask the loop to stop at the next boundary after a 
 stops at once (still ``interrupted``: the last checkpoint resumes); SIGUSR2 (SLURM time limit or
 preemption, via submitit) does the same, then hands over to submitit's requeue.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -25,7 +26,6 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 import torch
@@ -64,11 +64,20 @@ def attempt_history(previous: dict | None) -> list[dict]:
     history = previous.get("history")
     if isinstance(history, list):
         return [h for h in history if isinstance(h, dict)]
-    return [{"attempt": previous.get("attempts", 1), "version": previous.get("version"),
-             "git_rev": previous.get("git_rev"), "versions": previous.get("versions"),
-             "from_step": previous.get("resumed_from") or 0, "to_step": previous.get("step"),
-             "state": previous.get("state"), "started": previous.get("started"), "host": previous.get("host"),
-             "notes": []}]
+    return [
+        {
+            "attempt": previous.get("attempts", 1),
+            "version": previous.get("version"),
+            "git_rev": previous.get("git_rev"),
+            "versions": previous.get("versions"),
+            "from_step": previous.get("resumed_from") or 0,
+            "to_step": previous.get("step"),
+            "state": previous.get("state"),
+            "started": previous.get("started"),
+            "host": previous.get("host"),
+            "notes": [],
+        }
+    ]
 
 
 def first_line(e: BaseException) -> str:
@@ -88,8 +97,13 @@ def config_hash(run: RunConfig) -> str:
 
 def git_rev() -> str:
     try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent,
-                             capture_output=True, text=True, timeout=5)
+        out = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            cwd=Path(__file__).parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
         return out.stdout.strip() or "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
@@ -212,13 +226,13 @@ class Loop:
     eval_log: CSVLog
     train_log: CSVLog
     every_eval: Every
-    every_checkpoint: Every                   # taken at the first episode boundary once due
-    every_train_row: Optional[Every]          # None: log.train_every=0, a row per update
+    every_checkpoint: Every  # taken at the first episode boundary once due
+    every_train_row: Every | None  # None: log.train_every=0, a row per update
     step: int = 0
     evals: int = 0
-    wall_before: float = 0.0                  # seconds trained by the earlier attempts
+    wall_before: float = 0.0  # seconds trained by the earlier attempts
     train_returns: list[float] = field(default_factory=list)  # training episodes since the last eval
-    mean: MetricMean = field(default_factory=MetricMean)     # the train-log interval being filled
+    mean: MetricMean = field(default_factory=MetricMean)  # the train-log interval being filled
     last_return: float = math.nan
     started: float = field(default_factory=time.time)
 
@@ -250,25 +264,48 @@ class Run:
         try:
             self.set_status(state, **fields)
         except OSError as e:
-            print(f"warning: could not record state {state} in {self.dir / C.STATUS}: {first_line(e)}",
-                  file=sys.stderr, flush=True)
+            print(
+                f"warning: could not record state {state} in {self.dir / C.STATUS}: {first_line(e)}",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def _init_status(self, previous: dict | None, step: int) -> None:
         self.status = {
-            "state": C.RUNNING, "step": step, "steps": self.cfg.steps, "wall_time": 0.0,
-            "error": None, "diverged_metric": None, "config_hash": self.hash,
-            "version": __version__, "git_rev": git_rev(), "versions": library_versions(),
-            "cpu": cpu_info(), "host": socket.gethostname(),
-            "pid": os.getpid(), "slurm_job_id": os.environ.get("SLURM_JOB_ID"),
+            "state": C.RUNNING,
+            "step": step,
+            "steps": self.cfg.steps,
+            "wall_time": 0.0,
+            "error": None,
+            "diverged_metric": None,
+            "config_hash": self.hash,
+            "version": __version__,
+            "git_rev": git_rev(),
+            "versions": library_versions(),
+            "cpu": cpu_info(),
+            "host": socket.gethostname(),
+            "pid": os.getpid(),
+            "slurm_job_id": os.environ.get("SLURM_JOB_ID"),
             "slurm_array_job_id": os.environ.get("SLURM_ARRAY_JOB_ID"),
             "slurm_array_task_id": os.environ.get("SLURM_ARRAY_TASK_ID"),
-            "started": time.time(), "resumed_from": step if step else None,
+            "started": time.time(),
+            "resumed_from": step if step else None,
             "attempts": int((previous or {}).get("attempts", 0)) + 1,
         }
-        self.status["history"] = attempt_history(previous) + [{
-            "attempt": self.status["attempts"], "version": __version__, "git_rev": self.status["git_rev"],
-            "versions": self.status["versions"], "from_step": step, "to_step": step, "state": C.RUNNING,
-            "started": self.status["started"], "host": self.status["host"], "notes": list(self.notes)}]
+        self.status["history"] = attempt_history(previous) + [
+            {
+                "attempt": self.status["attempts"],
+                "version": __version__,
+                "git_rev": self.status["git_rev"],
+                "versions": self.status["versions"],
+                "from_step": step,
+                "to_step": step,
+                "state": C.RUNNING,
+                "started": self.status["started"],
+                "host": self.status["host"],
+                "notes": list(self.notes),
+            }
+        ]
 
     # -- entry ------------------------------------------------------------------
     def execute(self) -> str:
@@ -278,22 +315,27 @@ class Run:
         try:
             lock.acquire(timeout=0)
         except Timeout:
-            raise RunLocked(f"{self.dir} is being written by another process "
-                            f"(lock {self.dir / C.RUN_LOCK} is held)") from None
+            raise RunLocked(
+                f"{self.dir} is being written by another process (lock {self.dir / C.RUN_LOCK} is held)"
+            ) from None
         try:
             previous = read_json(self.dir / C.STATUS)
             if previous and previous.get("config_hash") not in (None, self.hash):
-                raise RunLocked(f"{self.dir} holds a run of a different configuration "
-                                f"(config_hash {previous.get('config_hash')} != {self.hash}); "
-                                f"choose another study name or remove the folder")
+                raise RunLocked(
+                    f"{self.dir} holds a run of a different configuration "
+                    f"(config_hash {previous.get('config_hash')} != {self.hash}); "
+                    f"choose another study name or remove the folder"
+                )
             if previous and previous.get("state") == C.COMPLETED:
                 checkpoint.remove(self.dir)  # left there when a kill came right after the final status
                 return C.SKIPPED
             changed = differences(previous.get("versions"), library_versions()) if previous else []
             if changed and checkpoint.exists(self.dir):
-                raise VersionMismatch(f"{self.dir} was trained up to step {previous.get('step')} under other "
-                                      f"library versions ({', '.join(changed)}); resume it with those "
-                                      f"versions, or remove the folder to train it anew")
+                raise VersionMismatch(
+                    f"{self.dir} was trained up to step {previous.get('step')} under other "
+                    f"library versions ({', '.join(changed)}); resume it with those "
+                    f"versions, or remove the folder to train it anew"
+                )
             try:
                 with self.stop:  # from here on: a signal while the run is built stops it at step 0
                     return self._train()
@@ -340,17 +382,21 @@ class Run:
                         self._update(loop, agent)
                         bar.set_postfix(ret=f"{loop.last_return:.1f}", refresh=False)
         except Diverged as e:
-            self.set_status(C.DIVERGED, step=loop.step, wall_time=loop.wall(), diverged_metric=e.metric,
-                            error=str(e))
+            self.set_status(C.DIVERGED, step=loop.step, wall_time=loop.wall(), diverged_metric=e.metric, error=str(e))
             return C.DIVERGED
         except KeyboardInterrupt:  # a second SIGINT: stopped at once, the last checkpoint resumes
-            self._record_failure(C.INTERRUPTED, step=loop.step, wall_time=loop.wall(),
-                                 error=f"stopped at once by a second SIGINT; relaunch to resume from the last "
-                                       f"checkpoint (step {self.status.get('checkpoint_step') or self.status.get('resumed_from') or 0})")
+            self._record_failure(
+                C.INTERRUPTED,
+                step=loop.step,
+                wall_time=loop.wall(),
+                error=f"stopped at once by a second SIGINT; relaunch to resume from the last "
+                f"checkpoint (step {self.status.get('checkpoint_step') or self.status.get('resumed_from') or 0})",
+            )
             raise
         except SystemExit as e:  # submitit's requeue exits the process: the run will resume
-            self.set_status(C.INTERRUPTED, step=loop.step, wall_time=loop.wall(),
-                            error=f"exited ({e.code}) to be requeued")
+            self.set_status(
+                C.INTERRUPTED, step=loop.step, wall_time=loop.wall(), error=f"exited ({e.code}) to be requeued"
+            )
             raise
         except BaseException as e:
             self._record_failure(C.FAILED, step=loop.step, wall_time=loop.wall(), error=first_line(e))
@@ -367,16 +413,21 @@ class Run:
         return C.COMPLETED
 
     # -- the loop's jobs ----------------------------------------------------------
-    def _start(self, envs: VecEnv, agent, state: dict | None) -> "Loop":
+    def _start(self, envs: VecEnv, agent, state: dict | None) -> Loop:
         """The loop at step 0, or where checkpoint ``state`` left it (agent and envs restored)."""
         cfg, started = self.cfg, time.time()
         train_every = cfg.log.train_every
         if state is None:
             eval_log, train_log = CSVLog(self.dir / C.EVAL_LOG), CSVLog(self.dir / C.TRAIN_LOG)
-            return Loop(obs=envs.reset(), eval_log=eval_log, train_log=train_log,
-                        every_eval=Every(cfg.eval.every, next=0),
-                        every_checkpoint=Every.after(0, cfg.checkpoint.every),
-                        every_train_row=Every.after(0, train_every) if train_every else None, started=started)
+            return Loop(
+                obs=envs.reset(),
+                eval_log=eval_log,
+                train_log=train_log,
+                every_eval=Every(cfg.eval.every, next=0),
+                every_checkpoint=Every.after(0, cfg.checkpoint.every),
+                every_train_row=Every.after(0, train_every) if train_every else None,
+                started=started,
+            )
         agent.load_checkpoint_state(state["agent"])
         torch.set_rng_state(state["torch_rng"])
         saved = state["loop"]
@@ -385,35 +436,49 @@ class Run:
         mean = MetricMean()
         mean.__dict__.update(saved["metric_mean"])  # a partly filled logging interval continues where it was
         step = saved["step"]
-        return Loop(obs=envs.load_state_dict(state["envs"]), eval_log=eval_log, train_log=train_log,
-                    every_eval=Every(cfg.eval.every, next=saved["next_eval"]),
-                    every_checkpoint=Every(cfg.checkpoint.every, next=saved["next_ckpt"]),
-                    every_train_row=Every.after(step, train_every) if train_every else None,
-                    step=step, evals=saved["evals"], wall_before=saved["wall_time"],
-                    train_returns=list(saved["train_returns"]), mean=mean, started=started)
+        return Loop(
+            obs=envs.load_state_dict(state["envs"]),
+            eval_log=eval_log,
+            train_log=train_log,
+            every_eval=Every(cfg.eval.every, next=saved["next_eval"]),
+            every_checkpoint=Every(cfg.checkpoint.every, next=saved["next_ckpt"]),
+            every_train_row=Every.after(step, train_every) if train_every else None,
+            step=step,
+            evals=saved["evals"],
+            wall_before=saved["wall_time"],
+            train_returns=list(saved["train_returns"]),
+            mean=mean,
+            started=started,
+        )
 
-    def _evaluate(self, loop: "Loop", agent, eval_envs: VecEnv) -> None:
+    def _evaluate(self, loop: Loop, agent, eval_envs: VecEnv) -> None:
         ret = evaluate(agent, eval_envs, loop.evals)
         loop.evals += 1
         loop.last_return = float(ret.mean())
-        loop.eval_log.write({
-            "step": loop.step, "return_mean": loop.last_return, "return_std": float(ret.std()),
-            "return_min": float(ret.min()), "return_max": float(ret.max()), "episodes": len(ret),
-            "train_return": float(np.mean(loop.train_returns)) if loop.train_returns else math.nan,
-            "wall_time": round(loop.wall(), 3)})
+        loop.eval_log.write(
+            {
+                "step": loop.step,
+                "return_mean": loop.last_return,
+                "return_std": float(ret.std()),
+                "return_min": float(ret.min()),
+                "return_max": float(ret.max()),
+                "episodes": len(ret),
+                "train_return": float(np.mean(loop.train_returns)) if loop.train_returns else math.nan,
+                "wall_time": round(loop.wall(), 3),
+            }
+        )
         loop.train_returns = []
         if not agent.parameters_finite():
             raise Diverged("parameters", loop.step, math.nan)
         loop.every_eval.passed(loop.step)
 
-    def _act(self, loop: "Loop", envs: VecEnv, agent) -> bool:
+    def _act(self, loop: Loop, envs: VecEnv, agent) -> bool:
         """One exploring step of every env; returns whether episodes ended."""
         actions = agent.act(loop.obs, explore=True)
         if not np.isfinite(actions).all():
             raise Diverged("action", loop.step, float(actions[~np.isfinite(actions)][0]))
         next_obs = envs.step(actions)
-        agent.observe(loop.obs, actions, envs.reward, envs.next_obs_for_bootstrap(), envs.terminated,
-                      envs.truncated)
+        agent.observe(loop.obs, actions, envs.reward, envs.next_obs_for_bootstrap(), envs.terminated, envs.truncated)
         loop.obs = next_obs
         loop.step += envs.num_envs
         if not envs.completed_returns:
@@ -421,7 +486,7 @@ class Run:
         loop.train_returns.extend(envs.drain_returns())
         return True
 
-    def _update(self, loop: "Loop", agent) -> None:
+    def _update(self, loop: Loop, agent) -> None:
         metrics = agent.update(loop.step)
         bad = [k for k, v in metrics.items() if math.isinf(v) or (math.isnan(v) and k in agent.MUST_BE_FINITE)]
         if bad:
@@ -434,11 +499,12 @@ class Run:
             self._write_train_row(loop, agent, loop.mean.pop())
             loop.every_train_row.advance()
 
-    def _write_train_row(self, loop: "Loop", agent, metrics: dict[str, float]) -> None:
-        loop.train_log.write({"step": loop.step, "update": agent.updates, "wall_time": round(loop.wall(), 3),
-                              **metrics})
+    def _write_train_row(self, loop: Loop, agent, metrics: dict[str, float]) -> None:
+        loop.train_log.write(
+            {"step": loop.step, "update": agent.updates, "wall_time": round(loop.wall(), 3), **metrics}
+        )
 
-    def _interrupt(self, loop: "Loop", why: str) -> str:
+    def _interrupt(self, loop: Loop, why: str) -> str:
         self.set_status(C.INTERRUPTED, step=loop.step, wall_time=loop.wall(), error=why)
         self.stop.hand_over()  # under submitit: requeue and exit
         return C.INTERRUPTED
@@ -451,8 +517,10 @@ class Run:
             try:
                 state = checkpoint.load(self.dir, accept=self._logs_hold)
             except checkpoint.Unusable as e:
-                raise checkpoint.Unusable(f"{e}; the logs lost rows the run had written, so it cannot "
-                                          f"resume: remove {self.dir} to train it anew") from None
+                raise checkpoint.Unusable(
+                    f"{e}; the logs lost rows the run had written, so it cannot "
+                    f"resume: remove {self.dir} to train it anew"
+                ) from None
         for w in caught:
             self.notes.append(str(w.message))
             print(f"warning: {w.message}", file=sys.stderr, flush=True)
@@ -469,24 +537,43 @@ class Run:
                 return f"{name} has {rows} complete rows, it had {expected} at step {state['loop']['step']}"
         return None
 
-    def _checkpoint(self, agent, envs: VecEnv, loop: "Loop") -> None:
+    def _checkpoint(self, agent, envs: VecEnv, loop: Loop) -> None:
         loop.every_checkpoint.passed(loop.step)
         wall_time = loop.wall()
-        checkpoint.save(self.dir, {
-            "config_hash": self.hash,
-            "agent": agent.checkpoint_state(),
-            "torch_rng": torch.get_rng_state(),
-            "envs": envs.state_dict(),
-            "loop": {"step": loop.step, "evals": loop.evals, "next_eval": loop.every_eval.next,
-                     "next_ckpt": loop.every_checkpoint.next,
-                     "eval_rows": loop.eval_log.rows, "train_rows": loop.train_log.rows, "wall_time": wall_time,
-                     "train_returns": list(loop.train_returns), "metric_mean": dict(vars(loop.mean))},
-        }, loop.step)
+        checkpoint.save(
+            self.dir,
+            {
+                "config_hash": self.hash,
+                "agent": agent.checkpoint_state(),
+                "torch_rng": torch.get_rng_state(),
+                "envs": envs.state_dict(),
+                "loop": {
+                    "step": loop.step,
+                    "evals": loop.evals,
+                    "next_eval": loop.every_eval.next,
+                    "next_ckpt": loop.every_checkpoint.next,
+                    "eval_rows": loop.eval_log.rows,
+                    "train_rows": loop.train_log.rows,
+                    "wall_time": wall_time,
+                    "train_returns": list(loop.train_returns),
+                    "metric_mean": dict(vars(loop.mean)),
+                },
+            },
+            loop.step,
+        )
         self.set_status(C.RUNNING, step=loop.step, wall_time=wall_time, checkpoint_step=loop.step)
 
     def _progress_bar(self, step: int):
         from tqdm import tqdm
 
-        return tqdm(total=self.cfg.steps, initial=step, unit="step", unit_scale=True, dynamic_ncols=True,
-                    disable=not self.progress, desc=f"{self.cfg.algo.name}/{self.cfg.env}/s{self.cfg.seed}",
-                    file=sys.stderr, mininterval=1.0)
+        return tqdm(
+            total=self.cfg.steps,
+            initial=step,
+            unit="step",
+            unit_scale=True,
+            dynamic_ncols=True,
+            disable=not self.progress,
+            desc=f"{self.cfg.algo.name}/{self.cfg.env}/s{self.cfg.seed}",
+            file=sys.stderr,
+            mininterval=1.0,
+        )

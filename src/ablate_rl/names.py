@@ -1,4 +1,5 @@
 """Names that become paths: a study, a recipe, a run folder must stay inside their root."""
+
 from __future__ import annotations
 
 import os

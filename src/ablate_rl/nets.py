@@ -3,10 +3,11 @@
 Every network exposes ``hidden_layers()`` and ``head_layers()`` so one function,
 ``techniques.init.initialize``, can apply any initialisation scheme to any algorithm.
 """
+
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import torch
 from torch import nn
@@ -45,8 +46,7 @@ class EnsembleLinear(nn.Module):
 class MLP(nn.Module):
     """Fully connected network; ``members > 1`` builds an ensemble sharing nothing."""
 
-    def __init__(self, in_dim: int, hidden: Sequence[int], out_dim: int, activation: str = "tanh",
-                 members: int = 1):
+    def __init__(self, in_dim: int, hidden: Sequence[int], out_dim: int, activation: str = "tanh", members: int = 1):
         super().__init__()
         if activation not in ACTIVATIONS:
             raise ValueError(f"activation={activation!r}; allowed: {', '.join(ACTIVATIONS)}")
@@ -91,8 +91,7 @@ class GaussianPolicy(nn.Module):
     action limits' scale (1 for DMC). Initialisation schemes touch only the mean.
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int], activation: str,
-                 init_std: float = 1.0):
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int], activation: str, init_std: float = 1.0):
         super().__init__()
         self.mean = MLP(obs_dim, hidden, act_dim, activation)
         self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
@@ -120,8 +119,9 @@ def gaussian_entropy(log_std: torch.Tensor) -> torch.Tensor:
     return (log_std + 0.5 * (1.0 + LOG_2PI)).sum(-1)
 
 
-def gaussian_kl(mean_p: torch.Tensor, log_std_p: torch.Tensor, mean_q: torch.Tensor,
-                log_std_q: torch.Tensor) -> torch.Tensor:
+def gaussian_kl(
+    mean_p: torch.Tensor, log_std_p: torch.Tensor, mean_q: torch.Tensor, log_std_q: torch.Tensor
+) -> torch.Tensor:
     """KL(p || q) of diagonal Gaussians, summed over the last dim."""
     var_p, var_q = torch.exp(2 * log_std_p), torch.exp(2 * log_std_q)
     return (log_std_q - log_std_p + (var_p + (mean_p - mean_q).pow(2)) / (2 * var_q) - 0.5).sum(-1)
@@ -150,8 +150,7 @@ class TwinQ(MLP):
 
     INPLACE = {"relu": torch.relu_, "tanh": torch.tanh_}
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int], activation: str = "relu",
-                 members: int = 2):
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int], activation: str = "relu", members: int = 2):
         super().__init__(obs_dim + act_dim, hidden, 1, activation, members=members)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
@@ -163,8 +162,8 @@ class TwinQ(MLP):
 
     def evaluator(self, member: int | None = None, dtype: torch.dtype | None = None):
         """``(obs, act) -> Q`` with the *current* weights fetched (and cast) once, for many
-        evaluations (CEM's blocks; ``forward`` and ``q1`` are one-off evaluators). ``member``: one member's ``(B,)``, else
-        all ``(members, B)``. ``dtype`` (e.g. bfloat16): the hidden layers run at that
+        evaluations (CEM's blocks; ``forward`` and ``q1`` are one-off evaluators). ``member``: one
+        member's ``(B,)``, else all ``(members, B)``. ``dtype`` (e.g. bfloat16): the hidden layers run at that
         precision, the scalar head at the input's."""
         params = self._params(member, dtype)
         return lambda obs, act: self._run(torch.cat([obs, act], -1), params, dtype)
@@ -179,8 +178,10 @@ class TwinQ(MLP):
             raise TypeError(f"{type(self).__name__} changes the forward; fused_evaluator covers TwinQ's only")
         layers = self.linear_layers()
         members = range(self.members) if member is None else [member]
-        hidden = [[(layer.weight[i].detach().T.contiguous(), layer.bias[i].detach().reshape(-1))
-                   for layer in layers[:-1]] for i in members]
+        hidden = [
+            [(layer.weight[i].detach().T.contiguous(), layer.bias[i].detach().reshape(-1)) for layer in layers[:-1]]
+            for i in members
+        ]
         heads = [(layers[-1].bias[i].detach(), layers[-1].weight[i].detach()) for i in members]
         pointwise, activation = torch.ops.mkldnn._linear_pointwise, self.activation  # oneDNN's names too
 
@@ -192,6 +193,7 @@ class TwinQ(MLP):
                     h = pointwise(h, wt, bt, activation, [], "")
                 out.append(torch.addmm(b, h, w).squeeze(-1))
             return out[0] if member is not None else torch.stack(out)
+
         return q
 
     def _params(self, member: int | None, dtype: torch.dtype | None) -> list:
@@ -249,8 +251,9 @@ class TanhGaussianActor(MLP):
     log-std is clamped to ``LOG_STD_BOUNDS``.
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int], activation: str = "relu",
-                 init_std: float = 1.0):
+    def __init__(
+        self, obs_dim: int, act_dim: int, hidden: Sequence[int], activation: str = "relu", init_std: float = 1.0
+    ):
         super().__init__(obs_dim, hidden, act_dim, activation)
         self.act_dim, (self.log_std_min, self.log_std_max) = act_dim, LOG_STD_BOUNDS
         if not self.log_std_min <= math.log(init_std) <= self.log_std_max:

@@ -13,6 +13,7 @@ rate, mixed devices or dtypes, a parameter without state yet) takes torch's own 
 TRPO's value net keeps torch's foreach Adam: the fused kernel rounds differently, so
 switching would change TRPO's results.
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable
@@ -32,8 +33,13 @@ class LeanAdam(torch.optim.Adam):
         self._params = [p for g in self.param_groups for p in g["params"]]
         devices = {(p.device, p.dtype) for p in self._params}
         self._lean = len(devices) == 1 and all(
-            not g["amsgrad"] and not g["maximize"] and not g["differentiable"] and not g["capturable"]
-            and not g.get("decoupled_weight_decay", False) for g in self.param_groups)
+            not g["amsgrad"]
+            and not g["maximize"]
+            and not g["differentiable"]
+            and not g["capturable"]
+            and not g.get("decoupled_weight_decay", False)
+            for g in self.param_groups
+        )
         self._state_lists.clear()
 
     def zero_grad(self, set_to_none: bool = True) -> None:
@@ -63,17 +69,29 @@ class LeanAdam(torch.optim.Adam):
                 states = [self.state.get(p) for p in params]
                 if not all(states):  # first step of some parameter: torch creates its state
                     return super().step()
-                lists = ([s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states],
-                         [s["step"] for s in states])
+                lists = ([s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states], [s["step"] for s in states])
                 self._state_lists[key] = lists
             work.append((group, params, lists))
         for group, params, (exp_avgs, exp_avg_sqs, steps) in work:
             beta1, beta2 = group["betas"]
             torch._foreach_add_(steps, 1)
-            torch._fused_adam_(params, [p.grad for p in params], exp_avgs, exp_avg_sqs, [], steps,
-                               amsgrad=False, lr=group["lr"], beta1=beta1, beta2=beta2,
-                               weight_decay=group["weight_decay"], eps=group["eps"], maximize=False,
-                               grad_scale=None, found_inf=None)
+            torch._fused_adam_(
+                params,
+                [p.grad for p in params],
+                exp_avgs,
+                exp_avg_sqs,
+                [],
+                steps,
+                amsgrad=False,
+                lr=group["lr"],
+                beta1=beta1,
+                beta2=beta2,
+                weight_decay=group["weight_decay"],
+                eps=group["eps"],
+                maximize=False,
+                grad_scale=None,
+                found_inf=None,
+            )
         return None
 
 

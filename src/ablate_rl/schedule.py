@@ -4,6 +4,7 @@ The loop's step moves by ``num_envs`` per iteration, and a job may have to wait 
 an episode boundary, a train-log row for an update), so ``Every`` is not ``step % every == 0``:
 it is due once ``step`` has reached ``next``, and the job says when it is done.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -22,7 +23,7 @@ class Every:
     next: int
 
     @classmethod
-    def after(cls, step: int, every: int) -> "Every":
+    def after(cls, step: int, every: int) -> Every:
         """First due at the first multiple of ``every`` after ``step``."""
         return cls(every, next_multiple(step, every))
 

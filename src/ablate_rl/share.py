@@ -10,6 +10,7 @@ relative) and links to the source's ``eval.csv``, ``train.csv`` and ``model.pt``
 writes the job's own ``.hydra/`` there, so the analysis reads this study's factors from it and
 the run counts as a member of both studies; relaunching skips it like any finished run.
 """
+
 from __future__ import annotations
 
 import os

@@ -14,6 +14,7 @@ Scalars are named ``eval/<column>`` and ``train/<column>`` at ``global_step = st
 folder name, i.e. arm and seed); W&B writes an offline run to ``<run>/wandb/``, grouped by
 study and tagged by arm and seed, for ``wandb sync`` once the run is over.
 """
+
 from __future__ import annotations
 
 import csv
@@ -31,8 +32,10 @@ def check_installed(log) -> None:
 
     for key, module in EXTRAS.items():
         if getattr(log, key) and importlib.util.find_spec(module) is None:
-            raise ConfigError(f"log.{key}=true needs the {module} package, which is not installed: "
-                              f"pip install -e '.[{key}]' (or set log.{key}=false)")
+            raise ConfigError(
+                f"log.{key}=true needs the {module} package, which is not installed: "
+                f"pip install -e '.[{key}]' (or set log.{key}=false)"
+            )
 
 
 def scalars(row: dict) -> dict[str, float]:
@@ -84,10 +87,17 @@ class WandbSink:
 
         run_dir = Path(run_dir)
         shutil.rmtree(run_dir / "wandb", ignore_errors=True)  # a restart rewrites it from the CSVs
-        self.run = wandb.init(mode="offline", dir=str(run_dir), project="ablate_rl", group=cfg.study,
-                              name=run_dir.name, id=config_hash(cfg), job_type=cfg.algo.name,
-                              tags=[arm_from_dirname(run_dir.name), f"seed={cfg.seed}"],
-                              config=to_dict(cfg))
+        self.run = wandb.init(
+            mode="offline",
+            dir=str(run_dir),
+            project="ablate_rl",
+            group=cfg.study,
+            name=run_dir.name,
+            id=config_hash(cfg),
+            job_type=cfg.algo.name,
+            tags=[arm_from_dirname(run_dir.name), f"seed={cfg.seed}"],
+            config=to_dict(cfg),
+        )
         for table in ("eval", "train"):
             self.run.define_metric(f"{table}/*", step_metric=f"{table}/step")
 

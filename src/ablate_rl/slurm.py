@@ -21,18 +21,19 @@ time-out costs up to ``checkpoint.every`` steps and a trip through the queue). I
 Importing this module registers the resolver (``replace=True``: importing twice is fine).
 It must be imported before Hydra instantiates the launcher, i.e. by ``ablate_rl.app``.
 """
+
 from __future__ import annotations
 
 import math
 
 from omegaconf import OmegaConf
 
-EVAL_STEPS_PER_S = 1000.0   # deterministic policy, batched over the eval episodes (measured 1300-5000)
-EPISODE_STEPS = 1000        # every DMC task of the study
-STARTUP_S = 60.0            # python + torch + dm_control imports, building envs, queue slack
-SAFETY = 1.5                # slower cores, shared nodes, a busy filesystem
-MIN_MINUTES = 5             # submitit signals USR2 signal_delay_s (120 s) before the limit
-ROUND_MIN = 5               # round limits up: fewer distinct limits, friendlier to backfill
+EVAL_STEPS_PER_S = 1000.0  # deterministic policy, batched over the eval episodes (measured 1300-5000)
+EPISODE_STEPS = 1000  # every DMC task of the study
+STARTUP_S = 60.0  # python + torch + dm_control imports, building envs, queue slack
+SAFETY = 1.5  # slower cores, shared nodes, a busy filesystem
+MIN_MINUTES = 5  # submitit signals USR2 signal_delay_s (120 s) before the limit
+ROUND_MIN = 5  # round limits up: fewer distinct limits, friendlier to backfill
 
 
 def eval_count(steps: int, every: int) -> int:
@@ -51,8 +52,7 @@ def train_steps_per_s(algo: str) -> float:
     return rates.get(str(algo), min(rates.values()))
 
 
-def estimate_seconds(steps: int, algo: str, eval_every: int | None = None,
-                     eval_episodes: int | None = None) -> float:
+def estimate_seconds(steps: int, algo: str, eval_every: int | None = None, eval_episodes: int | None = None) -> float:
     """Expected wall time of one run, in seconds, before the safety factor."""
     steps = int(steps)
     seconds = STARTUP_S + steps / train_steps_per_s(algo)

@@ -10,6 +10,7 @@ study's rate is the sum of its live runs' rates (steps / wall time), and the ETA
 steps left over that rate, assuming the runs that are not started yet have the median
 budget of those that are.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -112,8 +113,12 @@ def slurm_end(job: str) -> str | None:
     if shutil.which("sacct") is None:
         return None
     try:
-        out = subprocess.run(["sacct", "-n", "-X", "-P", "-j", str(job), "-o", "State,ExitCode"],
-                             capture_output=True, text=True, timeout=20)
+        out = subprocess.run(
+            ["sacct", "-n", "-X", "-P", "-j", str(job), "-o", "State,ExitCode"],
+            capture_output=True,
+            text=True,
+            timeout=20,
+        )
     except (OSError, subprocess.SubprocessError):
         return None
     line = first_line(out.stdout) if out.returncode == 0 else None
@@ -170,10 +175,12 @@ def collect(study_dir: Path, squeue: set[str] | None = None) -> list[RunView]:
         error = first_line(status.get("error")) if state in ("failed", "diverged") else None
         if stale:
             job = status.get("slurm_job_id")
-            error = (slurm_end(job) if job and squeue is not None else None) or \
-                f"status says running, but pid {status.get('pid')} on {status.get('host')} is gone"
-        views.append(RunView(name, arm, "interrupted" if stale else state, step, status.get("steps"),
-                             wall, error, stale))
+            error = (
+                slurm_end(job) if job and squeue is not None else None
+            ) or f"status says running, but pid {status.get('pid')} on {status.get('host')} is gone"
+        views.append(
+            RunView(name, arm, "interrupted" if stale else state, step, status.get("steps"), wall, error, stale)
+        )
     return views
 
 
@@ -194,16 +201,28 @@ def summarize(views: list[RunView]) -> tuple[dict[str, ArmView], dict]:
     rate = sum(a.rate for a in arms.values())
     left = steps - step
     eta = left / rate if rate > 0 else (0.0 if left == 0 else None)
-    return arms, {"runs": len(views), **total, "step": step, "steps": steps, "rate": rate, "eta_s": eta,
-                  "assumed_budget": typical if any(not v.steps for v in views) else None}
+    return arms, {
+        "runs": len(views),
+        **total,
+        "step": step,
+        "steps": steps,
+        "rate": rate,
+        "eta_s": eta,
+        "assumed_budget": typical if any(not v.steps for v in views) else None,
+    }
 
 
 def duration(seconds: float | None) -> str:
     if seconds is None:
         return "unknown (no live run)"
     s = int(round(seconds))
-    return f"{s // 86400}d {s % 86400 // 3600}h {s % 3600 // 60}m" if s >= 86400 else \
-        f"{s // 3600}h {s % 3600 // 60}m {s % 60}s" if s >= 3600 else f"{s // 60}m {s % 60}s"
+    return (
+        f"{s // 86400}d {s % 86400 // 3600}h {s % 3600 // 60}m"
+        if s >= 86400
+        else f"{s // 3600}h {s % 3600 // 60}m {s % 60}s"
+        if s >= 3600
+        else f"{s // 60}m {s % 60}s"
+    )
 
 
 def render(study_dir: Path, views: list[RunView]) -> str:
@@ -212,18 +231,26 @@ def render(study_dir: Path, views: list[RunView]) -> str:
     common = set.intersection(*map(set, parts.values())) if len(arms) > 1 else set()
     label = lambda name: ",".join(p for p in parts[name] if p not in common) or "(base)"  # noqa: E731
     head = ["arm", *STATES, "steps done", "steps/s"]
-    rows = [[label(a.arm), *(str(a.counts[k]) for k in STATES), f"{a.step:,}/{a.steps:,}", f"{a.rate:,.0f}"]
-            for a in arms.values()]
-    rows.append(["all", *(str(total[k]) for k in STATES), f"{total['step']:,}/{total['steps']:,}",
-                 f"{total['rate']:,.0f}"])
+    rows = [
+        [label(a.arm), *(str(a.counts[k]) for k in STATES), f"{a.step:,}/{a.steps:,}", f"{a.rate:,.0f}"]
+        for a in arms.values()
+    ]
+    rows.append(
+        ["all", *(str(total[k]) for k in STATES), f"{total['step']:,}/{total['steps']:,}", f"{total['rate']:,.0f}"]
+    )
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     fmt = lambda r: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))  # noqa: E731
-    lines = [f"study {Path(study_dir).name}: {total['runs']} runs"
-             + (f"; every arm has {','.join(sorted(common))}" if common else ""), fmt(head), *map(fmt, rows)]
+    lines = [
+        f"study {Path(study_dir).name}: {total['runs']} runs"
+        + (f"; every arm has {','.join(sorted(common))}" if common else ""),
+        fmt(head),
+        *map(fmt, rows),
+    ]
     pct = 100 * total["step"] / total["steps"] if total["steps"] else 100.0
-    lines.append(f"progress {pct:.1f}%  rate {total['rate']:,.0f} env-steps/s  ETA {duration(total['eta_s'])}"
-                 + (f"  (runs not started assumed {total['assumed_budget']:,} steps)"
-                    if total["assumed_budget"] else ""))
+    lines.append(
+        f"progress {pct:.1f}%  rate {total['rate']:,.0f} env-steps/s  ETA {duration(total['eta_s'])}"
+        + (f"  (runs not started assumed {total['assumed_budget']:,} steps)" if total["assumed_budget"] else "")
+    )
     for v in views:
         if v.state in ("failed", "diverged") or v.stale:
             what = "stale: its process is gone, relaunch to resume" if v.stale else v.state
@@ -245,8 +272,13 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.json:
         arms, total = summarize(views)
-        print(json.dumps({"runs": [asdict(v) for v in views], "arms": {k: asdict(a) for k, a in arms.items()},
-                          "total": total}, indent=2, default=str))
+        print(
+            json.dumps(
+                {"runs": [asdict(v) for v in views], "arms": {k: asdict(a) for k, a in arms.items()}, "total": total},
+                indent=2,
+                default=str,
+            )
+        )
     else:
         print(render(args.study_dir, views))
     return 0

@@ -6,16 +6,16 @@ config and validates it, so a bad value fails in one line before any job starts,
 three days into a SLURM array. It also names each job's folder exactly as Hydra will,
 which lets a relaunch say how many runs are done, partial, failed or new.
 """
+
 from __future__ import annotations
 
-import json
 import os
 import re
 import warnings
 from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, cast
 
 import yaml
 from hydra import compose, initialize_config_dir
@@ -26,8 +26,8 @@ from omegaconf.errors import OmegaConfBaseException
 
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
 from ablate_rl import contract as C
-from ablate_rl.config import ConfigError, validate
 from ablate_rl.algos import registry as algos
+from ablate_rl.config import ConfigError, validate
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
 from ablate_rl.logger import read_json, write_json
 from ablate_rl.techniques import registry
@@ -43,8 +43,9 @@ CONF_DIR = Path(__file__).resolve().parent / "conf"
 #: in ``conf/sweep/``; a shipped file of the same name wins.
 USER_CONF = Path("conf")
 # Hydra warns about a search-path folder that does not exist; the user's is optional.
-warnings.filterwarnings("ignore", re.escape(f"provider=hydra.searchpath in main, path={USER_CONF} is not "
-                                             f"available"), UserWarning)
+warnings.filterwarnings(
+    "ignore", re.escape(f"provider=hydra.searchpath in main, path={USER_CONF} is not available"), UserWarning
+)
 
 
 def conf_dirs() -> list[Path]:
@@ -108,8 +109,14 @@ class Plan:
         names that will not train (shared with another study's finished run)."""
         from ablate_rl.cost import estimate
 
-        return estimate([(j.run, C.COMPLETED if j.dir.name in exclude else j.state, self.steps_done(j))
-                         for j in self.jobs if j.run is not None], rates)
+        return estimate(
+            [
+                (j.run, C.COMPLETED if j.dir.name in exclude else j.state, self.steps_done(j))
+                for j in self.jobs
+                if j.run is not None
+            ],
+            rates,
+        )
 
     def counts(self) -> dict[str, int]:
         out: dict[str, int] = {}
@@ -121,9 +128,11 @@ class Plan:
         c = self.counts()
         done = sum(c.get(s, 0) for s in C.FINAL_STATES)
         resume = c.get(C.INTERRUPTED, 0) + c.get(C.RUNNING, 0)
-        return (f"study {self.study}: {len(self.jobs)} runs — {done} done (skipped: "
-                f"{c.get('completed', 0)} completed, {c.get('diverged', 0)} diverged), "
-                f"{resume} to resume, {c.get('failed', 0)} failed to re-run, {c.get('new', 0)} new")
+        return (
+            f"study {self.study}: {len(self.jobs)} runs — {done} done (skipped: "
+            f"{c.get('completed', 0)} completed, {c.get('diverged', 0)} diverged), "
+            f"{resume} to resume, {c.get('failed', 0)} failed to re-run, {c.get('new', 0)} new"
+        )
 
     def write_study_json(self, shared: dict[str, str] | None = None) -> Path:
         """Record the expected grid for the analysis (merged with earlier launches), and which
@@ -133,8 +142,10 @@ class Plan:
         previous = read_json(path) or {}
         jobs = {j["dir"]: j for j in previous.get("jobs", [])}
         for job in self.jobs:
-            jobs[job.dir.name] = {"dir": job.dir.name, "overrides": dict(o.split("=", 1) for o in job.overrides
-                                                                        if "=" in o and not o.startswith("hydra"))}
+            jobs[job.dir.name] = {
+                "dir": job.dir.name,
+                "overrides": dict(o.split("=", 1) for o in job.overrides if "=" in o and not o.startswith("hydra")),
+            }
         factors: dict[str, list] = {}
         for j in jobs.values():
             for k, v in j["overrides"].items():
@@ -142,9 +153,17 @@ class Plan:
                 if k != "sweep" and v not in factors.setdefault(k, []):
                     factors[k].append(v)
         shared = {**previous.get("shared", {}), **(shared or {})}
-        write_json(path, {"study": self.study, "sweep": self.sweep or previous.get("sweep"), "shared": shared,
-                          "baseline": self.baseline or previous.get("baseline", {}),
-                          "factors": factors, "jobs": list(jobs.values())})
+        write_json(
+            path,
+            {
+                "study": self.study,
+                "sweep": self.sweep or previous.get("sweep"),
+                "shared": shared,
+                "baseline": self.baseline or previous.get("baseline", {}),
+                "factors": factors,
+                "jobs": list(jobs.values()),
+            },
+        )
         return path
 
 
@@ -175,8 +194,9 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
             try:
                 parser.parse_overrides([line])
             except HydraException as e:
-                raise ConfigError(f"hydra.sweeper.params of the study file: cannot parse {line!r}: "
-                                  f"{_one_line(e)}") from None
+                raise ConfigError(
+                    f"hydra.sweeper.params of the study file: cannot parse {line!r}: {_one_line(e)}"
+                ) from None
         try:
             expanded = parser.parse_overrides(lines)
             check_group_choices(expanded)
@@ -203,8 +223,10 @@ def _job_dir(parser, job: list[str], exclude: list[str], root: Path) -> str:
     task_overrides = [o for o in parser.parse_overrides(job) if not o.is_hydra_override()]
     name = job_dir_name(overrides_dirname(task_overrides, exclude))
     if "/" in name or name in (".", "..") or "\0" in name:
-        raise ConfigError(f"the run folder name {name!r} would leave {root}: override values that become "
-                          f"folder names may not hold '/'")
+        raise ConfigError(
+            f"the run folder name {name!r} would leave {root}: override values that become "
+            f"folder names may not hold '/'"
+        )
     return name
 
 
@@ -238,8 +260,10 @@ def _check_jobs(job_overrides: list[list[str]], base) -> list:
         check_seed(seed)
         identity = (config_hash(dataclasses.replace(validated[key], seed=0)), seed)
         if identity in computes:
-            raise ConfigError(f"jobs [{' '.join(computes[identity])}] and [{' '.join(job)}] compute the same run "
-                              f"(same configuration and seed): list each value once")
+            raise ConfigError(
+                f"jobs [{' '.join(computes[identity])}] and [{' '.join(job)}] compute the same run "
+                f"(same configuration and seed): list each value once"
+            )
         computes[identity] = job
         runs.append(dataclasses.replace(validated[key], seed=seed))
     return runs
@@ -252,8 +276,10 @@ def given_twice(overrides) -> list[str]:
     for o in overrides:
         key = ("~" if o.is_delete() else "") + o.get_key_element()
         if key in seen and seen[key] != o.input_line:
-            warnings.append(f"{key.lstrip('~+')} is given twice ({seen[key]}, then {o.input_line}): "
-                            f"the last one, {o.input_line}, is used")
+            warnings.append(
+                f"{key.lstrip('~+')} is given twice ({seen[key]}, then {o.input_line}): "
+                f"the last one, {o.input_line}, is used"
+            )
         seen[key] = o.input_line
     return warnings
 
@@ -266,11 +292,14 @@ def check_one_folder(overrides) -> None:
     for o in overrides:
         key = o.key_or_group
         if key in ONE_FOLDER[:2] and o.is_sweep_override():
-            raise ConfigError(f"{key} cannot be swept ({o.input_line}): one study lives in one folder; "
-                              f"launch each {key} on its own")
+            raise ConfigError(
+                f"{key} cannot be swept ({o.input_line}): one study lives in one folder; launch each {key} on its own"
+            )
         if key == "hydra.sweep.subdir" or key == "hydra.run.dir":
-            raise ConfigError(f"{key} cannot be changed ({o.input_line}): run folders are named "
-                              f"<run_root>/<study>/<overrides>; set run_root= and study= instead")
+            raise ConfigError(
+                f"{key} cannot be changed ({o.input_line}): run folders are named "
+                f"<run_root>/<study>/<overrides>; set run_root= and study= instead"
+            )
 
 
 def check_baseline(baseline: dict, expanded) -> None:
@@ -288,11 +317,14 @@ def check_baseline(baseline: dict, expanded) -> None:
         raise ConfigError(f"sweep_info.baseline={baseline!r} is not allowed: a mapping {{factor: value}}")
     for key, value in baseline.items():
         if key not in values:
-            raise ConfigError(f"sweep_info.baseline.{key} is not allowed: not a factor of the study "
-                              f"(factors: {', '.join(sorted(values))})")
+            raise ConfigError(
+                f"sweep_info.baseline.{key} is not allowed: not a factor of the study "
+                f"(factors: {', '.join(sorted(values))})"
+            )
         if normalize_value(key, value) not in values[key]:
-            raise ConfigError(f"sweep_info.baseline.{key}={value!r} is not allowed: one of "
-                              f"{', '.join(sorted(values[key]))}")
+            raise ConfigError(
+                f"sweep_info.baseline.{key}={value!r} is not allowed: one of {', '.join(sorted(values[key]))}"
+            )
 
 
 def _launcher(launcher) -> tuple[str, int]:

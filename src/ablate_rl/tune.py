@@ -16,6 +16,7 @@ After every trial the best values so far are written as an override file,
 ``conf/tuned/NAME.yaml`` in the working directory (the user's config folder, ``study.USER_CONF``,
 never the installed package), that a study launched from there selects per arm with ``+tuned=NAME``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -73,8 +74,10 @@ def parse_param(text: str) -> Param:
     key, _, space = text.partition("=")
     kind, _, bounds = space.partition(":")
     if not key or kind not in KINDS or not bounds:
-        raise TuneError(f"--param {text!r} is not allowed: KEY=float:LOW:HIGH, KEY=log:LOW:HIGH, "
-                        f"KEY=int:LOW:HIGH or KEY=choice:A,B,...")
+        raise TuneError(
+            f"--param {text!r} is not allowed: KEY=float:LOW:HIGH, KEY=log:LOW:HIGH, "
+            f"KEY=int:LOW:HIGH or KEY=choice:A,B,..."
+        )
     if kind == "choice":
         return Param(key, kind, choices=tuple(c for c in bounds.split(",") if c))
     try:
@@ -108,8 +111,13 @@ class Tuner:
     def trial_overrides(self, values: dict) -> list[str]:
         seeds = ",".join(str(SEED_OFFSET + i) for i in range(self.seeds))
         launcher = [] if self.launcher == "basic" else [f"hydra/launcher={self.launcher}"]
-        return [*self.arm, *(override(k, v) for k, v in values.items()), f"study={self.study}",
-                f"seed={seeds}", *launcher]
+        return [
+            *self.arm,
+            *(override(k, v) for k, v in values.items()),
+            f"study={self.study}",
+            f"seed={seeds}",
+            *launcher,
+        ]
 
     def plan(self, values: dict):
         from ablate_rl.config import ConfigError
@@ -130,8 +138,9 @@ class Tuner:
         wait_for_runs(launch.jobs)
         cmd = [sys.executable, "-m", "ablate_rl", "-m", *self.trial_overrides(values)]
         log = open(launch.root / f"trial_{trial.number}.log", "a")
-        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
-                                preexec_fn=die_with_parent)
+        proc = subprocess.Popen(
+            cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=die_with_parent
+        )
         reported: set[int] = set()
         try:
             while proc.poll() is None:
@@ -165,8 +174,11 @@ class Tuner:
         if self.launcher == "slurm" and shutil.which("scancel"):
             from ablate_rl.logger import read_json
 
-            ids = {str(s.get("slurm_array_job_id") or s.get("slurm_job_id")) for s in
-                   (read_json(j.dir / "status.json") or {} for j in jobs) if s.get("slurm_job_id")}
+            ids = {
+                str(s.get("slurm_array_job_id") or s.get("slurm_job_id"))
+                for s in (read_json(j.dir / "status.json") or {} for j in jobs)
+                if s.get("slurm_job_id")
+            }
             if ids:
                 subprocess.run(["scancel", *sorted(ids)], capture_output=True, timeout=60)
         if proc.poll() is None:
@@ -216,11 +228,18 @@ class Tuner:
     def optuna_study(self, storage: str, sampler_seed: int, pruner: str):
         import optuna
 
-        pruners = {"median": optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=1),
-                   "none": optuna.pruners.NopPruner()}
-        return optuna.create_study(study_name=self.study, storage=storage, load_if_exists=True,
-                                   direction="maximize", sampler=optuna.samplers.TPESampler(seed=sampler_seed),
-                                   pruner=pruners[pruner])
+        pruners = {
+            "median": optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=1),
+            "none": optuna.pruners.NopPruner(),
+        }
+        return optuna.create_study(
+            study_name=self.study,
+            storage=storage,
+            load_if_exists=True,
+            direction="maximize",
+            sampler=optuna.samplers.TPESampler(seed=sampler_seed),
+            pruner=pruners[pruner],
+        )
 
     def write_best(self, study) -> Path | None:
         import optuna
@@ -236,12 +255,14 @@ class Tuner:
             for p in parents:
                 node = node.setdefault(p, {})
             node[leaf] = yaml.safe_load(value) if isinstance(value, str) else value
-        header = (f"# @package _global_\n"
-                  f"# Tuned by python -m ablate_rl.tune {self.name}: best of {len(done)} finished trials "
-                  f"(trial {best.number}),\n# {self.objective} over {self.seeds} seeds of the final "
-                  f"evaluation = {best.value:.2f} (scores {best.user_attrs.get('scores')}).\n"
-                  f"# Arm: {' '.join(self.arm) or '(defaults)'}\n"
-                  f"# Use it for this arm of a study: python -m ablate_rl -m ... +tuned={self.name}\n")
+        header = (
+            f"# @package _global_\n"
+            f"# Tuned by python -m ablate_rl.tune {self.name}: best of {len(done)} finished trials "
+            f"(trial {best.number}),\n# {self.objective} over {self.seeds} seeds of the final "
+            f"evaluation = {best.value:.2f} (scores {best.user_attrs.get('scores')}).\n"
+            f"# Arm: {' '.join(self.arm) or '(defaults)'}\n"
+            f"# Use it for this arm of a study: python -m ablate_rl -m ... +tuned={self.name}\n"
+        )
         self.out.parent.mkdir(parents=True, exist_ok=True)
         tmp = self.out.with_suffix(".yaml.tmp")
         tmp.write_text(header + yaml.safe_dump(nested, sort_keys=True))
@@ -261,8 +282,13 @@ def wait_for_runs(jobs, poll_s: float = 2.0) -> None:
     while True:
         squeue = slurm_jobs()
         statuses = [(j.dir, read_json(j.dir / "status.json") or {}) for j in jobs]
-        busy = [d for d, s in statuses if s.get("state") == "running" and not is_stale(s, host, squeue)
-                and (s.get("host") == host or (s.get("slurm_job_id") and squeue is not None))]
+        busy = [
+            d
+            for d, s in statuses
+            if s.get("state") == "running"
+            and not is_stale(s, host, squeue)
+            and (s.get("host") == host or (s.get("slurm_job_id") and squeue is not None))
+        ]
         if not busy:
             return
         if not said:
@@ -314,16 +340,21 @@ def finished(study) -> int:
     import optuna
 
     states = optuna.trial.TrialState
-    return sum(t.state in (states.COMPLETE, states.PRUNED) or (t.state == states.FAIL and not interrupted(t))
-               for t in study.trials)
+    return sum(
+        t.state in (states.COMPLETE, states.PRUNED) or (t.state == states.FAIL and not interrupted(t))
+        for t in study.trials
+    )
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
     argv = list(sys.argv[1:] if argv is None else argv)
-    arm = argv[argv.index("--") + 1:] if "--" in argv else []
+    arm = argv[argv.index("--") + 1 :] if "--" in argv else []
     argv = argv[: argv.index("--")] if "--" in argv else argv
-    p = argparse.ArgumentParser(prog="python -m ablate_rl.tune", description=__doc__.splitlines()[0],
-                                epilog="Everything after -- is the arm's overrides, passed to every trial.")
+    p = argparse.ArgumentParser(
+        prog="python -m ablate_rl.tune",
+        description=__doc__.splitlines()[0],
+        epilog="Everything after -- is the arm's overrides, passed to every trial.",
+    )
     p.add_argument("name", help="names the tuning study (runs/tune_NAME/) and the override file")
     p.add_argument("--param", action="append", required=True, help="KEY=float|log|int:LOW:HIGH or KEY=choice:A,B")
     p.add_argument("--trials", type=int, default=20, help="finished (complete, pruned or failed) trials to reach")
@@ -333,8 +364,12 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--pruner", choices=("median", "none"), default="median")
     p.add_argument("--sampler-seed", type=int, default=0)
     p.add_argument("--run-root", default="runs", help="where runs/tune_NAME/ goes (default runs)")
-    p.add_argument("--out", type=Path, default=None,
-                   help="the override file (default conf/tuned/NAME.yaml of the working directory)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="the override file (default conf/tuned/NAME.yaml of the working directory)",
+    )
     args = p.parse_args(argv)
     args.arm = arm
     if args.trials < 1 or args.seeds < 1:
@@ -359,8 +394,15 @@ def main(argv: list[str] | None = None) -> int:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
         params = [parse_param(t) for t in args.param]
-        tuner = Tuner(args.name, params, [*args.arm, f"run_root={args.run_root}"], args.seeds, args.objective,
-                      args.launcher, args.out or tuned_path(args.name))
+        tuner = Tuner(
+            args.name,
+            params,
+            [*args.arm, f"run_root={args.run_root}"],
+            args.seeds,
+            args.objective,
+            args.launcher,
+            args.out or tuned_path(args.name),
+        )
         probe = {p.key: p.corner() for p in params}
         launch = tuner.plan(probe)  # the arm and the space's corner compose and validate before any trial
     except TuneError as e:
@@ -373,22 +415,31 @@ def main(argv: list[str] | None = None) -> int:
     try:
         lock.acquire(timeout=0)
     except Timeout:
-        print(f"error: another tuner is running {launch.root} (lock {launch.root / 'tune.lock'} is held)",
-              file=sys.stderr)
+        print(
+            f"error: another tuner is running {launch.root} (lock {launch.root / 'tune.lock'} is held)", file=sys.stderr
+        )
         return 3
     signal.signal(signal.SIGTERM, terminate_as_interrupt)  # stop the trial's runs on the way out
     storage = f"sqlite:///{(launch.root / 'optuna.db').resolve()}"
     study = tuner.optuna_study(storage, args.sampler_seed, args.pruner)
     requeued = requeue_unfinished(study)
-    print(f"tune {args.name}: {finished(study)}/{args.trials} trials finished, {requeued} requeued; "
-          f"storage {storage}", flush=True)
+    print(
+        f"tune {args.name}: {finished(study)}/{args.trials} trials finished, {requeued} requeued; storage {storage}",
+        flush=True,
+    )
 
     def after(study, trial):
         path = tuner.write_best(study)
-        value = "pruned" if trial.state == optuna.trial.TrialState.PRUNED else \
-            f"{trial.value:.2f}" if trial.value is not None else trial.state.name.lower()
-        print(f"trial {trial.number} {trial.params}: {value}" + (f"; best so far -> {path}" if path else ""),
-              flush=True)
+        value = (
+            "pruned"
+            if trial.state == optuna.trial.TrialState.PRUNED
+            else f"{trial.value:.2f}"
+            if trial.value is not None
+            else trial.state.name.lower()
+        )
+        print(
+            f"trial {trial.number} {trial.params}: {value}" + (f"; best so far -> {path}" if path else ""), flush=True
+        )
         if finished(study) >= args.trials:
             study.stop()
 
@@ -397,8 +448,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             study.optimize(tuner.run_trial, n_trials=None, callbacks=[after], catch=(RuntimeError,))
         except KeyboardInterrupt as e:
-            print(f"tune {args.name}: {e or 'interrupted'}; start the same command again to continue",
-                  file=sys.stderr)
+            print(f"tune {args.name}: {e or 'interrupted'}; start the same command again to continue", file=sys.stderr)
             return 130
     path = tuner.write_best(study)
     if path is None:
@@ -406,10 +456,16 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     best = study.best_trial
     here = path.resolve() == tuned_path(path.stem).resolve()
-    use = f"; a study launched from here selects it with +tuned={path.stem}" if here else \
-        " (copy it into conf/tuned/ of the launch's working directory to select it with +tuned=...)"
-    print(f"best: trial {best.number} {best.params} = {best.value:.2f} ({args.objective} over {args.seeds} "
-          f"seeds)\nwrote {path}{use}", flush=True)
+    use = (
+        f"; a study launched from here selects it with +tuned={path.stem}"
+        if here
+        else " (copy it into conf/tuned/ of the launch's working directory to select it with +tuned=...)"
+    )
+    print(
+        f"best: trial {best.number} {best.params} = {best.value:.2f} ({args.objective} over {args.seeds} "
+        f"seeds)\nwrote {path}{use}",
+        flush=True,
+    )
     return 0
 
 

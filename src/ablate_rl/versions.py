@@ -4,6 +4,7 @@ The versions are part of a run's identity: ``status.json`` records them, a resum
 versions is refused (``loop.Run.execute``) and the analysis flags arms that mix them. They are
 read from the installed packages' metadata, so this module imports none of them.
 """
+
 from __future__ import annotations
 
 import platform
@@ -76,8 +77,7 @@ def differences(recorded: dict | None, current: dict) -> list[str]:
     """``['mujoco 4.0.1 -> 4.1.0', ...]`` for every tracked library whose version changed."""
     if not recorded:
         return []
-    return [f"{k} {recorded.get(k)} -> {v}" for k, v in current.items()
-            if k in recorded and recorded.get(k) != v]
+    return [f"{k} {recorded.get(k)} -> {v}" for k, v in current.items() if k in recorded and recorded.get(k) != v]
 
 
 def lock_mismatches(lock_text: str) -> list[str]:
@@ -99,11 +99,18 @@ def main(argv: list[str] | None = None) -> int:
     import sys
     from pathlib import Path
 
-    p = argparse.ArgumentParser(prog="python -m ablate_rl.versions",
-                                description="The library versions runs record; --check verifies the install.")
-    p.add_argument("--check", action="store_true",
-                   help="fail (exit 1) on a known-broken simulator pair or a package not as the lock pins it")
-    p.add_argument("--lock", type=Path, default=Path("requirements.lock"), help="lock file (default ./requirements.lock)")
+    p = argparse.ArgumentParser(
+        prog="python -m ablate_rl.versions",
+        description="The library versions runs record; --check verifies the install.",
+    )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="fail (exit 1) on a known-broken simulator pair or a package not as the lock pins it",
+    )
+    p.add_argument(
+        "--lock", type=Path, default=Path("requirements.lock"), help="lock file (default ./requirements.lock)"
+    )
     args = p.parse_args(argv)
     print(" ".join(f"{k}={v}" for k, v in library_versions().items()))
     if not args.check:

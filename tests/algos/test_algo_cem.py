@@ -1,4 +1,5 @@
 """CEM: finds the maximiser of known concave Q functions, returns the argmax it saw."""
+
 import pytest
 import torch
 
@@ -10,10 +11,13 @@ def quadratic(target):
     return lambda s, a: -(a - target(s)).pow(2).sum(-1)
 
 
-@pytest.mark.parametrize("seed,obs_dim,act_dim,scale,budget,tol", [
-    (0, 3, 1, 0.9, dict(n=64, k=6, iters=2), 0.05),     # 1-D, the default budget
-    (1, 4, 6, 0.8, dict(n=256, k=16, iters=10), 0.02),  # 6-D, a larger budget
-])
+@pytest.mark.parametrize(
+    "seed,obs_dim,act_dim,scale,budget,tol",
+    [
+        (0, 3, 1, 0.9, dict(n=64, k=6, iters=2), 0.05),  # 1-D, the default budget
+        (1, 4, 6, 0.8, dict(n=256, k=16, iters=10), 0.02),  # 6-D, a larger budget
+    ],
+)
 def test_cem_finds_the_maximiser(seed, obs_dim, act_dim, scale, budget, tol):
     g = torch.Generator().manual_seed(seed)
     states = torch.randn(200 if act_dim == 1 else 50, obs_dim, generator=g)
@@ -56,6 +60,7 @@ def test_cem_is_reproducible_with_its_generator():
 def test_cem_blocks_give_bit_identical_searches():
     """Evaluating Q in cache-sized blocks is a speed choice only."""
     from ablate_rl.nets import TwinQ
+
     torch.manual_seed(0)
     q = TwinQ(4, 2, [32, 16]).requires_grad_(False)
     s = torch.randn(40, 4)

@@ -1,4 +1,5 @@
 """CGP's fused float32 search (``cem_precision=float32_fused``): the same Q, the same search."""
+
 import numpy as np
 import pytest
 import torch
@@ -44,9 +45,19 @@ def test_fused_search_finds_what_the_plain_search_finds():
     q = TwinQ(4, 2, [32, 16]).requires_grad_(False)
     s = torch.randn(30, 4)
     with torch.no_grad():
-        runs = [cem(lambda o, a, f=f: twin_min(f(o, a)), s, 2, n=16, k=3, iters=2,
-                    generator=torch.Generator().manual_seed(2), return_values=True)
-                for f in (q.evaluator(), q.fused_evaluator())]
+        runs = [
+            cem(
+                lambda o, a, f=f: twin_min(f(o, a)),
+                s,
+                2,
+                n=16,
+                k=3,
+                iters=2,
+                generator=torch.Generator().manual_seed(2),
+                return_values=True,
+            )
+            for f in (q.evaluator(), q.fused_evaluator())
+        ]
     (a, v), (a_fused, v_fused) = runs
     assert torch.equal(a, a_fused)
     torch.testing.assert_close(v_fused, v, rtol=1e-5, atol=1e-6)
@@ -58,8 +69,17 @@ def _agent(**kw):
     from ablate_rl.techniques.normalize import ObsNormalizer
 
     torch.manual_seed(0)
-    cfg = CGP.Config(hidden=[16, 16], buffer_size=200, batch_size=8, learning_starts=10, update_every=5,
-                     gradient_steps=3, cem_samples=8, cem_elites=2, **kw)
+    cfg = CGP.Config(
+        hidden=[16, 16],
+        buffer_size=200,
+        batch_size=8,
+        learning_starts=10,
+        update_every=5,
+        gradient_steps=3,
+        cem_samples=8,
+        cem_elites=2,
+        **kw,
+    )
     return CGP(3, 2, cfg, Techniques(normalizer=ObsNormalizer), total_steps=1000, num_envs=1, seed=0)
 
 
@@ -68,8 +88,14 @@ def test_cgp_with_the_fused_search_trains():
     assert agent.cem_fused and agent.cem_dtype is None
     for _ in range(10):
         obs = rng.standard_normal((1, 3)).astype(np.float32)
-        agent.observe(obs, agent.act(obs, explore=True), rng.standard_normal(1).astype(np.float32),
-                      obs + 0.1, np.zeros(1, bool), np.zeros(1, bool))
+        agent.observe(
+            obs,
+            agent.act(obs, explore=True),
+            rng.standard_normal(1).astype(np.float32),
+            obs + 0.1,
+            np.zeros(1, bool),
+            np.zeros(1, bool),
+        )
     out = agent.update(10)
     assert all(np.isfinite(out[k]) for k in agent.METRICS)
 
@@ -79,5 +105,8 @@ def test_the_fused_search_is_refused_with_a_critic_net_technique():
     from ablate_rl.study import compose_run
 
     with pytest.raises(ConfigError, match="algo.cem_precision=float32_fused.*use float32"):
-        build(compose_run(["algo=cgp", "env=cartpole_swingup", "adaptive=[critic_layer_norm]",
-                           "algo.cem_precision=float32_fused"]))
+        build(
+            compose_run(
+                ["algo=cgp", "env=cartpole_swingup", "adaptive=[critic_layer_norm]", "algo.cem_precision=float32_fused"]
+            )
+        )

@@ -5,6 +5,7 @@ in the same process, as a joblib worker would), so nothing may leak from one run
 next. They differ only in ``checkpoint.every``, which changes the run folder and nothing
 that is computed before the first checkpoint (none is taken in 600 steps).
 """
+
 import csv
 import json
 import math
@@ -19,18 +20,38 @@ TINY = {
     "trpo": ["algo.batch_size=200", "algo.num_envs=2", "algo.value_epochs=5"],
     "td3": ["algo.batch_size=16", "algo.learning_starts=200", "algo.warmup_steps=100"],
     "sac": ["algo.batch_size=16", "algo.learning_starts=200", "algo.warmup_steps=100"],
-    "cgp": ["algo.batch_size=16", "algo.learning_starts=200", "algo.cem_samples=16",
-            "algo.cem_elites=4"],
+    "cgp": ["algo.batch_size=16", "algo.learning_starts=200", "algo.cem_samples=16", "algo.cem_elites=4"],
 }
-COMMON = ["env=cartpole_swingup", "steps=600", "eval.every=300", "eval.episodes=2",
-          "algo.hidden=[32,32]", "study=cli", "progress=false"]
+COMMON = [
+    "env=cartpole_swingup",
+    "steps=600",
+    "eval.every=300",
+    "eval.episodes=2",
+    "algo.hidden=[32,32]",
+    "study=cli",
+    "progress=false",
+]
 
 
 def run_twice(algo: str, cwd: Path) -> list[Path]:
     env = {**os.environ, "MUJOCO_GL": "disable"}
-    out = subprocess.run([sys.executable, "-m", "ablate_rl", "-m", f"algo={algo}", *COMMON,
-                          *TINY[algo], "checkpoint.every=100000,100001"],
-                         cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "ablate_rl",
+            "-m",
+            f"algo={algo}",
+            *COMMON,
+            *TINY[algo],
+            "checkpoint.every=100000,100001",
+        ],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr[-3000:]
     return sorted(p for p in (cwd / "runs" / "cli").iterdir() if p.is_dir())
 

@@ -1,4 +1,5 @@
 """Every algorithm x technique pair builds, or raises the incompatibility error."""
+
 import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
@@ -12,8 +13,13 @@ from ablate_rl.techniques import registry
 SMALL = ["eval.episodes=1", "steps=1000", "eval.every=1000"]
 OFF_POLICY = {"lrs", "grad_clip", "reward_scale", "critic_layer_norm"}
 #: the specification the registry's hooks must reproduce: which algorithm honours which technique
-HONOURS = {"ppo": {"lrs", "an", "grad_clip", "kl_stop", "kl_cutoff", "reward_scale", "value_clip"},
-           "trpo": {"an", "reward_scale"}, "td3": OFF_POLICY, "sac": OFF_POLICY, "cgp": OFF_POLICY}
+HONOURS = {
+    "ppo": {"lrs", "an", "grad_clip", "kl_stop", "kl_cutoff", "reward_scale", "value_clip"},
+    "trpo": {"an", "reward_scale"},
+    "td3": OFF_POLICY,
+    "sac": OFF_POLICY,
+    "cgp": OFF_POLICY,
+}
 
 
 def compose_run(overrides):
@@ -60,16 +66,19 @@ def test_off_policy_algos_default_to_orthogonal_init(algo):
     assert compose_run([f"algo={algo}", *SMALL]).init.name == "orthogonal"
 
 
-@pytest.mark.parametrize("override, key", [
-    ("algo=trpo algo.batch_size=5001", "algo.num_envs"),
-    ("algo=trpo algo.backtrack_coef=1.0", "algo.backtrack_coef"),
-    ("algo=td3 algo.learning_starts=0", "algo.learning_starts"),
-    ("algo=td3 algo.tau=0", "algo.tau"),
-    ("algo=sac algo.alpha=-1", "algo.alpha"),
-    ("algo=sac algo.autotune=maybe", "algo.autotune"),
-    ("algo=cgp algo.cem_elites=65", "algo.cem_elites"),
-    ("algo=cgp algo.cem_precision=float16", "algo.cem_precision"),
-])
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("algo=trpo algo.batch_size=5001", "algo.num_envs"),
+        ("algo=trpo algo.backtrack_coef=1.0", "algo.backtrack_coef"),
+        ("algo=td3 algo.learning_starts=0", "algo.learning_starts"),
+        ("algo=td3 algo.tau=0", "algo.tau"),
+        ("algo=sac algo.alpha=-1", "algo.alpha"),
+        ("algo=sac algo.autotune=maybe", "algo.autotune"),
+        ("algo=cgp algo.cem_elites=65", "algo.cem_elites"),
+        ("algo=cgp algo.cem_precision=float16", "algo.cem_precision"),
+    ],
+)
 def test_bad_values_fail_in_one_line_naming_the_key(override, key):
     """As the CLI composes (a type error already fails composing the algorithm's typed node)."""
     with pytest.raises(ConfigError) as e:

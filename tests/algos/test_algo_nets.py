@@ -1,4 +1,5 @@
 """The off-policy heads: TwinQ's fast forward equals the plain ensemble, members are independent."""
+
 import torch
 
 from ablate_rl.nets import DeterministicActor, TwinQ
@@ -14,8 +15,9 @@ def test_twin_q_forward_and_gradients_match_the_plain_ensemble():
     torch.testing.assert_close(out, ref)
     torch.testing.assert_close(q.q1(obs, act), ref[0])
     params = list(q.parameters())
-    for fast, plain in zip(torch.autograd.grad(out.pow(2).sum(), params),
-                           torch.autograd.grad(ref.pow(2).sum(), params)):
+    for fast, plain in zip(
+        torch.autograd.grad(out.pow(2).sum(), params), torch.autograd.grad(ref.pow(2).sum(), params)
+    ):
         torch.testing.assert_close(fast, plain)
 
 
@@ -54,6 +56,7 @@ def test_deterministic_actor_is_bounded():
 def test_mlp_functional_forward_is_bit_identical_to_its_modules():
     """The fast forward must not change results: same kernels as ``nn.Sequential``."""
     from ablate_rl.nets import MLP
+
     torch.manual_seed(0)
     for activation in ("tanh", "relu"):
         net = MLP(7, [64, 64], 3, activation)
@@ -68,6 +71,7 @@ def test_mlp_fast_forward_follows_every_way_parameters_change():
     """The cached parameter list must see in-place updates, loads, copies and flat-vector writes."""
     from ablate_rl.algos.offpolicy import frozen_copy
     from ablate_rl.nets import MLP
+
     torch.manual_seed(0)
     net, other = MLP(3, [8], 2), MLP(3, [8], 2)
     x = torch.randn(5, 3)
@@ -80,6 +84,5 @@ def test_mlp_fast_forward_follows_every_way_parameters_change():
     with torch.no_grad():
         next(net.parameters()).add_(1.0)  # the copy must not follow its source
     assert torch.equal(copy(x), copy.net(x)) and not torch.equal(copy(x), net(x))
-    torch.nn.utils.vector_to_parameters(torch.zeros(sum(p.numel() for p in net.parameters())),
-                                        net.parameters())
+    torch.nn.utils.vector_to_parameters(torch.zeros(sum(p.numel() for p in net.parameters())), net.parameters())
     assert torch.equal(net(x), torch.zeros(5, 2))

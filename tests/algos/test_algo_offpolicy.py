@@ -1,4 +1,5 @@
 """Shared off-policy mechanics: cadence, warm start, metric keys, raw replay, checkpoints."""
+
 import io
 import math
 
@@ -6,9 +7,9 @@ import numpy as np
 import pytest
 import torch
 
-from ablate_rl.algos.registry import agent_class, names
 from ablate_rl.algos.base import Techniques
 from ablate_rl.algos.offpolicy import td_target, twin_critic_loss
+from ablate_rl.algos.registry import agent_class, names
 from ablate_rl.techniques.normalize import ObsNormalizer
 
 OFF_POLICY = names("off-policy")
@@ -17,20 +18,24 @@ OFF_POLICY = names("off-policy")
 def make(algo, seed=0, **kw):
     torch.manual_seed(seed)
     cls = agent_class(algo)
-    base = dict(hidden=[16, 16], buffer_size=200, batch_size=8, learning_starts=10,
-                update_every=5, gradient_steps=3)
+    base = dict(hidden=[16, 16], buffer_size=200, batch_size=8, learning_starts=10, update_every=5, gradient_steps=3)
     if algo == "cgp":
         base.update(cem_samples=8, cem_elites=2)
     cfg = cls.Config(**{**base, **kw})
-    return cls(3, 2, cfg, Techniques(normalizer=ObsNormalizer), total_steps=1000, num_envs=1,
-               seed=seed)
+    return cls(3, 2, cfg, Techniques(normalizer=ObsNormalizer), total_steps=1000, num_envs=1, seed=seed)
 
 
 def feed(agent, n, rng, offset=0.0):
     for _ in range(n):
         obs = (rng.standard_normal((1, 3)) + offset).astype(np.float32)
-        agent.observe(obs, agent.act(obs, explore=True), rng.standard_normal(1).astype(np.float32),
-                      obs + 0.1, np.zeros(1, bool), np.zeros(1, bool))
+        agent.observe(
+            obs,
+            agent.act(obs, explore=True),
+            rng.standard_normal(1).astype(np.float32),
+            obs + 0.1,
+            np.zeros(1, bool),
+            np.zeros(1, bool),
+        )
 
 
 def test_td_target_bootstraps_unless_terminated():

@@ -4,6 +4,7 @@ The batch: 2048 states, actions drawn from the initial policy, and advantages th
 noise (the policy barely moves: true batch KL stays well below 0.01) or that reward the action's
 deviation from the mean (the policy moves fast: the batch KL crosses 0.01 within two epochs).
 """
+
 import numpy as np
 import pytest
 import torch
@@ -112,7 +113,9 @@ def test_kl_cutoff_logs_the_share_of_minibatches_with_a_penalty():
     agent, _ = scripted_ppo(kl_cutoff=cut)
     seen, penalty = [], adaptive.KLCutoff.__call__
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(adaptive.KLCutoff, "__call__", lambda self, kl: (seen.append(float(kl.detach())), penalty(self, kl))[1])
+        mp.setattr(
+            adaptive.KLCutoff, "__call__", lambda self, kl: (seen.append(float(kl.detach())), penalty(self, kl))[1]
+        )
         m = agent.update(2048)
     assert len(seen) == 320
     assert m["kl_cutoff_active"] == pytest.approx(np.mean(np.array(seen) > THRESHOLD))

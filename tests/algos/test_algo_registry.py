@@ -1,5 +1,6 @@
 """The algorithm registry: every algorithm registers itself, its dataclass is the one source of
 its defaults, and the configs it composes are those of the YAML files it replaced."""
+
 from __future__ import annotations
 
 import json
@@ -60,8 +61,7 @@ def test_families():
 
 def test_a_registration_becomes_a_global_config_node():
     ppo = registry.load()["ppo"]
-    assert ppo.node() == {"defaults": [{"override /adaptive": ["lrs", "an", "kl_cutoff"]}, "_self_"],
-                          "algo": PPOConfig}
+    assert ppo.node() == {"defaults": [{"override /adaptive": ["lrs", "an", "kl_cutoff"]}, "_self_"], "algo": PPOConfig}
     td3 = registry.load()["td3"]
     assert td3.node()["defaults"] == [{"override /init": "orthogonal"}, "_self_"]
     assert td3.node()["log"] == {"train_every": 1000} and td3.node()["checkpoint"] == {"every": 20_000}

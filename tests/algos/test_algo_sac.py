@@ -1,5 +1,6 @@
 """SAC's tanh-Gaussian: log-prob against torch.distributions, stability, eval action, and an
 initial std that no initialisation scheme touches."""
+
 import math
 
 import pytest

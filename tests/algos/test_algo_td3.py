@@ -1,4 +1,5 @@
 """TD3: target computation on a hand-made batch, target networks as true copies."""
+
 import torch
 from torch import nn
 

@@ -1,4 +1,5 @@
 """TRPO: conjugate gradient, the trust-region step and its line search."""
+
 import numpy as np
 import torch
 
@@ -56,8 +57,7 @@ def test_trpo_step_keeps_kl_bound_and_improves_surrogate():
     with torch.no_grad():
         new_mean, new_log_std = agent.policy(obs)
         kl = gaussian_kl(mean, log_std, new_mean, new_log_std).mean()
-        ratio = torch.exp(gaussian_log_prob(new_mean, new_log_std, actions)
-                          - gaussian_log_prob(mean, log_std, actions))
+        ratio = torch.exp(gaussian_log_prob(new_mean, new_log_std, actions) - gaussian_log_prob(mean, log_std, actions))
         gain = float((ratio * adv).mean() - adv.mean())
     assert m["backtrack"] >= 0  # this easy problem must accept a step
     assert float(kl) <= 0.01 + 1e-6 and abs(float(kl) - m["kl"]) < 1e-6

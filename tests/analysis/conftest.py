@@ -1,4 +1,5 @@
 """Fixtures for the analysis tests: synthetic run trees written per docs/run_contract.md."""
+
 from __future__ import annotations
 
 import json
@@ -38,8 +39,9 @@ def broken_tree(tmp_path) -> dict:
     seed missing from one arm.
     """
     root = tmp_path / "runs"
-    study = synthetic.make_study(root, "init_a", INIT_ARMS, {"lecun": 400.0, "orthogonal": 700.0},
-                                 algo="td3", baseline={"init": "orthogonal"})
+    study = synthetic.make_study(
+        root, "init_a", INIT_ARMS, {"lecun": 400.0, "orthogonal": 700.0}, algo="td3", baseline={"init": "orthogonal"}
+    )
     env1, env2 = "cartpole_balance", "cartpole_swingup"
     paths = {
         "truncated": run_dir(study, "lecun", env1, 0),
@@ -60,8 +62,14 @@ def broken_tree(tmp_path) -> dict:
     text = (paths["old_columns"] / "eval.csv").read_text().replace("return_mean", "return", 1)
     (paths["old_columns"] / "eval.csv").write_text(text)
 
-    norm = synthetic.make_study(root, "norm_b", {"none": {"normalization": "none"}, "obs": {"normalization": "obs"}},
-                                {"none": 300.0, "obs": 500.0}, envs=(env1,), study_json=False)
+    norm = synthetic.make_study(
+        root,
+        "norm_b",
+        {"none": {"normalization": "none"}, "obs": {"normalization": "obs"}},
+        {"none": 300.0, "obs": 500.0},
+        envs=(env1,),
+        study_json=False,
+    )
     gone = norm / synthetic.job_dirname({"algo": "ppo", "normalization": "obs", "env": env1, "seed": 2})
     shutil.rmtree(gone)
     return {"root": root, **paths, "norm_missing": gone}

@@ -1,4 +1,5 @@
 """Across-task metrics (rliable's API on scipy) against closed forms and direct counts."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -63,8 +64,9 @@ def test_performance_profiles_against_a_direct_count():
 
 
 def test_score_dict_normalises_and_pivots():
-    frame = pd.DataFrame({"arm": ["a", "a", "a", "b"], "env": ["t1", "t1", "t2", "t1"],
-                          "final": [1000.0, 500.0, 0.0, 250.0]})
+    frame = pd.DataFrame(
+        {"arm": ["a", "a", "a", "b"], "env": ["t1", "t1", "t2", "t1"], "final": [1000.0, 500.0, 0.0, 250.0]}
+    )
     scores, tasks = aggregate.score_dict(frame, "final")
     assert tasks == ["t1", "t2"]
     np.testing.assert_allclose(scores["a"], [[1.0, 0.0], [0.5, np.nan]])
@@ -79,7 +81,10 @@ def test_improvement_interval_is_wilson_at_the_delong_effective_n():
     var = np.var(psi.mean(1), ddof=1) / 8 + np.var(psi.mean(0), ddof=1) / 6  # DeLong
     n = p * (1 - p) / var
     z = sps.norm.ppf(0.975)  # Wilson (1927) at n
-    centre, half = (p + z**2 / (2 * n)) / (1 + z**2 / n), z / (1 + z**2 / n) * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2))
+    centre, half = (
+        (p + z**2 / (2 * n)) / (1 + z**2 / n),
+        z / (1 + z**2 / n) * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)),
+    )
     point, low, high = aggregate.improvement_interval([x], [y])
     assert (point, low, high) == pytest.approx((p, centre - half, centre + half))
     _, low, high = aggregate.improvement_interval([x + 10], [y])  # p = 1: no variance, still an interval

@@ -1,4 +1,5 @@
 """Claims as data and their verdicts, checked on planted effects of known size."""
+
 from __future__ import annotations
 
 import itertools
@@ -28,8 +29,17 @@ INIT = {a: {"init": a} for a in ("lecun", "kaiming", "orthogonal")}
 
 
 def claim(**kw) -> dict:
-    return {"id": "c", "quote": "q", "section": "§5.1", "study": "s", "a": "orthogonal", "b": "lecun",
-            "metric": "final", "expect": "greater", **kw}
+    return {
+        "id": "c",
+        "quote": "q",
+        "section": "§5.1",
+        "study": "s",
+        "a": "orthogonal",
+        "b": "lecun",
+        "metric": "final",
+        "expect": "greater",
+        **kw,
+    }
 
 
 def verdicts(root, entries, **defaults):
@@ -38,12 +48,14 @@ def verdicts(root, entries, **defaults):
 
 
 def study(tmp_path, finals, seeds=10, noise=30.0, name="s", seed=1, arms=INIT, **kw):
-    synthetic.make_study(tmp_path, name, arms, finals, algo="td3", envs=ENVS, seeds=range(seeds), noise=noise,
-                         seed=seed, **kw)
+    synthetic.make_study(
+        tmp_path, name, arms, finals, algo="td3", envs=ENVS, seeds=range(seeds), noise=noise, seed=seed, **kw
+    )
     return tmp_path
 
 
 # --- the contrast against scipy and closed forms -------------------------------------------------
+
 
 def test_one_task_contrast_is_welchs_t_test():
     rng = np.random.default_rng(0)
@@ -91,6 +103,7 @@ def test_tost_and_non_inferiority_against_one_sided_t_tests():
 
 # --- planted effects ----------------------------------------------------------------------------
 
+
 def test_null_effect_is_not_significant(tmp_path):
     root = study(tmp_path, {"lecun": 500, "kaiming": 500, "orthogonal": 500})
     row = verdicts(root, [claim()]).loc["c"]
@@ -101,8 +114,9 @@ def test_null_effect_is_not_significant(tmp_path):
 
 def test_planted_effect_with_and_against_the_claim(tmp_path):
     root = study(tmp_path, {"lecun": 400, "kaiming": 500, "orthogonal": 600})
-    rows = verdicts(root, [claim(id="with"), claim(id="against", expect="less"),
-                           claim(id="equal", expect="equivalent")])
+    rows = verdicts(
+        root, [claim(id="with"), claim(id="against", expect="less"), claim(id="equal", expect="equivalent")]
+    )
     assert rows.loc["with", "verdict"] == "supported"
     assert rows.loc["against", "verdict"] == "contradicted"
     assert rows.loc["equal", "verdict"] == "contradicted"  # 200 points is far outside the ±50 margin
@@ -129,9 +143,20 @@ def test_underpowered_contrast_says_how_many_seeds(tmp_path):
 def test_contrast_between_two_non_baseline_arms(tmp_path):
     arms = {f"{i}{w}": {"init": i, "algo.warmup_steps": w} for i in ("lecun", "orthogonal") for w in (0, 10000)}
     finals = {"lecun0": 300, "lecun10000": 450, "orthogonal0": 600, "orthogonal10000": 600}
-    root = study(tmp_path, finals, arms=arms, name="td3_warmstart", baseline={"init": "orthogonal", "algo.warmup_steps": 0})
-    rows = verdicts(root, [claim(id="warm", study="td3_warmstart", a={"init": "lecun", "algo.warmup_steps": 10000},
-                                 b={"init": "lecun", "algo.warmup_steps": 0})])
+    root = study(
+        tmp_path, finals, arms=arms, name="td3_warmstart", baseline={"init": "orthogonal", "algo.warmup_steps": 0}
+    )
+    rows = verdicts(
+        root,
+        [
+            claim(
+                id="warm",
+                study="td3_warmstart",
+                a={"init": "lecun", "algo.warmup_steps": 10000},
+                b={"init": "lecun", "algo.warmup_steps": 0},
+            )
+        ],
+    )
     assert rows.loc["warm", "verdict"] == "supported"
     assert rows.loc["warm", "a"] == "init=lecun, algo.warmup_steps=10000"
     assert rows.loc["warm", "diff"] == pytest.approx(150, abs=25)
@@ -140,8 +165,12 @@ def test_contrast_between_two_non_baseline_arms(tmp_path):
 def test_holm_family_is_the_claims_of_a_study(tmp_path):
     root = study(tmp_path, {"lecun": 480, "kaiming": 500, "orthogonal": 520}, seeds=5)
     study(tmp_path, {"lecun": 500, "kaiming": 500, "orthogonal": 600}, name="t", seed=2)
-    entries = [claim(id="s1"), claim(id="s2", b="kaiming"), claim(id="s3", a="kaiming", metric="auc"),
-               claim(id="t1", study="t")]
+    entries = [
+        claim(id="s1"),
+        claim(id="s2", b="kaiming"),
+        claim(id="s3", a="kaiming", metric="auc"),
+        claim(id="t1", study="t"),
+    ]
     rows = verdicts(root, entries)
     s = rows.loc[["s1", "s2", "s3"]]
     p = s["p"].to_numpy()
@@ -154,11 +183,22 @@ def test_holm_family_is_the_claims_of_a_study(tmp_path):
 
 def test_one_sample_claim_against_a_threshold(tmp_path):
     kl = {"none": 0.05, "lrs+an": 0.012}
-    synthetic.make_study(tmp_path, "ppo_adaptive", {"none": {"adaptive": []}, "lrs+an": {"adaptive": ["lrs", "an"]}},
-                         {"none": 100, "lrs+an": 600}, envs=ENVS, seeds=range(6), kl=kl)
-    rows = verdicts(tmp_path, [claim(id="above", study="ppo_adaptive", a="none", b=0.01, metric="kl_mean"),
-                               claim(id="cut", study="ppo_adaptive", a="lrs+an", b="none", metric="kl_mean",
-                                     expect="less")])
+    synthetic.make_study(
+        tmp_path,
+        "ppo_adaptive",
+        {"none": {"adaptive": []}, "lrs+an": {"adaptive": ["lrs", "an"]}},
+        {"none": 100, "lrs+an": 600},
+        envs=ENVS,
+        seeds=range(6),
+        kl=kl,
+    )
+    rows = verdicts(
+        tmp_path,
+        [
+            claim(id="above", study="ppo_adaptive", a="none", b=0.01, metric="kl_mean"),
+            claim(id="cut", study="ppo_adaptive", a="lrs+an", b="none", metric="kl_mean", expect="less"),
+        ],
+    )
     assert rows.loc["above", "verdict"] == "supported"
     assert rows.loc["above", "diff"] == pytest.approx(0.04, abs=0.01)
     assert rows.loc["cut", "verdict"] == "supported"
@@ -172,17 +212,30 @@ def test_one_sample_claim_against_a_threshold(tmp_path):
 
 def test_missing_study_or_arm_is_not_run(tmp_path):
     root = study(tmp_path, {"lecun": 500, "kaiming": 500, "orthogonal": 500}, seeds=3)
-    rows = verdicts(root, [claim(id="nostudy", study="nope"), claim(id="noarm", b="xavier"),
-                           {"id": "both", "quote": "q", "section": "§6", "all_of": ["nostudy", "noarm"]}])
+    rows = verdicts(
+        root,
+        [
+            claim(id="nostudy", study="nope"),
+            claim(id="noarm", b="xavier"),
+            {"id": "both", "quote": "q", "section": "§6", "all_of": ["nostudy", "noarm"]},
+        ],
+    )
     assert (rows["verdict"] == "not run").all()
     assert "xavier" in rows.loc["noarm", "reason"]
 
 
 def test_composite_claims_need_every_part(tmp_path):
     root = study(tmp_path, {"lecun": 400, "kaiming": 500, "orthogonal": 600})
-    rows = verdicts(root, [claim(id="p1"), claim(id="p2", b="kaiming"), claim(id="p3", expect="less"),
-                           {"id": "yes", "quote": "q", "section": "§6", "all_of": ["p1", "p2"]},
-                           {"id": "no", "quote": "q", "section": "§6", "all_of": ["p1", "p3"]}])
+    rows = verdicts(
+        root,
+        [
+            claim(id="p1"),
+            claim(id="p2", b="kaiming"),
+            claim(id="p3", expect="less"),
+            {"id": "yes", "quote": "q", "section": "§6", "all_of": ["p1", "p2"]},
+            {"id": "no", "quote": "q", "section": "§6", "all_of": ["p1", "p3"]},
+        ],
+    )
     assert rows.loc["yes", "verdict"] == "supported"
     assert rows.loc["no", "verdict"] == "contradicted"
 
@@ -197,6 +250,7 @@ def test_bad_claims_fail_naming_the_key():
 
 
 # --- the repository's claims file ---------------------------------------------------------------
+
 
 def _sweep_arms(path: Path) -> tuple[str, dict[str, list[str]]]:
     doc = yaml.safe_load(path.read_text())
@@ -237,14 +291,30 @@ def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
             else:
                 (values,) = factors.values()
                 assert spec in _labels(values), (c.id, spec, values)
-        tasks = yaml.safe_load((CONF_DIR / "sweep" / f"{c.study}.yaml").read_text())["hydra"]["sweeper"]["params"]["env"]
+        tasks = yaml.safe_load((CONF_DIR / "sweep" / f"{c.study}.yaml").read_text())["hydra"]["sweeper"]["params"][
+            "env"
+        ]
         assert set(c.tasks or ()) <= set(tasks.split(",")), c.id
     ids = " ".join(c.id for c in parsed)
-    for needed in ("initdist.", "td3_init.", "td3_warmstart.warmstart_improves_lecun", "warmstart_below_orthogonal",
-                   "sac_init.", "trpo_init.lecun_slightly_above_xavier", "trpo_norm.normalisation_reduces_curve_variance",
-                   "td3_norm.normalisation_hurts", "sac_norm.normalisation_hurts", "lrs_an_beats_vanilla",
-                   "lrs_lowers_mean_kl", "an_filters_spikes", "kl_cutoff_beats_kl_stop", "kl_cutoff_beats_grad_clip",
-                   "kl_cutoff_holds_threshold", "best_ppo_combination", "orthogonal_best_overall"):
+    for needed in (
+        "initdist.",
+        "td3_init.",
+        "td3_warmstart.warmstart_improves_lecun",
+        "warmstart_below_orthogonal",
+        "sac_init.",
+        "trpo_init.lecun_slightly_above_xavier",
+        "trpo_norm.normalisation_reduces_curve_variance",
+        "td3_norm.normalisation_hurts",
+        "sac_norm.normalisation_hurts",
+        "lrs_an_beats_vanilla",
+        "lrs_lowers_mean_kl",
+        "an_filters_spikes",
+        "kl_cutoff_beats_kl_stop",
+        "kl_cutoff_beats_grad_clip",
+        "kl_cutoff_holds_threshold",
+        "best_ppo_combination",
+        "orthogonal_best_overall",
+    ):
         assert needed in ids, needed
     makefile = (REPO / "Makefile").read_text()  # the schemes `make figures` computes per algorithm
     schemes = {m[0]: set(m[1].split(",")) for m in re.findall(r"^INITDIST_(\w+)\s*:=\s*(\S+)", makefile, re.M)}
@@ -254,13 +324,22 @@ def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
 
 
 def test_report_opens_with_the_claims_table(tmp_path):
-    runs = study(tmp_path / "runs", {"naive": 400, "kaiming": 450, "orthogonal": 600}, name="td3_init", seeds=4, arms={a: {"init": a} for a in ("naive", "kaiming", "orthogonal")},
-                 baseline={"init": "orthogonal"})
+    runs = study(
+        tmp_path / "runs",
+        {"naive": 400, "kaiming": 450, "orthogonal": 600},
+        name="td3_init",
+        seeds=4,
+        arms={a: {"init": a} for a in ("naive", "kaiming", "orthogonal")},
+        baseline={"init": "orthogonal"},
+    )
     data = tmp_path / "out" / "data"
     data.mkdir(parents=True)
     x = np.linspace(-0.98, 0.98, 50)
-    rows = [f"td3,{s},{c:.4f},{np.exp(-x_ ** 2 / (2 * w ** 2)):.6f},{m}" for s, w, m in
-            (("naive", 0.2, 0.0), ("kaiming", 0.9, 0.3), ("orthogonal", 0.5, 0.05)) for c, x_ in zip(x, x)]
+    rows = [
+        f"td3,{s},{c:.4f},{np.exp(-(x_**2) / (2 * w**2)):.6f},{m}"
+        for s, w, m in (("naive", 0.2, 0.0), ("kaiming", 0.9, 0.3), ("orthogonal", 0.5, 0.05))
+        for c, x_ in zip(x, x)
+    ]
     (data / "initdist_td3.csv").write_text("algo,scheme,bin_center,density,mass_at_limits\n" + "\n".join(rows) + "\n")
     assert main(["report", str(runs), "--out", str(tmp_path / "out"), "--quiet", "--resamples", "200"]) == 0
     report = (tmp_path / "out" / "report.md").read_text()
@@ -285,6 +364,7 @@ def test_cli_contrast_of_any_pair(tmp_path, capsys):
 
 
 # --- no survivorship ----------------------------------------------------------------------------
+
 
 def _diverge(root: Path, study_name: str, init: str, seeds, keep: int = 6, state: str = "diverged") -> None:
     """Cut the runs' eval.csv after `keep` evaluations and mark them `state`."""
@@ -353,8 +433,9 @@ def test_flags_name_identical_seeds_few_seeds_and_mixed_grids(tmp_path):
     assert issues[issues["path"] == run.as_posix()]["issue"].str.contains("evaluation steps differ").any()
     assert rows.loc["b", "n_a"] == 2 * 4 - 1
     ctx = artefacts.Context(load_runs(root, use_cache=False), tmp_path / "out")
-    table = artefacts.build(ctx, make_recipe({"name": "e", "kind": "effects", "study": "s",
-                                              "baseline": {"init": "orthogonal"}})[0])
+    table = artefacts.build(
+        ctx, make_recipe({"name": "e", "kind": "effects", "study": "s", "baseline": {"init": "orthogonal"}})[0]
+    )
     effect = pd.read_csv(table.files[0]).set_index(["env", "score", "arm"])
     assert "lecun: identical across seeds on cheetah_run" in effect.loc[("cheetah_run", "final", "lecun"), "flags"]
     assert "kaiming: 2 seed(s) on cheetah_run" in effect.loc[("cheetah_run", "final", "kaiming"), "flags"]

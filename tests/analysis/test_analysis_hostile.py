@@ -1,4 +1,5 @@
 """Hostile runs folders: names that would become paths, bad logs, odd files, links."""
+
 from __future__ import annotations
 
 import json
@@ -20,8 +21,16 @@ ARMS = {"lecun": {"init": "lecun"}, "orthogonal": {"init": "orthogonal"}}
 @pytest.fixture
 def study(tmp_path) -> Path:
     root = tmp_path / "runs"
-    synthetic.make_study(root, "s", ARMS, {"lecun": 400.0, "orthogonal": 700.0}, algo="td3",
-                         envs=("cartpole_balance",), seeds=range(3), baseline={"init": "orthogonal"})
+    synthetic.make_study(
+        root,
+        "s",
+        ARMS,
+        {"lecun": 400.0, "orthogonal": 700.0},
+        algo="td3",
+        envs=("cartpole_balance",),
+        seeds=range(3),
+        baseline={"init": "orthogonal"},
+    )
     return root
 
 
@@ -54,7 +63,8 @@ def test_a_study_name_from_the_run_data_never_leaves_out(study, tmp_path, capsys
             cfg = run / ".hydra" / "config.yaml"
             cfg.write_text(cfg.read_text().replace("study: s", f"study: {outside}/pwn"))
     (study / "s" / "study.json").write_text(
-        (study / "s" / "study.json").read_text().replace('"study": "s"', f'"study": "{outside}/pwn"'))
+        (study / "s" / "study.json").read_text().replace('"study": "s"', f'"study": "{outside}/pwn"')
+    )
     out = tmp_path / "o"
     main(["report", str(study), "--out", str(out), "--no-cache", "--quiet", "--resamples", "100"])
     assert not outside.exists()
@@ -138,8 +148,9 @@ def test_text_in_a_number_column_is_flagged_and_the_report_builds(study, tmp_pat
     runset = load.load_runs(study, use_cache=False)
     assert any("non-numeric value(s) in return_mean" in i for i in issues_of(runset, run))
     assert not usable(runset, run)
-    assert main(["report", str(study), "--out", str(tmp_path / "o"), "--no-cache", "--quiet",
-                 "--resamples", "100"]) == 0
+    assert (
+        main(["report", str(study), "--out", str(tmp_path / "o"), "--no-cache", "--quiet", "--resamples", "100"]) == 0
+    )
 
 
 @pytest.mark.parametrize("text", ["[1, 2]", '"running"', "3"])
@@ -151,17 +162,28 @@ def test_a_status_json_that_is_no_object_is_one_issue(study, text):
     assert len(runset.runs) == 6
 
 
-@pytest.mark.parametrize("data", [[1, 2], {"study": "s", "jobs": 3}, {"study": "s", "jobs": [1, "x"]},
-                                  {"study": "s", "jobs": [{"dir": "a", "overrides": [1]}]},
-                                  {"study": "s", "factors": [1]}, {"study": ["s"]}])
+@pytest.mark.parametrize(
+    "data",
+    [
+        [1, 2],
+        {"study": "s", "jobs": 3},
+        {"study": "s", "jobs": [1, "x"]},
+        {"study": "s", "jobs": [{"dir": "a", "overrides": [1]}]},
+        {"study": "s", "factors": [1]},
+        {"study": ["s"]},
+    ],
+)
 def test_a_malformed_study_json_is_one_issue(study, data, tmp_path):
     path = study / "s" / "study.json"
     path.write_text(json.dumps(data))
     runset = load.load_runs(study, use_cache=False)
-    assert any(i.startswith("study.json:") for i in runset.issues.loc[runset.issues["path"] == path.as_posix(), "issue"])
+    assert any(
+        i.startswith("study.json:") for i in runset.issues.loc[runset.issues["path"] == path.as_posix(), "issue"]
+    )
     assert len(runset.runs) == 6
-    assert main(["report", str(study), "--out", str(tmp_path / "o"), "--no-cache", "--quiet",
-                 "--resamples", "100"]) == 0
+    assert (
+        main(["report", str(study), "--out", str(tmp_path / "o"), "--no-cache", "--quiet", "--resamples", "100"]) == 0
+    )
 
 
 def test_a_log_that_is_a_folder_or_a_fifo_is_one_issue_and_never_hangs(study, tmp_path):
@@ -173,8 +195,7 @@ def test_a_log_that_is_a_folder_or_a_fifo_is_one_issue_and_never_hangs(study, tm
     (fifo / "status.json").unlink()
     os.mkfifo(fifo / "status.json")
     result = {}
-    worker = threading.Thread(target=lambda: result.update(runset=load.load_runs(study, use_cache=True)),
-                              daemon=True)
+    worker = threading.Thread(target=lambda: result.update(runset=load.load_runs(study, use_cache=True)), daemon=True)
     worker.start()
     worker.join(120)
     assert not worker.is_alive(), "load_runs blocked on a FIFO"

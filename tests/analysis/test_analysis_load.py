@@ -1,4 +1,5 @@
 """The loader and the completeness report on a synthetic runs tree with every defect."""
+
 from __future__ import annotations
 
 import json
@@ -40,7 +41,12 @@ def test_completeness_counts_per_arm(broken_tree):
     table = completeness.summary(load.load_runs(broken_tree["root"], use_cache=False))
     lecun, orthogonal = _row(table, "init_a", "lecun"), _row(table, "init_a", "orthogonal")
     assert (lecun["expected"], lecun["completed"], lecun["failed"], lecun["missing"]) == (6, 4, 1, 1)
-    assert (orthogonal["expected"], orthogonal["completed"], orthogonal["diverged"], orthogonal["missing"]) == (6, 5, 1, 0)
+    assert (orthogonal["expected"], orthogonal["completed"], orthogonal["diverged"], orthogonal["missing"]) == (
+        6,
+        5,
+        1,
+        0,
+    )
     assert lecun["flagged"] == 2 and orthogonal["flagged"] == 2  # truncated+empty / no .hydra+old columns
     # norm_b has no study.json: the grid is the product of the observed values over seeds
     obs, none = _row(table, "norm_b", "obs"), _row(table, "norm_b", "none")
@@ -52,19 +58,38 @@ def test_runs_without_hydra_keep_their_factors(broken_tree):
     runset = load.load_runs(broken_tree["root"], use_cache=False)
     run = runset.runs[runset.runs["run"] == broken_tree["no_hydra"].relative_to(broken_tree["root"]).as_posix()]
     assert run[["study", "arm", "env", "seed", "state"]].iloc[0].tolist() == [
-        "init_a", "orthogonal", "cartpole_balance", 0, "completed"]
+        "init_a",
+        "orthogonal",
+        "cartpole_balance",
+        0,
+        "completed",
+    ]
     assert runset.arm_keys == {"init_a": ["init"], "norm_b": ["normalization"]}
 
 
 def test_tidy_frame_and_what_the_analysis_uses(broken_tree):
     runset = load.load_runs(broken_tree["root"], use_cache=False)
     evals = runset.evals
-    for column in ("run", "study", "arm", "algo", "env", "seed", "init", "normalization", "adaptive",
-                   "step", "return_mean", "return_std", "wall_time"):
+    for column in (
+        "run",
+        "study",
+        "arm",
+        "algo",
+        "env",
+        "seed",
+        "init",
+        "normalization",
+        "adaptive",
+        "step",
+        "return_mean",
+        "return_std",
+        "wall_time",
+    ):
         assert column in evals
     assert len(evals) == runset.runs["n_evals"].sum()
-    truncated = runset.runs[runset.runs["run"].str.contains("init=lecun,seed=0") &
-                            runset.runs["run"].str.contains("cartpole_balance")].iloc[0]
+    truncated = runset.runs[
+        runset.runs["run"].str.contains("init=lecun,seed=0") & runset.runs["run"].str.contains("cartpole_balance")
+    ].iloc[0]
     assert truncated["n_evals"] == 10 and not truncated["usable"]  # kept, reported, not analysed
     used = scores.select(runset, study="init_a")
     assert used["run"].nunique() == 6  # 12 expected - deleted - truncated - empty - failed - diverged - old columns
@@ -89,8 +114,14 @@ def test_cache_is_used_and_invalidated(broken_tree, monkeypatch):
 
 
 def test_train_metrics_on_request(tmp_path):
-    synthetic.make_study(tmp_path, "demo", {"lrs+an": {"adaptive": ["lrs", "an"]}}, {"lrs+an": 500.0},
-                         kl={"lrs+an": 0.02}, seeds=range(2))
+    synthetic.make_study(
+        tmp_path,
+        "demo",
+        {"lrs+an": {"adaptive": ["lrs", "an"]}},
+        {"lrs+an": 500.0},
+        kl={"lrs+an": 0.02},
+        seeds=range(2),
+    )
     runset = load.load_runs(tmp_path, use_cache=False)
     train, issues = load.load_train(runset, columns=["approx_kl"], use_cache=False)
     assert {"approx_kl", "step", "update", "arm", "env", "seed"} <= set(train.columns)
@@ -100,9 +131,17 @@ def test_train_metrics_on_request(tmp_path):
 
 
 def test_run_scores_final_and_auc():
-    frame = pd.DataFrame({"run": ["a"] * 11 + ["b"] * 3, "study": "s", "arm": "x", "env": "e", "seed": 0,
-                          "step": [*range(0, 110, 10), 0, 10, 30],
-                          "return_mean": [*np.arange(11.0), 2.0, 2.0, 4.0]})
+    frame = pd.DataFrame(
+        {
+            "run": ["a"] * 11 + ["b"] * 3,
+            "study": "s",
+            "arm": "x",
+            "env": "e",
+            "seed": 0,
+            "step": [*range(0, 110, 10), 0, 10, 30],
+            "return_mean": [*np.arange(11.0), 2.0, 2.0, 4.0],
+        }
+    )
     out = scores.run_scores(frame).set_index("run")
     assert out.loc["a", "final"] == 10.0  # last 10% of 11 evaluations = 1
     assert out.loc["a", "auc"] == pytest.approx(5.0)  # time-average of a line from 0 to 10
@@ -113,44 +152,77 @@ def test_run_scores_final_and_auc():
 
 def test_override_parsing_and_arm_labels():
     assert factors.split_top_level("adaptive=[lrs,an],env=cartpole_balance,seed=0") == [
-        "adaptive=[lrs,an]", "env=cartpole_balance", "seed=0"]
+        "adaptive=[lrs,an]",
+        "env=cartpole_balance",
+        "seed=0",
+    ]
     assert factors.override_values(["+sweep=demo", "adaptive=[lrs,an]", "hydra.verbose=true"]) == {
-        "sweep": "demo", "adaptive": "lrs+an"}
+        "sweep": "demo",
+        "adaptive": "lrs+an",
+    }
     for spelling in ("[lrs,an]", ["lrs", "an"], {"lrs": {}, "an": {}}, "lrs+an"):
         assert factors.adaptive_label(spelling) == "lrs+an"
     assert factors.adaptive_label({}) == factors.adaptive_label("[]") == "none"
-    assert factors.arm_label({"init": "lecun", "normalization": "obs"}, ["init", "normalization"]) == \
-        "init=lecun, normalization=obs"
+    assert (
+        factors.arm_label({"init": "lecun", "normalization": "obs"}, ["init", "normalization"])
+        == "init=lecun, normalization=obs"
+    )
 
 
 def test_analysis_never_imports_torch():
-    code = ("import sys\nfrom ablate_rl.analysis import __main__, report, load, stats, plots, aggregate\n"
-            "assert 'torch' not in sys.modules, 'torch imported'\n"
-            "assert not any(m.startswith('ablate_rl.algos') for m in sys.modules)\n")
+    code = (
+        "import sys\nfrom ablate_rl.analysis import __main__, report, load, stats, plots, aggregate\n"
+        "assert 'torch' not in sys.modules, 'torch imported'\n"
+        "assert not any(m.startswith('ablate_rl.algos') for m in sys.modules)\n"
+    )
     src = Path(__file__).resolve().parents[2] / "src"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            env={"PYTHONPATH": str(src), "PATH": ""}, timeout=60)
+    result = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": str(src), "PATH": ""},
+        timeout=60,
+    )
     assert result.returncode == 0, result.stderr
 
 
 def test_a_non_product_grid_from_study_json(tmp_path):
-    arms = {"lecun": {"init": "lecun"}, "orthogonal": {"init": "orthogonal"},
-            "warm": {"init": "lecun", "algo.warmup": 10000}}
-    synthetic.make_study(tmp_path, "td3_warmstart", arms, {"lecun": 300.0, "orthogonal": 600.0, "warm": 450.0},
-                         algo="td3", envs=("cartpole_balance",), seeds=range(2))
+    arms = {
+        "lecun": {"init": "lecun"},
+        "orthogonal": {"init": "orthogonal"},
+        "warm": {"init": "lecun", "algo.warmup": 10000},
+    }
+    synthetic.make_study(
+        tmp_path,
+        "td3_warmstart",
+        arms,
+        {"lecun": 300.0, "orthogonal": 600.0, "warm": 450.0},
+        algo="td3",
+        envs=("cartpole_balance",),
+        seeds=range(2),
+    )
     runset = load.load_runs(tmp_path, use_cache=False)
     assert runset.arm_keys["td3_warmstart"] == ["init", "algo.warmup"]
     table = completeness.summary(runset)
-    assert list(table["arm"]) == ["init=lecun, algo.warmup=10000", "init=lecun, algo.warmup=default",
-                                  "init=orthogonal, algo.warmup=default"]
+    assert list(table["arm"]) == [
+        "init=lecun, algo.warmup=10000",
+        "init=lecun, algo.warmup=default",
+        "init=orthogonal, algo.warmup=default",
+    ]
     assert list(table["expected"]) == list(table["completed"]) == [2, 2, 2]
     assert table["missing"].sum() == 0
 
 
 def test_runs_made_under_different_library_versions_are_flagged(tmp_path):
     root = tmp_path / "runs"
-    study = synthetic.make_study(root, "mix", {"lecun": {"init": "lecun"}, "orthogonal": {"init": "orthogonal"}},
-                                 {"lecun": 400.0, "orthogonal": 700.0}, algo="td3", baseline={"init": "orthogonal"})
+    study = synthetic.make_study(
+        root,
+        "mix",
+        {"lecun": {"init": "lecun"}, "orthogonal": {"init": "orthogonal"}},
+        {"lecun": 400.0, "orthogonal": 700.0},
+        algo="td3",
+        baseline={"init": "orthogonal"},
+    )
     statuses = sorted(study.glob("*/status.json"))
     versions = {"python": "3.11.7", "torch": "2.13.0+cpu", "numpy": "2.4.6", "mujoco": "4.1.0", "dm_control": "1.0.53"}
     for i, path in enumerate(statuses):

@@ -1,4 +1,5 @@
 """Figures of two-factor studies: readable styles, the legend inside the figure, a caption."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,14 +20,20 @@ def test_two_factor_arms_get_colour_by_first_factor_and_style_by_second():
 
 def test_six_plain_arms_get_six_distinct_colours():
     colours = [np.array(to_rgb(c)) for c in plots.palette(list("abcdef")).values()]
-    gaps = [np.abs(x - y).sum() for i, x in enumerate(colours) for y in colours[i + 1:]]
+    gaps = [np.abs(x - y).sum() for i, x in enumerate(colours) for y in colours[i + 1 :]]
     assert min(gaps) > 0.3  # no two within 0.3 in summed RGB distance
 
 
 def test_legend_and_caption_fit_inside_the_figure():
     steps = np.arange(0, 11) * 1000
-    summary = pd.DataFrame([{"arm": a, "env": e, "step": s, "mean": s / 20, "low": s / 25, "high": s / 18, "n": 5}
-                            for a in ARMS for e in ("cartpole_balance", "cheetah_run", "walker_run") for s in steps])
+    summary = pd.DataFrame(
+        [
+            {"arm": a, "env": e, "step": s, "mean": s / 20, "low": s / 25, "high": s / 18, "n": 5}
+            for a in ARMS
+            for e in ("cartpole_balance", "cheetah_run", "walker_run")
+            for s in steps
+        ]
+    )
     fig = plots.plot_curves(summary, hue_order=ARMS, title="t", caption="Lines: mean; bands: 95% t CI. Seeds: 5.")
     fig.canvas.draw()
     legend = fig.legends[0]

@@ -1,4 +1,5 @@
 """`report` on small synthetic studies: every figure (PNG + PDF), tables, report.md, CLI."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -20,19 +21,34 @@ DEMO_ARMS = {"lrs+an": {"adaptive": ["lrs", "an"]}, "lrs+an+kl_cutoff": {"adapti
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("report") / "runs"
-    synthetic.make_study(root, "demo", DEMO_ARMS, {"lrs+an": 600.0, "lrs+an+kl_cutoff": 800.0},
-                         envs=("cartpole_balance",), kl={"lrs+an": 0.03, "lrs+an+kl_cutoff": 0.01},
-                         baseline={"adaptive": "lrs+an"})
-    synthetic.make_study(root, "td3_init", {a: {"init": a} for a in ("lecun", "kaiming", "orthogonal")},
-                         {"lecun": 500.0, "kaiming": 350.0, "orthogonal": 750.0}, algo="td3", seed=1)
+    synthetic.make_study(
+        root,
+        "demo",
+        DEMO_ARMS,
+        {"lrs+an": 600.0, "lrs+an+kl_cutoff": 800.0},
+        envs=("cartpole_balance",),
+        kl={"lrs+an": 0.03, "lrs+an+kl_cutoff": 0.01},
+        baseline={"adaptive": "lrs+an"},
+    )
+    synthetic.make_study(
+        root,
+        "td3_init",
+        {a: {"init": a} for a in ("lecun", "kaiming", "orthogonal")},
+        {"lecun": 500.0, "kaiming": 350.0, "orthogonal": 750.0},
+        algo="td3",
+        seed=1,
+    )
     return root
 
 
 def initdist_csv(base: Path) -> None:
     x = np.linspace(-1, 1, 41)
-    rows = [pd.DataFrame({"scheme": scheme, "bin_center": x, "density": np.exp(-x ** 2 / (2 * w ** 2)) / w,
-                          "mass_at_limits": mass})
-            for scheme, w, mass in (("lecun", 0.2, 0.01), ("kaiming", 0.6, 0.2), ("orthogonal", 0.4, 0.05))]
+    rows = [
+        pd.DataFrame(
+            {"scheme": scheme, "bin_center": x, "density": np.exp(-(x**2) / (2 * w**2)) / w, "mass_at_limits": mass}
+        )
+        for scheme, w, mass in (("lecun", 0.2, 0.01), ("kaiming", 0.6, 0.2), ("orthogonal", 0.4, 0.05))
+    ]
     (base / "figures" / "data").mkdir(parents=True, exist_ok=True)
     pd.concat(rows).to_csv(base / "figures" / "data" / "initdist_td3.csv", index=False)
 
@@ -51,8 +67,16 @@ def test_report_writes_every_figure_table_and_report_md(runs, tmp_path, monkeypa
     out = tmp_path / "figures_out"
     report = build_all(load.load_runs(runs), load_recipes(RECIPES), out, base_dir=tmp_path, n_resamples=300)
     built = {a.recipe.name: a for a in report.built}
-    assert set(built) == {"demo_curves", "demo_kl", "demo_effects", "demo_aggregate", "td3_init_curves",
-                          "td3_init_effects", "td3_init_aggregate", "initdist"}
+    assert set(built) == {
+        "demo_curves",
+        "demo_kl",
+        "demo_effects",
+        "demo_aggregate",
+        "td3_init_curves",
+        "td3_init_effects",
+        "td3_init_aggregate",
+        "initdist",
+    }
     for name in ("demo_curves", "demo_kl", "demo_aggregate", "td3_init_curves", "td3_init_aggregate", "initdist"):
         assert (out / f"{name}.pdf").stat().st_size > 1000
         assert_not_blank(out / f"{name}.png")
@@ -71,8 +95,24 @@ def test_report_writes_every_figure_table_and_report_md(runs, tmp_path, monkeypa
 
 def test_cli_exit_codes_and_outputs(runs, tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["effects", str(runs), "--out", str(out), "--recipes", str(RECIPES), "--study", "demo",
-                 "--resamples", "200", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "effects",
+                str(runs),
+                "--out",
+                str(out),
+                "--recipes",
+                str(RECIPES),
+                "--study",
+                "demo",
+                "--resamples",
+                "200",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert (out / "demo_effects.tex").exists() and not (out / "report.md").exists()
     assert main(["load", str(runs), "--out", str(out)]) == 0
     assert "Runs per study and arm" in capsys.readouterr().out
@@ -87,16 +127,33 @@ def test_cli_exit_codes_and_outputs(runs, tmp_path, capsys):
 
 
 def test_recipe_validation_and_expansion():
-    recipes = parse_recipes({"defaults": {"facets": "env"},
-                             "recipes": [{"name": "a", "kind": ["curves", "kl"], "study": "s", "arms": ["x", "y"]}]})
-    assert [(r.name, r.kind, r.arms) for r in recipes] == [("a_curves", "curves", ("x", "y")), ("a_kl", "kl", ("x", "y"))]
+    recipes = parse_recipes(
+        {
+            "defaults": {"facets": "env"},
+            "recipes": [{"name": "a", "kind": ["curves", "kl"], "study": "s", "arms": ["x", "y"]}],
+        }
+    )
+    assert [(r.name, r.kind, r.arms) for r in recipes] == [
+        ("a_curves", "curves", ("x", "y")),
+        ("a_kl", "kl", ("x", "y")),
+    ]
     with pytest.raises(RecipeError, match="unknown key"):
         parse_recipes({"recipes": [{"name": "a", "kind": "curves", "study": "s", "colour": "red"}]})
     with pytest.raises(RecipeError, match="needs a `study`"):
         parse_recipes({"recipes": [{"name": "a", "kind": "effects"}]})
     paper = {r.study for r in load_recipes(RECIPES)}
-    assert paper >= {"td3_init", "sac_init", "trpo_init", "td3_warmstart", "trpo_norm", "td3_norm", "sac_norm",
-                     "ppo_adaptive", "ppo_adaptive_extra", "demo"}
+    assert paper >= {
+        "td3_init",
+        "sac_init",
+        "trpo_init",
+        "td3_warmstart",
+        "trpo_norm",
+        "td3_norm",
+        "sac_norm",
+        "ppo_adaptive",
+        "ppo_adaptive_extra",
+        "demo",
+    }
 
 
 def test_studies_without_a_recipe_get_a_kl_figure_when_their_runs_log_a_kl(runs):

@@ -1,4 +1,5 @@
 """Two-sample statistics against closed forms, hand-computed cases and scipy.stats."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -21,8 +22,9 @@ def test_mean_difference_ci_matches_scipy_and_finds_a_planted_effect():
     rng = np.random.default_rng(2)
     x, y = rng.normal(1.0, 1.0, 30), rng.normal(0.0, 1.0, 30)
     low, high = stats.mean_difference_ci(x, y, n_resamples=3000, seed=7)
-    ref = sps.bootstrap((x, y), lambda a, b, axis: a.mean(axis) - b.mean(axis), n_resamples=3000,
-                        rng=np.random.default_rng(7)).confidence_interval
+    ref = sps.bootstrap(
+        (x, y), lambda a, b, axis: a.mean(axis) - b.mean(axis), n_resamples=3000, rng=np.random.default_rng(7)
+    ).confidence_interval
     assert (low, high) == pytest.approx((ref.low, ref.high))
     assert 0 < low < 1.0 < high
     assert stats.welch_p(x, y) == pytest.approx(sps.ttest_ind(x, y, equal_var=False).pvalue)
@@ -81,15 +83,24 @@ def test_power_analysis():
 
 
 def _scores(rng, finals: dict, envs=6, seeds=10) -> pd.DataFrame:
-    rows = [{"run": f"{arm}/{e}/{s}", "arm": arm, "env": f"task{e}", "seed": s,
-             "final": rng.normal(mu, 50.0), "auc": rng.normal(mu / 2, 50.0)}
-            for arm, mu in finals.items() for e in range(envs) for s in range(seeds)]
+    rows = [
+        {
+            "run": f"{arm}/{e}/{s}",
+            "arm": arm,
+            "env": f"task{e}",
+            "seed": s,
+            "final": rng.normal(mu, 50.0),
+            "auc": rng.normal(mu / 2, 50.0),
+        }
+        for arm, mu in finals.items()
+        for e in range(envs)
+        for s in range(seeds)
+    ]
     return pd.DataFrame(rows)
 
 
 def test_effect_table_finds_a_planted_effect():
-    table = effects.effect_table(_scores(np.random.default_rng(4), {"base": 500.0, "better": 700.0}),
-                                 "base")
+    table = effects.effect_table(_scores(np.random.default_rng(4), {"base": 500.0, "better": 700.0}), "base")
     assert len(table) == 6 * 2 and set(table["arm"]) == {"better"}
     assert (table["p_welch_holm"] < 0.05).all() and (table["ci_low"] > 0).all()
     final = table[table["score"] == "final"]  # planted: 200 / sd 50 = 4 standard deviations
@@ -98,16 +109,22 @@ def test_effect_table_finds_a_planted_effect():
 
 
 def test_no_effect_gives_no_significant_rows_after_holm():
-    table = effects.effect_table(_scores(np.random.default_rng(5), {"base": 500.0, "a": 500.0, "b": 500.0},
-                                         envs=10), "base")
+    table = effects.effect_table(
+        _scores(np.random.default_rng(5), {"base": 500.0, "a": 500.0, "b": 500.0}, envs=10), "base"
+    )
     assert len(table) == 10 * 2 * 2
     assert (table["p_welch_holm"] > 0.05).all() and (table["p_mw_holm"] > 0.05).all()
     assert (table["p_welch"] < 0.05).mean() < 0.15  # raw p-values roughly uniform
 
 
 def test_baseline_from_a_mapping_or_a_label():
-    runs = pd.DataFrame({"arm": ["lecun", "orthogonal", "init=lecun, warm=1"],
-                         "init": ["lecun", "orthogonal", "lecun"], "warm": ["0", "0", "1"]})
+    runs = pd.DataFrame(
+        {
+            "arm": ["lecun", "orthogonal", "init=lecun, warm=1"],
+            "init": ["lecun", "orthogonal", "lecun"],
+            "warm": ["0", "0", "1"],
+        }
+    )
     arms = list(runs["arm"])
     assert effects.resolve_baseline(runs, {"init": "orthogonal"}, arms) == "orthogonal"
     assert effects.resolve_baseline(runs, "lecun", arms) == "lecun"

@@ -5,6 +5,7 @@ Without a cluster they skip, with the reason; with ``ABLATE_RL_REQUIRE_SLURM=1``
 cannot pass silently. Each test cancels its own jobs on the way out, so at most the
 jobs of one test (two here) are ever queued at once.
 """
+
 from __future__ import annotations
 
 import os

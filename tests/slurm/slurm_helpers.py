@@ -3,6 +3,7 @@
 The tests expect the single-node cluster of ``ci/slurm/start.sh`` (partitions ``debug``,
 the default, and ``preempt``, whose jobs preempt and requeue ``debug`` jobs).
 """
+
 from __future__ import annotations
 
 import json
@@ -42,8 +43,10 @@ def cluster_problem() -> str | None:
             states[part.rstrip("*")] = state
     missing = [p for p in PARTITIONS if p not in states]
     if missing:
-        return (f"this SLURM cluster has no partition {', '.join(missing)} (partitions: "
-                f"{', '.join(states) or 'none'}); the tests need the cluster of ci/slurm/start.sh")
+        return (
+            f"this SLURM cluster has no partition {', '.join(missing)} (partitions: "
+            f"{', '.join(states) or 'none'}); the tests need the cluster of ci/slurm/start.sh"
+        )
     bad = {p: s for p, s in states.items() if p in PARTITIONS and s.rstrip("*~#") not in ("idle", "mix", "alloc")}
     if bad:
         return f"SLURM partitions not usable: {bad}; {START_HINT}"
@@ -121,9 +124,15 @@ class Launch:
         self.args, self.cwd, self.ok = args, Path(cwd), False
         env = {**os.environ, "MUJOCO_GL": "disable", "HYDRA_FULL_ERROR": "1"}
         self.log = open(self.cwd / "launch.log", "w")
-        self.proc = subprocess.Popen([sys.executable, "-m", "ablate_rl", *args], cwd=cwd, env=env,
-                                     stdout=self.log, stderr=subprocess.STDOUT, text=True,
-                                     start_new_session=True)
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "ablate_rl", *args],
+            cwd=cwd,
+            env=env,
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
 
     def output(self) -> str:
         self.log.flush()

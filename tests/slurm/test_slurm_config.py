@@ -1,4 +1,5 @@
 """The ``hydra/launcher=slurm`` preset and the time-limit resolver (no cluster needed)."""
+
 from __future__ import annotations
 
 import subprocess
@@ -33,10 +34,19 @@ def test_the_preset_asks_for_one_core_memory_and_a_limit_from_the_budget():
 
 
 def test_every_key_is_overridable_from_the_command_line():
-    p = launcher(["hydra.launcher.partition=gpu", "hydra.launcher.mem_gb=8", "hydra.launcher.timeout_min=3",
-                  "hydra.launcher.array_parallelism=8", "hydra.launcher.account=proj42",
-                  "hydra.launcher.qos=high", "+hydra.launcher.additional_parameters.mail-type=END",
-                  "study=s", "run_root=/scratch/me"])
+    p = launcher(
+        [
+            "hydra.launcher.partition=gpu",
+            "hydra.launcher.mem_gb=8",
+            "hydra.launcher.timeout_min=3",
+            "hydra.launcher.array_parallelism=8",
+            "hydra.launcher.account=proj42",
+            "hydra.launcher.qos=high",
+            "+hydra.launcher.additional_parameters.mail-type=END",
+            "study=s",
+            "run_root=/scratch/me",
+        ]
+    )
     assert (p["partition"], p["mem_gb"], p["timeout_min"], p["array_parallelism"]) == ("gpu", 8, 3, 8)
     assert (p["account"], p["qos"]) == ("proj42", "high")
     assert p["additional_parameters"] == {"requeue": True, "mail-type": "END"}
@@ -59,8 +69,10 @@ def test_the_limit_grows_with_the_budget_and_the_algorithm_cost():
 def test_the_cli_registers_the_resolver_before_hydra_composes():
     code = "import ablate_rl.app; from omegaconf import OmegaConf; print(OmegaConf.has_resolver('slurm_minutes'))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.stdout.strip() == "True", ("hydra/launcher=slurm needs ${slurm_minutes:}: "
-                                          "src/ablate_rl/app.py must `import ablate_rl.slurm`\n" + out.stderr)
+    assert out.stdout.strip() == "True", (
+        "hydra/launcher=slurm needs ${slurm_minutes:}: "
+        "src/ablate_rl/app.py must `import ablate_rl.slurm`\n" + out.stderr
+    )
 
 
 def test_pre_validation_accepts_the_preset():
@@ -72,16 +84,34 @@ def test_the_sbatch_script_carries_the_resources(monkeypatch):
     submitit = pytest.importorskip("submitit")
     monkeypatch.setattr(submitit.SlurmExecutor, "affinity", classmethod(lambda cls: 1))  # no srun needed
     p = launcher(["steps=100000", "hydra.launcher.partition=debug"])
-    executor = submitit.AutoExecutor(folder="/tmp/unused-submitit", cluster="slurm",
-                                     slurm_max_num_timeout=p.pop("max_num_timeout"))
+    executor = submitit.AutoExecutor(
+        folder="/tmp/unused-submitit", cluster="slurm", slurm_max_num_timeout=p.pop("max_num_timeout")
+    )
     p.pop("submitit_folder"), p.pop("_target_")
-    base = {"timeout_min", "cpus_per_task", "gpus_per_node", "tasks_per_node", "mem_gb", "nodes", "name",
-            "stderr_to_stdout"}
+    base = {
+        "timeout_min",
+        "cpus_per_task",
+        "gpus_per_node",
+        "tasks_per_node",
+        "mem_gb",
+        "nodes",
+        "name",
+        "stderr_to_stdout",
+    }
     executor.update_parameters(**{k if k in base else f"slurm_{k}": v for k, v in p.items()})
     try:
         text = executor._executor._make_submission_file_text("CMD", "UID")
     except AttributeError:  # a submitit without this private helper
         pytest.skip("submitit has no _make_submission_file_text")
-    for flag in ("--cpus-per-task=1", "--ntasks-per-node=1", "--mem=4GB", "--time=10", "--partition=debug",
-                 "--signal=USR2@120", "--requeue", "--job-name=ablate_rl-adhoc", "export OMP_NUM_THREADS=1"):
+    for flag in (
+        "--cpus-per-task=1",
+        "--ntasks-per-node=1",
+        "--mem=4GB",
+        "--time=10",
+        "--partition=debug",
+        "--signal=USR2@120",
+        "--requeue",
+        "--job-name=ablate_rl-adhoc",
+        "export OMP_NUM_THREADS=1",
+    ):
         assert flag in text, text

@@ -6,6 +6,7 @@ launcher's ``checkpoint()`` requeues the same job; the relaunched job lands in t
 run folder and resumes from the run's newest checkpoint (taken every ``checkpoint.every``
 steps at an episode boundary). These tests check that for real, on the cluster.
 """
+
 from __future__ import annotations
 
 import json
@@ -34,8 +35,15 @@ from slurm_helpers import (
 )
 
 # two envs: episode boundaries (checkpoint opportunities) every 2000 env steps
-RESUMABLE = ["eval.episodes=2", "algo.num_envs=2", "algo.batch_size=512", "algo.minibatch_size=128",
-             "algo.epochs=2", "checkpoint.every=2000", "progress=false"]
+RESUMABLE = [
+    "eval.episodes=2",
+    "algo.num_envs=2",
+    "algo.batch_size=512",
+    "algo.minibatch_size=128",
+    "algo.epochs=2",
+    "checkpoint.every=2000",
+    "progress=false",
+]
 BATCH = 512
 
 
@@ -64,8 +72,12 @@ def sacct_time(text: str) -> float:
 def sacct_attempts(job: str) -> list[dict]:
     """Every allocation record of ``job`` (one per attempt) with start/end, once the last is COMPLETED."""
     wait_sacct_state(job, "COMPLETED")
-    out = subprocess.run(["sacct", "-n", "-X", "-P", "-D", "-j", job, "-o", "State,Start,End,Elapsed,Partition"],
-                         capture_output=True, text=True, timeout=20).stdout
+    out = subprocess.run(
+        ["sacct", "-n", "-X", "-P", "-D", "-j", job, "-o", "State,Start,End,Elapsed,Partition"],
+        capture_output=True,
+        text=True,
+        timeout=20,
+    ).stdout
     keys = ("state", "start", "end", "elapsed", "partition")
     return [dict(zip(keys, line.split("|"))) for line in out.strip().splitlines()]
 
@@ -75,8 +87,14 @@ def measure_steps_per_s(cwd) -> float:
     train.csv of a 16k-step local run (evaluations only at its ends, not in the slope)."""
     cwd.mkdir()
     env = {**os.environ, "MUJOCO_GL": "disable"}
-    subprocess.run([sys.executable, "-m", "ablate_rl", "study=calib", "steps=16384", "eval.every=16384",
-                    *RESUMABLE], cwd=cwd, env=env, check=True, capture_output=True, timeout=120)
+    subprocess.run(
+        [sys.executable, "-m", "ablate_rl", "study=calib", "steps=16384", "eval.every=16384", *RESUMABLE],
+        cwd=cwd,
+        env=env,
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
     (run,) = run_dirs(cwd / "runs" / "calib")
     tr = pd.read_csv(run / "train.csv")
     return (tr.step.iloc[-1] - tr.step.iloc[0]) / (tr.wall_time.iloc[-1] - tr.wall_time.iloc[0])
@@ -95,9 +113,22 @@ def test_a_run_that_outlives_its_time_limit_is_requeued_and_resumes(tmp_path):
     steps = min(600_000, max(60_000, 20_000 * math.ceil(rate * 120 / 20_000)))
     every = steps // 10
     study = unique_study("timeout")
-    launch = Launch(["-m", "hydra/launcher=slurm", "hydra.launcher.partition=debug", "hydra.launcher.timeout_min=3",
-                     "hydra.launcher.signal_delay_s=120", "hydra.launcher.max_num_timeout=30",
-                     f"study={study}", "seed=0", f"steps={steps}", f"eval.every={every}", *RESUMABLE], tmp_path)
+    launch = Launch(
+        [
+            "-m",
+            "hydra/launcher=slurm",
+            "hydra.launcher.partition=debug",
+            "hydra.launcher.timeout_min=3",
+            "hydra.launcher.signal_delay_s=120",
+            "hydra.launcher.max_num_timeout=30",
+            f"study={study}",
+            "seed=0",
+            f"steps={steps}",
+            f"eval.every={every}",
+            *RESUMABLE,
+        ],
+        tmp_path,
+    )
     seen = set()  # every state status.json shows while the job is requeued and resumed
     try:
         deadline = time.time() + 720
@@ -132,8 +163,20 @@ def test_a_preempted_run_is_requeued_and_resumes(tmp_path):
     preemptor = f"{study}-preemptor"
     steps, every = 40_000, 10_000
     # a long time limit: the only USR2 is the preemption's
-    launch = Launch(["-m", "hydra/launcher=slurm", "hydra.launcher.partition=debug", "hydra.launcher.timeout_min=10",
-                     f"study={study}", "seed=0", f"steps={steps}", f"eval.every={every}", *RESUMABLE], tmp_path)
+    launch = Launch(
+        [
+            "-m",
+            "hydra/launcher=slurm",
+            "hydra.launcher.partition=debug",
+            "hydra.launcher.timeout_min=10",
+            f"study={study}",
+            "seed=0",
+            f"steps={steps}",
+            f"eval.every={every}",
+            *RESUMABLE,
+        ],
+        tmp_path,
+    )
     study_dir = tmp_path / "runs" / study
     try:
         deadline = time.time() + 120
@@ -143,9 +186,23 @@ def test_a_preempted_run_is_requeued_and_resumes(tmp_path):
             time.sleep(0.2)
         # a job on the higher-tier partition that needs every CPU of the node: SLURM preempts ours
         submitted = time.time()
-        sub = subprocess.run(["sbatch", "--parsable", "--partition=preempt", f"--cpus-per-task={node_cpus()}",
-                              "--mem=100M", "--time=2", f"--job-name={preemptor}", f"--output={tmp_path}/preemptor.out",
-                              "--wrap", "sleep 5"], capture_output=True, text=True, timeout=20)
+        sub = subprocess.run(
+            [
+                "sbatch",
+                "--parsable",
+                "--partition=preempt",
+                f"--cpus-per-task={node_cpus()}",
+                "--mem=100M",
+                "--time=2",
+                f"--job-name={preemptor}",
+                f"--output={tmp_path}/preemptor.out",
+                "--wrap",
+                "sleep 5",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=20,
+        )
         assert sub.returncode == 0, sub.stderr
         preemptor_id = sub.stdout.strip().split(";")[0]
         launch.wait(timeout=240)

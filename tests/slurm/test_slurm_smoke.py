@@ -1,4 +1,5 @@
 """A real sweep through ``hydra/launcher=slurm``: two seeds of a tiny PPO budget."""
+
 from __future__ import annotations
 
 import pandas as pd
@@ -7,24 +8,34 @@ import pytest
 import ablate_rl.slurm as slurm
 from slurm_helpers import Launch, job_logs, job_name, run_dirs, slurm_job, status, unique_study, wait_sacct_state
 
-TINY = ["steps=2048", "eval.every=1024", "eval.episodes=2", "algo.batch_size=512", "algo.minibatch_size=128",
-        "algo.epochs=2", "progress=false"]
+TINY = [
+    "steps=2048",
+    "eval.every=1024",
+    "eval.episodes=2",
+    "algo.batch_size=512",
+    "algo.minibatch_size=128",
+    "algo.epochs=2",
+    "progress=false",
+]
 
 
 @pytest.mark.slurm
 def test_a_two_seed_sweep_runs_as_a_slurm_array_and_completes(tmp_path):
     study = unique_study("smoke")
     # the time limit is the preset's own, derived from the budget by ${slurm_minutes:}
-    launch = Launch(["-m", "hydra/launcher=slurm", "hydra.launcher.partition=debug", f"study={study}",
-                     "seed=0,1", *TINY], tmp_path)
+    launch = Launch(
+        ["-m", "hydra/launcher=slurm", "hydra.launcher.partition=debug", f"study={study}", "seed=0,1", *TINY], tmp_path
+    )
     try:
         out = launch.wait(timeout=240)
     finally:
         launch.stop([job_name(study)])
     study_dir = tmp_path / "runs" / study
     runs = run_dirs(study_dir)
-    assert [r.name for r in runs] == [f"algo.batch_size=512,algo.epochs=2,algo.minibatch_size=128,eval.episodes=2,"
-                                      f"eval.every=1024,seed={s},steps=2048" for s in (0, 1)], out
+    assert [r.name for r in runs] == [
+        f"algo.batch_size=512,algo.epochs=2,algo.minibatch_size=128,eval.episodes=2,eval.every=1024,seed={s},steps=2048"
+        for s in (0, 1)
+    ], out
     array_ids = set()
     for run in runs:
         st = status(run)

@@ -6,9 +6,11 @@ returning a flat dict of float metrics. Only the loop logs. ``HOOKS`` names the
 technique hooks an algorithm exposes; validation rejects a technique needing any other, so an
 arm can never be a silent no-op.
 """
+
 from __future__ import annotations
 
-from typing import Any, Callable, ClassVar
+from collections.abc import Callable
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -24,8 +26,9 @@ class Techniques:
     slot that is not selected reads as its identity version; ``pipeline(hook)`` lists the
     selected objects that fill a pipeline hook (empty when none is selected)."""
 
-    def __init__(self, init: InitScheme | None = None, normalizer: Callable[[int], nn.Module] | None = None,
-                 **selected: Any):
+    def __init__(
+        self, init: InitScheme | None = None, normalizer: Callable[[int], nn.Module] | None = None, **selected: Any
+    ):
         self.init = init if init is not None else InitScheme()
         self.normalizer = normalizer
         self.selected = selected
@@ -71,8 +74,9 @@ class Agent(nn.Module):
     #: Metrics whose NaN means divergence (others may be NaN when not computed).
     MUST_BE_FINITE: ClassVar[frozenset[str]] = frozenset()
 
-    def __init__(self, obs_dim: int, act_dim: int, cfg: Any, techniques: Techniques,
-                 total_steps: int, num_envs: int, seed: int):
+    def __init__(
+        self, obs_dim: int, act_dim: int, cfg: Any, techniques: Techniques, total_steps: int, num_envs: int, seed: int
+    ):
         super().__init__()
         self.obs_dim, self.act_dim, self.cfg = obs_dim, act_dim, cfg
         self.tech, self.total_steps, self.num_envs = techniques, total_steps, num_envs

@@ -15,18 +15,29 @@ Q is evaluated in blocks of ``block`` rows: with 400-300 critics a block of 1024
 activations in a core's cache, 1.4-2x faster than one ``B * n``-row pass, and every
 row's value is bit-identical either way (rows are independent in the matmuls).
 """
+
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import torch
 
 QFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # (M, O), (M, A) -> (M,)
 
 
-def cem(q_fn: QFn, states: torch.Tensor, act_dim: int, n: int = 64, k: int = 6, iters: int = 2,
-        generator: torch.Generator | None = None, init_std: float = 1.0, min_std: float = 1e-3,
-        return_values: bool = False, block: int = 1024):
+def cem(
+    q_fn: QFn,
+    states: torch.Tensor,
+    act_dim: int,
+    n: int = 64,
+    k: int = 6,
+    iters: int = 2,
+    generator: torch.Generator | None = None,
+    init_std: float = 1.0,
+    min_std: float = 1e-3,
+    return_values: bool = False,
+    block: int = 1024,
+):
     """Approximate ``argmax_a q_fn(s, a)`` for each row of ``states`` ``(B, O)``.
 
     Returns actions ``(B, act_dim)`` in [-1, 1], and their Q values ``(B,)`` when
@@ -47,8 +58,7 @@ def cem(q_fn: QFn, states: torch.Tensor, act_dim: int, n: int = 64, k: int = 6, 
         u = mu + std * torch.randn(b, n, act_dim, generator=generator)
         a = torch.tanh(u)
         flat = a.reshape(b * n, act_dim)
-        q = torch.cat([q_fn(rep[i:i + block], flat[i:i + block])
-                       for i in range(0, b * n, block)]).reshape(b, n)
+        q = torch.cat([q_fn(rep[i : i + block], flat[i : i + block]) for i in range(0, b * n, block)]).reshape(b, n)
         top_q, top_i = q.topk(k, dim=1)  # sorted: column 0 is this iteration's argmax
         better = top_q[:, 0] > best_q
         best_q = torch.where(better, top_q[:, 0], best_q)

@@ -32,6 +32,7 @@ than MKL, so Q values differ in the last bits and CEM may rank near-ties differe
 of computation (results are not bit-identical to ``float32``), asked for explicitly; not with
 a ``critic_net`` technique. Its speed and what it was measured against: docs/performance.md.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -63,18 +64,22 @@ CEM_PRECISIONS = {"bfloat16": (torch.bfloat16, False), "float32": (None, False),
 class CGPConfig(OffPolicyConfig):
     name: str = "cgp"
     exploration_noise: float = 0.1  # added to the CEM action while training
-    cem_samples: int = 64           # actions sampled per state and iteration
-    cem_elites: int = 6             # top-k refit
+    cem_samples: int = 64  # actions sampled per state and iteration
+    cem_elites: int = 6  # top-k refit
     cem_iters: int = 2
-    policy_delay: int = 1           # policy regression every gradient step
+    policy_delay: int = 1  # policy regression every gradient step
     cem_precision: str = "float32"  # the search's hidden layers; bfloat16 (ranking only) needs native bf16
 
     def __post_init__(self):
         super().__post_init__()
         non_negative("algo.exploration_noise", self.exploration_noise)
         whole("algo.cem_samples", self.cem_samples)
-        check(1 <= self.cem_elites <= self.cem_samples, "algo.cem_elites", self.cem_elites,
-              f"a whole number in [1, algo.cem_samples={self.cem_samples}]")
+        check(
+            1 <= self.cem_elites <= self.cem_samples,
+            "algo.cem_elites",
+            self.cem_elites,
+            f"a whole number in [1, algo.cem_samples={self.cem_samples}]",
+        )
         whole("algo.cem_iters", self.cem_iters)
         whole("algo.policy_delay", self.policy_delay)
         one_of("algo.cem_precision", self.cem_precision, CEM_PRECISIONS)
@@ -83,8 +88,7 @@ class CGPConfig(OffPolicyConfig):
 class CGP(OffPolicyAgent):
     name = "cgp"
     Config = CGPConfig
-    METRICS = ("critic_loss", "policy_loss", "q_mean", "target_mean", "critic_grad_norm",
-               "policy_grad_norm")
+    METRICS = ("critic_loss", "policy_loss", "q_mean", "target_mean", "critic_grad_norm", "policy_grad_norm")
     MUST_BE_FINITE = frozenset({"critic_loss", "q_mean", "target_mean", "critic_grad_norm"})
 
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
@@ -95,8 +99,10 @@ class CGP(OffPolicyAgent):
         self.policy_opt = adam(self.policy_params, cfg.lr)
         self.cem_dtype, self.cem_fused = CEM_PRECISIONS[cfg.cem_precision]
         if self.cem_dtype is torch.bfloat16 and not native_bfloat16():
-            raise ConfigError("algo.cem_precision=bfloat16 needs a CPU with native bfloat16 (AVX512-BF16 or "
-                              "AMX), which this one lacks (emulated it is many times slower): use float32")
+            raise ConfigError(
+                "algo.cem_precision=bfloat16 needs a CPU with native bfloat16 (AVX512-BF16 or "
+                "AMX), which this one lacks (emulated it is many times slower): use float32"
+            )
         if self.cem_fused:  # one probe row: a critic_net technique, or a torch without oneDNN, fails here
             try:
                 self.critic.fused_evaluator(0)(torch.zeros(1, obs_dim), torch.zeros(1, act_dim))
@@ -106,8 +112,16 @@ class CGP(OffPolicyAgent):
     def search(self, q_fn, states: torch.Tensor, return_values: bool = False):
         """CEM's action for each state (and the value CEM found) under ``q_fn``."""
         cfg = self.cfg
-        return cem(q_fn, states, self.act_dim, cfg.cem_samples, cfg.cem_elites, cfg.cem_iters,
-                   self.gen, return_values=return_values)
+        return cem(
+            q_fn,
+            states,
+            self.act_dim,
+            cfg.cem_samples,
+            cfg.cem_elites,
+            cfg.cem_iters,
+            self.gen,
+            return_values=return_values,
+        )
 
     def search_q(self, critic, member: int | None = None, dtype: torch.dtype | None = None):
         """``critic``'s ``evaluator(member, dtype)``, or its ``fused_evaluator(member)`` at
@@ -144,5 +158,11 @@ class CGP(OffPolicyAgent):
 
 
 # TD3's initialisation; a CGP env step costs ~0.1 s, so a checkpoint every 5000
-register(Algorithm(CGP, train_steps_per_s=4.0, overrides={"init": "orthogonal"},
-                   settings={**TRAIN_LOG, "checkpoint": {"every": 5000}}))
+register(
+    Algorithm(
+        CGP,
+        train_steps_per_s=4.0,
+        overrides={"init": "orthogonal"},
+        settings={**TRAIN_LOG, "checkpoint": {"every": 5000}},
+    )
+)

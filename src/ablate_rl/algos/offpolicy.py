@@ -24,6 +24,7 @@ delayed actor loss). ``lrs`` scales every optimiser's learning rate by env-step 
 ``grad_clip`` clips each network's gradient separately (its identity version measures
 the norm that is logged).
 """
+
 from __future__ import annotations
 
 import copy
@@ -42,11 +43,10 @@ from ablate_rl.nets import TwinQ
 from ablate_rl.optim import adam
 from ablate_rl.techniques.init import initialize
 
-
 # -- pure functions -------------------------------------------------------------------------
 
-def td_target(rewards: torch.Tensor, terminated: torch.Tensor, next_value: torch.Tensor,
-              gamma: float) -> torch.Tensor:
+
+def td_target(rewards: torch.Tensor, terminated: torch.Tensor, next_value: torch.Tensor, gamma: float) -> torch.Tensor:
     """``r + gamma * (1 - terminated) * V(s')``.
 
     Only a termination stops bootstrapping; a truncated transition (DMC's time limit)
@@ -83,6 +83,7 @@ TRAIN_LOG = {"log": {"train_every": 1000}}
 
 # -- config ---------------------------------------------------------------------------------
 
+
 @dataclass
 class OffPolicyConfig:
     """Fields shared by TD3, SAC and CGP (the paper's TD3 table where it applies)."""
@@ -95,8 +96,8 @@ class OffPolicyConfig:
     tau: float = 5e-3
     buffer_size: int = 1_000_000
     batch_size: int = 100
-    update_every: int = 5      # env steps between update rounds
-    gradient_steps: int = 5    # gradient steps per round ("update steps 5": one per env step)
+    update_every: int = 5  # env steps between update rounds
+    gradient_steps: int = 5  # gradient steps per round ("update steps 5": one per env step)
     learning_starts: int = 1000
     warmup_steps: int = 0
 
@@ -107,16 +108,19 @@ class OffPolicyConfig:
         unit_interval("algo.tau", self.tau)
         whole("algo.buffer_size", self.buffer_size)
         whole("algo.batch_size", self.batch_size)
-        check(self.update_every >= 1, "algo.update_every", self.update_every,
-              "a whole number of env steps >= 1")
+        check(self.update_every >= 1, "algo.update_every", self.update_every, "a whole number of env steps >= 1")
         whole("algo.gradient_steps", self.gradient_steps)
-        check(self.learning_starts >= 1, "algo.learning_starts", self.learning_starts,
-              "a whole number of env steps >= 1 (the buffer must hold a transition)")
-        check(self.warmup_steps >= 0, "algo.warmup_steps", self.warmup_steps,
-              "a whole number of env steps >= 0")
+        check(
+            self.learning_starts >= 1,
+            "algo.learning_starts",
+            self.learning_starts,
+            "a whole number of env steps >= 1 (the buffer must hold a transition)",
+        )
+        check(self.warmup_steps >= 0, "algo.warmup_steps", self.warmup_steps, "a whole number of env steps >= 0")
 
 
 # -- agent ----------------------------------------------------------------------------------
+
 
 class OffPolicyAgent(Agent):
     FAMILY = "off-policy"
@@ -171,12 +175,11 @@ class OffPolicyAgent(Agent):
         counts = dict.fromkeys(self.METRICS, 0)
         for i in range(g):
             self.updates += 1
-            out = self.gradient_step({k: v[i * b:(i + 1) * b] for k, v in data.items()})
+            out = self.gradient_step({k: v[i * b : (i + 1) * b] for k, v in data.items()})
             for k, v in out.items():
                 sums[k] += v
                 counts[k] += 1
-        return {"lr": lr, **{k: float(sums[k] / counts[k]) if counts[k] else math.nan
-                             for k in self.METRICS}}
+        return {"lr": lr, **{k: float(sums[k] / counts[k]) if counts[k] else math.nan for k in self.METRICS}}
 
     # -- for subclasses -------------------------------------------------------------------
     def policy_action(self, x: torch.Tensor, explore: bool) -> torch.Tensor:
@@ -185,8 +188,7 @@ class OffPolicyAgent(Agent):
     def gradient_step(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor | float]:
         raise NotImplementedError
 
-    def optimize(self, opt: torch.optim.Optimizer, loss: torch.Tensor, params: list[torch.Tensor]
-                 ) -> float:
+    def optimize(self, opt: torch.optim.Optimizer, loss: torch.Tensor, params: list[torch.Tensor]) -> float:
         """One optimiser step on ``loss`` w.r.t. ``params`` only; returns the grad norm before clipping.
 
         ``autograd.grad`` leaves other networks' ``.grad`` untouched (an actor loss that
@@ -202,8 +204,12 @@ class OffPolicyAgent(Agent):
         """One twin-critic regression step onto the TD target ``y``; returns its metrics."""
         q = self.critic(obs, actions)
         loss = twin_critic_loss(q, y)
-        return {"critic_loss": loss.detach(), "q_mean": q.detach().mean(), "target_mean": y.mean(),
-                "critic_grad_norm": self.optimize(self.critic_opt, loss, self.critic_params)}
+        return {
+            "critic_loss": loss.detach(),
+            "q_mean": q.detach().mean(),
+            "target_mean": y.mean(),
+            "critic_grad_norm": self.optimize(self.critic_opt, loss, self.critic_params),
+        }
 
     def update_critic_target(self) -> None:
         soft_update(self.critic_target_params, self.critic_params, self.cfg.tau)

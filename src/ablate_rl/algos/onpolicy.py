@@ -5,6 +5,7 @@ limits, as in the paper). Observations are normalised when acted upon and stored
 normalised, so the update sees exactly what the acting policy saw. Values are
 computed once per batch, in one forward pass, after the rollout.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -38,8 +39,12 @@ class OnPolicyConfig:
         unit_interval("algo.lam", self.lam)
         whole("algo.batch_size", self.batch_size)
         positive("algo.init_std", self.init_std)
-        check(self.num_envs >= 1 and self.batch_size % self.num_envs == 0, "algo.num_envs",
-              self.num_envs, f"a whole number >= 1 dividing algo.batch_size={self.batch_size}")
+        check(
+            self.num_envs >= 1 and self.batch_size % self.num_envs == 0,
+            "algo.num_envs",
+            self.num_envs,
+            f"a whole number >= 1 dividing algo.batch_size={self.batch_size}",
+        )
 
 
 @dataclass
@@ -58,8 +63,7 @@ class OnPolicyAgent(Agent):
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         if cfg.batch_size % num_envs:
-            raise ValueError(f"algo.batch_size={cfg.batch_size} must be a multiple of "
-                             f"algo.num_envs={num_envs}")
+            raise ValueError(f"algo.batch_size={cfg.batch_size} must be a multiple of algo.num_envs={num_envs}")
         self.policy = GaussianPolicy(obs_dim, act_dim, cfg.hidden, cfg.activation, cfg.init_std)
         self.value = MLP(obs_dim, cfg.hidden, 1, cfg.activation)
         initialize(self.policy.mean, techniques.init, "policy")

@@ -8,6 +8,7 @@ value net keeps training (see ``techniques.adaptive``; with its default ``scope=
 is checked over the whole batch before every ``check_every``-th policy step). Advantages are normalised (when ``an``
 is selected) once over the whole batch.
 """
+
 from __future__ import annotations
 
 import math
@@ -15,16 +16,17 @@ from dataclasses import dataclass
 
 import torch
 
-from ablate_rl.checks import check, non_negative, positive, whole
 from ablate_rl.algos.onpolicy import OnPolicyAgent, OnPolicyConfig, explained_variance
 from ablate_rl.algos.registry import Algorithm, register
+from ablate_rl.checks import check, non_negative, positive, whole
 from ablate_rl.nets import gaussian_kl
 from ablate_rl.optim import adam
 from ablate_rl.techniques.adaptive import approx_kl
 
 
-def clipped_surrogate(logp: torch.Tensor, logp_old: torch.Tensor, adv: torch.Tensor, clip: float
-                      ) -> tuple[torch.Tensor, torch.Tensor]:
+def clipped_surrogate(
+    logp: torch.Tensor, logp_old: torch.Tensor, adv: torch.Tensor, clip: float
+) -> tuple[torch.Tensor, torch.Tensor]:
     """PPO's ``L_clip`` (to maximise) and the fraction of clipped ratios."""
     ratio = torch.exp(logp - logp_old)
     surrogate = torch.min(ratio * adv, torch.clamp(ratio, 1.0 - clip, 1.0 + clip) * adv).mean()
@@ -42,15 +44,19 @@ class PPOConfig(OnPolicyConfig):
     minibatch_size: int = 64
     epochs: int = 10
     clip: float = 0.2
-    ent_coef: float = 0.0      # the table's 0.1 is reproducible with algo.ent_coef=0.1
+    ent_coef: float = 0.0  # the table's 0.1 is reproducible with algo.ent_coef=0.1
     weight_decay: float = 0.0  # the table's alternative: 1e-4
-    num_envs: int = 8          # envs stepped in lockstep per process (batched forward)
+    num_envs: int = 8  # envs stepped in lockstep per process (batched forward)
 
     def __post_init__(self):
         super().__post_init__()
         positive("algo.lr", self.lr)
-        check(1 <= self.minibatch_size <= self.batch_size, "algo.minibatch_size",
-              self.minibatch_size, f"a whole number in [1, algo.batch_size={self.batch_size}]")
+        check(
+            1 <= self.minibatch_size <= self.batch_size,
+            "algo.minibatch_size",
+            self.minibatch_size,
+            f"a whole number in [1, algo.batch_size={self.batch_size}]",
+        )
         whole("algo.epochs", self.epochs)
         positive("algo.clip", self.clip)
         non_negative("algo.ent_coef", self.ent_coef)
@@ -61,8 +67,9 @@ class PPO(OnPolicyAgent):
     name = "ppo"
     Config = PPOConfig
     MUST_BE_FINITE = frozenset({"policy_loss", "value_loss", "entropy", "approx_kl", "grad_norm"})
-    HOOKS = frozenset({"learning_rate", "advantages", "gradients", "policy_kl_stop", "policy_kl_penalty",
-                       "rewards", "value_loss"})
+    HOOKS = frozenset(
+        {"learning_rate", "advantages", "gradients", "policy_kl_stop", "policy_kl_penalty", "rewards", "value_loss"}
+    )
 
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
@@ -104,28 +111,28 @@ class PPO(OnPolicyAgent):
             # One gather per epoch; the minibatches are then contiguous slices of it (the same
             # rows as indexing each minibatch by its slice of the permutation).
             perm = torch.randperm(n, generator=self.gen)
-            obs, actions, logp_old, adv_p, returns = (t[perm] for t in
-                                                      (b.obs, b.actions, b.logp, adv, b.returns))
+            obs, actions, logp_old, adv_p, returns = (t[perm] for t in (b.obs, b.actions, b.logp, adv, b.returns))
             old_values = b.values[perm] if self.value_loss_fn else None
             for i in range(0, n, mb):
                 if policy_active and tech.kl_stop.due(policy_steps):
                     batch_kl = self.batch_approx_kl(b)
                     if tech.kl_stop(batch_kl):
                         policy_active, kl_stopped, stop_value = False, 1.0, batch_kl
-                mb_obs, mb_logp_old = obs[i:i + mb], logp_old[i:i + mb]
+                mb_obs, mb_logp_old = obs[i : i + mb], logp_old[i : i + mb]
                 if self.value_loss_fn is None:
-                    value_loss = (self.value(mb_obs).squeeze(-1) - returns[i:i + mb]).pow(2).mean()
+                    value_loss = (self.value(mb_obs).squeeze(-1) - returns[i : i + mb]).pow(2).mean()
                 else:
-                    value_loss = self.value_loss_fn.value_loss(self.value(mb_obs).squeeze(-1),
-                                                               old_values[i:i + mb], returns[i:i + mb])
+                    value_loss = self.value_loss_fn.value_loss(
+                        self.value(mb_obs).squeeze(-1), old_values[i : i + mb], returns[i : i + mb]
+                    )
                 loss = value_loss
                 if policy_active:
-                    logp, entropy = self.policy.log_prob(mb_obs, actions[i:i + mb])
+                    logp, entropy = self.policy.log_prob(mb_obs, actions[i : i + mb])
                     kl = approx_kl(mb_logp_old, logp) if needs_kl else None
                     if stop_on_minibatch and tech.kl_stop(float(kl.detach())):
                         policy_active, kl_stopped, stop_value = False, 1.0, float(kl.detach())
                     else:
-                        surrogate, clip_frac = clipped_surrogate(logp, mb_logp_old, adv_p[i:i + mb], cfg.clip)
+                        surrogate, clip_frac = clipped_surrogate(logp, mb_logp_old, adv_p[i : i + mb], cfg.clip)
                         policy_loss = -surrogate  # terms that are off are left out of the graph
                         if cfg.ent_coef:
                             policy_loss = policy_loss - cfg.ent_coef * entropy.mean()

@@ -11,12 +11,14 @@ in other groups, e.g. ``init: orthogonal``), exactly what a ``# @package _global
 group ``algo`` would hold. ``load()`` imports every module of ``ablate_rl.algos``, so a new
 module is found without being listed anywhere.
 """
+
 from __future__ import annotations
 
 import importlib
 import pkgutil
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Optional
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 
@@ -27,10 +29,10 @@ FAMILIES = ("on-policy", "off-policy")
 
 @dataclass(frozen=True)
 class Algorithm:
-    agent: type                                        # the Agent subclass
-    train_steps_per_s: float                           # one run on one core, for the SLURM limit (slurm.py)
+    agent: type  # the Agent subclass
+    train_steps_per_s: float  # one run on one core, for the SLURM limit (slurm.py)
     overrides: Mapping[str, Any] = field(default_factory=dict)  # group -> option it selects
-    settings: Mapping[str, Any] = field(default_factory=dict)   # other run keys it sets
+    settings: Mapping[str, Any] = field(default_factory=dict)  # other run keys it sets
 
     @property
     def name(self) -> str:
@@ -59,8 +61,10 @@ def register(algorithm: Algorithm) -> Algorithm:
     if name in ALGORITHMS and ALGORITHMS[name] != algorithm:
         raise ValueError(f"algorithm {name!r} is registered twice")
     if algorithm.config.name != name or algorithm.family not in FAMILIES:
-        raise ValueError(f"algorithm {name!r}: its Config.name is {algorithm.config.name!r} and its "
-                         f"FAMILY {algorithm.family!r} (one of {', '.join(FAMILIES)})")
+        raise ValueError(
+            f"algorithm {name!r}: its Config.name is {algorithm.config.name!r} and its "
+            f"FAMILY {algorithm.family!r} (one of {', '.join(FAMILIES)})"
+        )
     ALGORITHMS[name] = algorithm
     ConfigStore.instance().store(group=GROUP, name=name, node=algorithm.node(), package="_global_")
     return algorithm
@@ -79,6 +83,6 @@ def agent_class(name: str) -> type:
     return load()[name].agent
 
 
-def names(family: Optional[str] = None) -> list[str]:
+def names(family: str | None = None) -> list[str]:
     """The registered names (of one family), sorted (registration follows import order)."""
     return sorted(n for n, a in load().items() if family is None or a.family == family)

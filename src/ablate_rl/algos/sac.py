@@ -15,6 +15,7 @@ Per gradient step:
 
 Evaluation acts with ``tanh(mu(s))``. Defaults and their sources: docs/algorithms.md.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,24 +36,47 @@ from ablate_rl.techniques.init import initialize
 class SACConfig(OffPolicyConfig):
     name: str = "sac"
     autotune: bool = True
-    alpha: float = 0.2   # the entropy temperature: fixed, or the starting value under autotune
+    alpha: float = 0.2  # the entropy temperature: fixed, or the starting value under autotune
     init_std: float = 1.0  # every state's initial pre-tanh std: the action limits' half-width
 
     def __post_init__(self):
         super().__post_init__()
         positive("algo.alpha", self.alpha)
         low, high = LOG_STD_BOUNDS
-        check(math.exp(low) <= self.init_std <= math.exp(high), "algo.init_std", self.init_std,
-              f"a std inside the log-std clamp, exp({low:g}) to exp({high:g})")
+        check(
+            math.exp(low) <= self.init_std <= math.exp(high),
+            "algo.init_std",
+            self.init_std,
+            f"a std inside the log-std clamp, exp({low:g}) to exp({high:g})",
+        )
 
 
 class SAC(OffPolicyAgent):
     name = "sac"
     Config = SACConfig
-    METRICS = ("critic_loss", "actor_loss", "alpha", "alpha_loss", "entropy", "q_mean",
-               "target_mean", "critic_grad_norm", "actor_grad_norm")
-    MUST_BE_FINITE = frozenset({"critic_loss", "actor_loss", "alpha", "entropy", "q_mean",
-                                "target_mean", "critic_grad_norm", "actor_grad_norm"})
+    METRICS = (
+        "critic_loss",
+        "actor_loss",
+        "alpha",
+        "alpha_loss",
+        "entropy",
+        "q_mean",
+        "target_mean",
+        "critic_grad_norm",
+        "actor_grad_norm",
+    )
+    MUST_BE_FINITE = frozenset(
+        {
+            "critic_loss",
+            "actor_loss",
+            "alpha",
+            "entropy",
+            "q_mean",
+            "target_mean",
+            "critic_grad_norm",
+            "actor_grad_norm",
+        }
+    )
 
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
@@ -81,8 +105,12 @@ class SAC(OffPolicyAgent):
 
         a, logp = self.actor.sample(b["obs"], self.noise(shape))
         actor_loss = (alpha * logp - twin_min(self.critic(b["obs"], a))).mean()
-        out.update(actor_loss=actor_loss.detach(), alpha=alpha, entropy=-logp.detach().mean(),
-                   actor_grad_norm=self.optimize(self.actor_opt, actor_loss, self.actor_params))
+        out.update(
+            actor_loss=actor_loss.detach(),
+            alpha=alpha,
+            entropy=-logp.detach().mean(),
+            actor_grad_norm=self.optimize(self.actor_opt, actor_loss, self.actor_params),
+        )
         if cfg.autotune:
             alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
             self.alpha_opt.zero_grad(set_to_none=True)
@@ -94,5 +122,11 @@ class SAC(OffPolicyAgent):
 
 
 # the paper's best scheme (its SAC code used it too); a checkpoint every ~3 min of training
-register(Algorithm(SAC, train_steps_per_s=40.0, overrides={"init": "orthogonal"},
-                   settings={**TRAIN_LOG, "checkpoint": {"every": 20_000}}))
+register(
+    Algorithm(
+        SAC,
+        train_steps_per_s=40.0,
+        overrides={"init": "orthogonal"},
+        settings={**TRAIN_LOG, "checkpoint": {"every": 20_000}},
+    )
+)

@@ -10,14 +10,22 @@ Exploration: ``clamp(mu(s) + N(0, exploration_noise^2), -1, 1)``; evaluation: ``
 minibatches of 100 (one gradient step per env step, as in Fujimoto et al. and Spinning
 Up). See docs/algorithms.md for this and the other choices.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import torch
 
-from ablate_rl.algos.offpolicy import (TRAIN_LOG, OffPolicyAgent, OffPolicyConfig, frozen_copy,
-                                       soft_update, td_target, twin_min)
+from ablate_rl.algos.offpolicy import (
+    TRAIN_LOG,
+    OffPolicyAgent,
+    OffPolicyConfig,
+    frozen_copy,
+    soft_update,
+    td_target,
+    twin_min,
+)
 from ablate_rl.algos.registry import Algorithm, register
 from ablate_rl.checks import non_negative, positive, whole
 from ablate_rl.nets import DeterministicActor
@@ -25,8 +33,7 @@ from ablate_rl.optim import adam
 from ablate_rl.techniques.init import initialize
 
 
-def smoothed_target_action(mu_next: torch.Tensor, noise: torch.Tensor, noise_clip: float
-                           ) -> torch.Tensor:
+def smoothed_target_action(mu_next: torch.Tensor, noise: torch.Tensor, noise_clip: float) -> torch.Tensor:
     """Target policy smoothing: ``clamp(mu'(s') + clamp(noise, -c, c), -1, 1)``."""
     return (mu_next + noise.clamp(-noise_clip, noise_clip)).clamp(-1.0, 1.0)
 
@@ -50,8 +57,7 @@ class TD3Config(OffPolicyConfig):
 class TD3(OffPolicyAgent):
     name = "td3"
     Config = TD3Config
-    METRICS = ("critic_loss", "actor_loss", "q_mean", "target_mean", "critic_grad_norm",
-               "actor_grad_norm")
+    METRICS = ("critic_loss", "actor_loss", "q_mean", "target_mean", "critic_grad_norm", "actor_grad_norm")
     MUST_BE_FINITE = frozenset({"critic_loss", "q_mean", "target_mean", "critic_grad_norm"})
 
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
@@ -70,17 +76,16 @@ class TD3(OffPolicyAgent):
         return a
 
     @torch.no_grad()
-    def target(self, next_obs: torch.Tensor, rewards: torch.Tensor, terminated: torch.Tensor,
-               noise: torch.Tensor) -> torch.Tensor:
+    def target(
+        self, next_obs: torch.Tensor, rewards: torch.Tensor, terminated: torch.Tensor, noise: torch.Tensor
+    ) -> torch.Tensor:
         """The TD target for (normalised) ``next_obs``; ``noise`` is already scaled by policy_noise."""
         next_a = smoothed_target_action(self.actor_target(next_obs), noise, self.cfg.noise_clip)
-        return td_target(rewards, terminated, twin_min(self.critic_target(next_obs, next_a)),
-                         self.cfg.gamma)
+        return td_target(rewards, terminated, twin_min(self.critic_target(next_obs, next_a)), self.cfg.gamma)
 
     def gradient_step(self, b: dict[str, torch.Tensor]) -> dict:
         cfg = self.cfg
-        y = self.target(b["next_obs"], b["rewards"], b["terminated"],
-                        cfg.policy_noise * self.noise(b["actions"].shape))
+        y = self.target(b["next_obs"], b["rewards"], b["terminated"], cfg.policy_noise * self.noise(b["actions"].shape))
         out = self.critic_step(b["obs"], b["actions"], y)
         if self.updates % cfg.policy_delay == 0:
             actor_loss = -self.critic.q1(b["obs"], self.actor(b["obs"])).mean()
@@ -92,5 +97,11 @@ class TD3(OffPolicyAgent):
 
 
 # the table's initialisation; a checkpoint every ~3 min of training (SIGUSR2 also takes one)
-register(Algorithm(TD3, train_steps_per_s=60.0, overrides={"init": "orthogonal"},
-                   settings={**TRAIN_LOG, "checkpoint": {"every": 20_000}}))
+register(
+    Algorithm(
+        TD3,
+        train_steps_per_s=60.0,
+        overrides={"init": "orthogonal"},
+        settings={**TRAIN_LOG, "checkpoint": {"every": 20_000}},
+    )
+)

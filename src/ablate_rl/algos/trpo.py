@@ -19,10 +19,11 @@ The policy step size is set by ``delta``, not by a learning rate, so ``lrs`` (an
 ``grad_clip``, ``kl_stop``, ``kl_cutoff``) would change only the value fit or nothing:
 TRPO honours ``an`` alone.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import torch
 from torch.nn.utils import parameters_to_vector, vector_to_parameters
@@ -32,11 +33,12 @@ from ablate_rl.algos.registry import Algorithm, register
 from ablate_rl.checks import check, non_negative, positive, whole
 from ablate_rl.nets import gaussian_entropy, gaussian_kl, gaussian_log_prob
 
-
 # -- pure functions -------------------------------------------------------------------------
 
-def conjugate_gradient(avp: Callable[[torch.Tensor], torch.Tensor], b: torch.Tensor, iters: int,
-                       residual_tol: float = 1e-10) -> torch.Tensor:
+
+def conjugate_gradient(
+    avp: Callable[[torch.Tensor], torch.Tensor], b: torch.Tensor, iters: int, residual_tol: float = 1e-10
+) -> torch.Tensor:
     """Approximately solve ``A x = b`` for symmetric positive-definite ``A`` given ``v -> A v``."""
     x = torch.zeros_like(b)
     r, p = b.clone(), b.clone()
@@ -60,16 +62,22 @@ def max_step(direction: torch.Tensor, f_direction: torch.Tensor, max_kl: float) 
     return torch.sqrt(2.0 * max_kl / shs) * direction
 
 
-def line_search(evaluate: Callable[[torch.Tensor], tuple[float, float]], theta: torch.Tensor,
-                full_step: torch.Tensor, surrogate_old: float, max_kl: float, coef: float,
-                iters: int) -> tuple[int, torch.Tensor, float, float]:
+def line_search(
+    evaluate: Callable[[torch.Tensor], tuple[float, float]],
+    theta: torch.Tensor,
+    full_step: torch.Tensor,
+    surrogate_old: float,
+    max_kl: float,
+    coef: float,
+    iters: int,
+) -> tuple[int, torch.Tensor, float, float]:
     """Backtracking: the first ``theta + coef^j full_step`` that improves the surrogate within KL.
 
     ``evaluate(theta) -> (surrogate, kl)``. Returns ``(j, theta_new, surrogate, kl)``,
     with ``j = -1``, ``theta`` and ``(surrogate_old, 0)`` when no step is accepted.
     """
     for j in range(iters):
-        candidate = theta + coef ** j * full_step
+        candidate = theta + coef**j * full_step
         surrogate, kl = evaluate(candidate)
         if surrogate > surrogate_old and kl <= max_kl:
             return j, candidate, surrogate, kl
@@ -82,6 +90,7 @@ def flat_grad(y: torch.Tensor, params: list[torch.Tensor], **kw) -> torch.Tensor
 
 # -- config and agent -----------------------------------------------------------------------
 
+
 @dataclass
 class TRPOConfig(OnPolicyConfig):
     """The paper's TRPO table; ``num_envs=5`` makes a batch five whole 1000-step episodes."""
@@ -90,8 +99,8 @@ class TRPOConfig(OnPolicyConfig):
     batch_size: int = 5000
     num_envs: int = 5
     value_lr: float = 1e-3
-    value_epochs: int = 80   # full-batch Adam steps per batch
-    max_kl: float = 0.01     # trust region delta
+    value_epochs: int = 80  # full-batch Adam steps per batch
+    max_kl: float = 0.01  # trust region delta
     cg_iters: int = 10
     cg_damping: float = 0.1
     backtrack_coef: float = 0.8
@@ -104,8 +113,7 @@ class TRPOConfig(OnPolicyConfig):
         positive("algo.max_kl", self.max_kl)
         whole("algo.cg_iters", self.cg_iters)
         non_negative("algo.cg_damping", self.cg_damping)
-        check(0 < self.backtrack_coef < 1, "algo.backtrack_coef", self.backtrack_coef,
-              "a number in (0, 1)")
+        check(0 < self.backtrack_coef < 1, "algo.backtrack_coef", self.backtrack_coef, "a number in (0, 1)")
         whole("algo.backtrack_iters", self.backtrack_iters)
 
 
@@ -113,8 +121,7 @@ class TRPO(OnPolicyAgent):
     name = "trpo"
     Config = TRPOConfig
     HOOKS = frozenset({"advantages", "rewards"})
-    MUST_BE_FINITE = frozenset({"kl", "surrogate_gain", "value_loss", "entropy", "std",
-                                "grad_norm"})
+    MUST_BE_FINITE = frozenset({"kl", "surrogate_gain", "value_loss", "entropy", "std", "grad_norm"})
 
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
@@ -150,13 +157,18 @@ class TRPO(OnPolicyAgent):
         theta_old = parameters_to_vector(params).detach()
         surrogate_old = float(surrogate.detach())
         j, theta, surrogate_new, kl_new = line_search(
-            evaluate, theta_old, full_step, surrogate_old, cfg.max_kl, cfg.backtrack_coef,
-            cfg.backtrack_iters)
+            evaluate, theta_old, full_step, surrogate_old, cfg.max_kl, cfg.backtrack_coef, cfg.backtrack_iters
+        )
         with torch.no_grad():
             vector_to_parameters(theta, params)
-        return {"kl": kl_new, "surrogate_gain": surrogate_new - surrogate_old, "backtrack": float(j),
-                "expected_gain": float(g.dot(full_step)) * (cfg.backtrack_coef ** j if j >= 0 else 0.0),
-                "grad_norm": float(g.norm()), "step_norm": float(full_step.norm())}
+        return {
+            "kl": kl_new,
+            "surrogate_gain": surrogate_new - surrogate_old,
+            "backtrack": float(j),
+            "expected_gain": float(g.dot(full_step)) * (cfg.backtrack_coef**j if j >= 0 else 0.0),
+            "grad_norm": float(g.norm()),
+            "step_norm": float(full_step.norm()),
+        }
 
     def fit_value(self, obs: torch.Tensor, returns: torch.Tensor) -> torch.Tensor:
         """One regression step of the value net; returns the loss."""

@@ -5,6 +5,7 @@
 Exit status 0 also when studies or data files are missing (they are reported); 1 when a study
 named with ``--study`` has no usable run; 2 for bad arguments or an unusable recipes file.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -14,11 +15,11 @@ from pathlib import Path
 from . import completeness
 from .claims import METRICS, ClaimError, evaluate, load_claims, parse_claims
 from .contrast import EXPECTATIONS
-from .tables import to_markdown
-from .verdicts import display
 from .load import load_runs
 from .recipes import FIGURE_KINDS, KINDS, TABLE_KINDS, RecipeError, load_recipes
 from .report import build_all, write_completeness
+from .tables import to_markdown
+from .verdicts import display
 
 # the paper's recipes and claims, shipped with the package
 DEFAULT_RECIPES = Path(__file__).resolve().parent / "recipes.yaml"
@@ -28,15 +29,21 @@ COMMAND_KINDS = {"curves": FIGURE_KINDS, "effects": TABLE_KINDS, "report": KINDS
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m ablate_rl.analysis", description=__doc__.splitlines()[0])
-    p.add_argument("command", choices=["load", *COMMAND_KINDS, "contrast"],
-                   help="load: completeness report; curves: figures; effects: tables; report: all + report.md "
-                        "and claims.md; contrast: one contrast of two arms (--study, --a, --b)")
+    p.add_argument(
+        "command",
+        choices=["load", *COMMAND_KINDS, "contrast"],
+        help="load: completeness report; curves: figures; effects: tables; report: all + report.md "
+        "and claims.md; contrast: one contrast of two arms (--study, --a, --b)",
+    )
     p.add_argument("runs_dir", type=Path, help="runs folder (runs/ or any folder of Hydra outputs)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default figures/; load: none)")
     p.add_argument("--recipes", type=Path, default=None, help=f"recipes file (default {DEFAULT_RECIPES} if present)")
     p.add_argument("--study", action="append", default=None, help="only this study (repeatable)")
-    p.add_argument("--include-running", action="store_true",
-                   help="also analyse running and interrupted runs (default: completed runs only)")
+    p.add_argument(
+        "--include-running",
+        action="store_true",
+        help="also analyse running and interrupted runs (default: completed runs only)",
+    )
     p.add_argument("--no-auto", action="store_true", help="no automatic recipes for studies without one")
     p.add_argument("--no-cache", action="store_true", help="neither read nor write the Parquet cache")
     p.add_argument("--resamples", type=int, default=2000, help="bootstrap resamples (default 2000)")
@@ -46,7 +53,9 @@ def parser() -> argparse.ArgumentParser:
     g = p.add_argument_group("contrast (any pair of arms)")
     g.add_argument("--a", help="arm label, e.g. lecun or 'init=lecun, algo.warmup_steps=10000'")
     g.add_argument("--b", help="arm label, or a number (one-sample contrast)")
-    g.add_argument("--metric", default="final", choices=[m for m in METRICS if m not in ("action_sd", "mass_at_limits")])
+    g.add_argument(
+        "--metric", default="final", choices=[m for m in METRICS if m not in ("action_sd", "mass_at_limits")]
+    )
     g.add_argument("--expect", default="greater", choices=EXPECTATIONS)
     g.add_argument("--tasks", default=None, help="comma-separated tasks (default: every task both arms have)")
     g.add_argument("--min-effect", type=float, default=None, help="minimum effect of interest (default per metric)")
@@ -74,9 +83,18 @@ def _contrast(args, p: argparse.ArgumentParser, runset) -> int:
         b = float(args.b)
     except ValueError:
         b = args.b
-    entry = {"id": f"{args.study[0]}: {args.a} vs {args.b}", "quote": "(command line)", "section": "-",
-             "study": args.study[0], "a": args.a, "b": b, "metric": args.metric, "expect": args.expect,
-             "tasks": args.tasks.split(",") if args.tasks else None, "min_effect": args.min_effect}
+    entry = {
+        "id": f"{args.study[0]}: {args.a} vs {args.b}",
+        "quote": "(command line)",
+        "section": "-",
+        "study": args.study[0],
+        "a": args.a,
+        "b": b,
+        "metric": args.metric,
+        "expect": args.expect,
+        "tasks": args.tasks.split(",") if args.tasks else None,
+        "min_effect": args.min_effect,
+    }
     try:
         claims, settings = parse_claims({"claims": [entry]})
     except ClaimError as error:
@@ -127,13 +145,30 @@ def main(argv=None) -> int:
         return 0
     states = ("completed", "running", "interrupted") if args.include_running else ("completed",)
     out = args.out or Path("figures")
-    report = build_all(runset, recipes, out, kinds=COMMAND_KINDS[args.command], studies=args.study,
-                       states=states, auto=not args.no_auto, base_dir=base_dir,
-                       write_md=args.command == "report", use_cache=not args.no_cache,
-                       n_resamples=args.resamples, verbose=not args.quiet, claims=claims)
-    print(f"built {len(report.built)} of {len(report.artefacts)} recipes into {out}/"
-          + (f" ({len(report.not_built)} not built, reasons above" + (" and in report.md)" if report.path else ")") if report.not_built else "")
-          + (f"; report: {report.path}" if report.path else ""))
+    report = build_all(
+        runset,
+        recipes,
+        out,
+        kinds=COMMAND_KINDS[args.command],
+        studies=args.study,
+        states=states,
+        auto=not args.no_auto,
+        base_dir=base_dir,
+        write_md=args.command == "report",
+        use_cache=not args.no_cache,
+        n_resamples=args.resamples,
+        verbose=not args.quiet,
+        claims=claims,
+    )
+    print(
+        f"built {len(report.built)} of {len(report.artefacts)} recipes into {out}/"
+        + (
+            f" ({len(report.not_built)} not built, reasons above" + (" and in report.md)" if report.path else ")")
+            if report.not_built
+            else ""
+        )
+        + (f"; report: {report.path}" if report.path else "")
+    )
     return 1 if unusable_studies(runset, args.study or [], states) else 0
 
 
@@ -144,12 +179,14 @@ def unusable_studies(runset, studies: list[str], states) -> list[str]:
     for study in studies:
         mine = runs[runs["study"] == study] if len(runs) else runs
         # a diverged run is a result (it enters the statistics by the survivorship rule)
-        usable = mine[(mine["usable"] & mine["state"].isin(states)) | (mine["state"] == "diverged")] \
-            if len(mine) else mine
+        usable = (
+            mine[(mine["usable"] & mine["state"].isin(states)) | (mine["state"] == "diverged")] if len(mine) else mine
+        )
         if len(usable) == 0:
             counts = ", ".join(f"{n} {s}" for s, n in mine["state"].value_counts().items()) if len(mine) else "no runs"
-            print(f"error: study {study} has no usable run ({counts}); see the completeness report above",
-                  file=sys.stderr)
+            print(
+                f"error: study {study} has no usable run ({counts}); see the completeness report above", file=sys.stderr
+            )
             bad.append(study)
     return bad
 

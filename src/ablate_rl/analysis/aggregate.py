@@ -4,6 +4,7 @@ A score dict maps an arm to a `[n_runs, n_tasks]` array of normalised scores (Na
 run is missing). Intervals come from a stratified bootstrap: runs are resampled within each
 task, which is `scipy.stats.bootstrap` with one independent sample per task column.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
@@ -22,8 +23,9 @@ def normalize(scores, low: float = DMC_RANGE[0], high: float = DMC_RANGE[1]):
     return (np.asarray(scores, dtype=float) - low) / (high - low)
 
 
-def score_dict(frame: pd.DataFrame, value: str, arm: str = "arm", task: str = "env",
-               score_range=DMC_RANGE, arms=None) -> tuple[dict[str, np.ndarray], list[str]]:
+def score_dict(
+    frame: pd.DataFrame, value: str, arm: str = "arm", task: str = "env", score_range=DMC_RANGE, arms=None
+) -> tuple[dict[str, np.ndarray], list[str]]:
     """`{arm: [n_runs, n_tasks]}` of normalised `value` (one row per run), and the task order."""
     tasks = sorted(frame[task].astype(str).unique())
     out = {}
@@ -50,8 +52,10 @@ def iqm(scores, axis=None) -> float:
 
 def _stratified(statistic: Callable) -> Callable:
     """Turn a statistic of pooled scores into one of per-task samples (batched on axis -1)."""
+
     def pooled(*columns, axis=-1):
         return statistic(np.concatenate(columns, axis=-1), axis=-1)
+
     return pooled
 
 
@@ -62,8 +66,9 @@ AGGREGATES = {
 }
 
 
-def interval_estimates(scores: Mapping[str, np.ndarray], aggregate="iqm", *, confidence=CONFIDENCE,
-                       n_resamples=2000, seed=0) -> tuple[dict[str, float], dict[str, tuple[float, float]]]:
+def interval_estimates(
+    scores: Mapping[str, np.ndarray], aggregate="iqm", *, confidence=CONFIDENCE, n_resamples=2000, seed=0
+) -> tuple[dict[str, float], dict[str, tuple[float, float]]]:
     """Point estimates and stratified-bootstrap percentile CIs of an aggregate per arm.
 
     `aggregate` is a name in `AGGREGATES` or a function `f(pooled_scores, axis)`.
@@ -76,8 +81,15 @@ def interval_estimates(scores: Mapping[str, np.ndarray], aggregate="iqm", *, con
             point[arm], interval[arm] = np.nan, (np.nan, np.nan)
             continue
         point[arm] = float(statistic(*columns))
-        low, high = bootstrap_ci(tuple(columns), statistic, confidence=confidence, n_resamples=n_resamples,
-                                 method="percentile", seed=seed, axis=-1)
+        low, high = bootstrap_ci(
+            tuple(columns),
+            statistic,
+            confidence=confidence,
+            n_resamples=n_resamples,
+            method="percentile",
+            seed=seed,
+            axis=-1,
+        )
         interval[arm] = (float(low), float(high))
     return point, interval
 
@@ -114,7 +126,9 @@ def improvement_interval(x_columns, y_columns, confidence=CONFIDENCE) -> tuple[f
         psi = (diff > 0) + 0.5 * (diff == 0)
         n, m = x.shape[-1], y.shape[-1]
         v10, v01 = psi.mean(axis=-1), psi.mean(axis=-2)
-        var = (np.var(v10, axis=-1, ddof=1) / n if n > 1 else 0.0) + (np.var(v01, axis=-1, ddof=1) / m if m > 1 else 0.0)
+        var = (np.var(v10, axis=-1, ddof=1) / n if n > 1 else 0.0) + (
+            np.var(v01, axis=-1, ddof=1) / m if m > 1 else 0.0
+        )
         p_tasks.append(psi.mean(axis=(-2, -1)))
         v_tasks.append(var)
         n_tasks.append((n, m))
@@ -132,8 +146,9 @@ def improvement_interval(x_columns, y_columns, confidence=CONFIDENCE) -> tuple[f
     return p, np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
 
 
-def improvement_estimates(scores: Mapping[str, np.ndarray], pairs, *,
-                          confidence=CONFIDENCE) -> tuple[dict[tuple, float], dict[tuple, tuple[float, float]]]:
+def improvement_estimates(
+    scores: Mapping[str, np.ndarray], pairs, *, confidence=CONFIDENCE
+) -> tuple[dict[tuple, float], dict[tuple, tuple[float, float]]]:
     """P(X > Y) with Wilson score intervals (`improvement_interval`) for each `(x, y)` arm pair."""
     point, interval = {}, {}
     for x, y in pairs:
@@ -152,11 +167,13 @@ def _profile(taus):
     def statistic(*columns, axis=-1):
         fractions = [np.mean(c[..., None, :] > taus[:, None], axis=-1) for c in columns]
         return np.moveaxis(np.mean(fractions, axis=0), -1, 0)  # outputs (taus) first
+
     return statistic
 
 
-def performance_profiles(scores: Mapping[str, np.ndarray], taus, *, confidence=CONFIDENCE, n_resamples=2000,
-                         seed=0) -> tuple[dict[str, np.ndarray], dict[str, tuple[np.ndarray, np.ndarray]]]:
+def performance_profiles(
+    scores: Mapping[str, np.ndarray], taus, *, confidence=CONFIDENCE, n_resamples=2000, seed=0
+) -> tuple[dict[str, np.ndarray], dict[str, tuple[np.ndarray, np.ndarray]]]:
     """Fraction of runs with score > τ (per task, averaged over tasks) for each τ, with
     stratified-bootstrap CIs: `({arm: array[len(taus)]}, {arm: (low, high)})`."""
     statistic = _profile(taus)
@@ -168,7 +185,14 @@ def performance_profiles(scores: Mapping[str, np.ndarray], taus, *, confidence=C
             point[arm], interval[arm] = nan, (nan, nan)
             continue
         point[arm] = np.asarray(statistic(*columns), dtype=float).reshape(len(taus))
-        low, high = bootstrap_ci(tuple(columns), statistic, confidence=confidence, n_resamples=n_resamples,
-                                 method="percentile", seed=seed, axis=-1)
+        low, high = bootstrap_ci(
+            tuple(columns),
+            statistic,
+            confidence=confidence,
+            n_resamples=n_resamples,
+            method="percentile",
+            seed=seed,
+            axis=-1,
+        )
         interval[arm] = (np.asarray(low, dtype=float), np.asarray(high, dtype=float))
     return point, interval

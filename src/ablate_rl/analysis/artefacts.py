@@ -1,4 +1,5 @@
 """Build one recipe into its files: a figure (PNG + PDF) or a table (CSV, Markdown, LaTeX)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -15,8 +16,24 @@ from .recipes import Recipe
 from .tables import to_markdown, write_table
 
 KL_COLUMNS = ("approx_kl", "kl")
-EFFECT_SHOWN = ["env", "score", "arm", "n", "n_base", "diff", "ci_low", "ci_high", "hedges_g", "two_sd",
-                "p_welch_holm", "p_mw_holm", "seeds_needed", "diverged", "diverged_base", "flags"]
+EFFECT_SHOWN = [
+    "env",
+    "score",
+    "arm",
+    "n",
+    "n_base",
+    "diff",
+    "ci_low",
+    "ci_high",
+    "hedges_g",
+    "two_sd",
+    "p_welch_holm",
+    "p_mw_holm",
+    "seeds_needed",
+    "diverged",
+    "diverged_base",
+    "flags",
+]
 
 
 class MissingData(Exception):
@@ -28,7 +45,7 @@ class Context:
     runset: RunSet
     out_dir: Path
     states: tuple = ("completed",)
-    base_dir: Path = Path(".")          # where relative `data` paths are also looked up
+    base_dir: Path = Path(".")  # where relative `data` paths are also looked up
     n_resamples: int = 2000
     use_cache: bool = True
 
@@ -37,7 +54,7 @@ class Context:
 class Artefact:
     recipe: Recipe
     files: list[Path] = field(default_factory=list)
-    markdown: str = ""                  # table shown in report.md
+    markdown: str = ""  # table shown in report.md
     notes: list[str] = field(default_factory=list)
 
 
@@ -65,11 +82,15 @@ def study_rows(ctx: Context, recipe: Recipe, frame: pd.DataFrame | None = None) 
         present = sorted(rows[recipe.hue].astype(str).unique())
         rows = rows[rows[recipe.hue].astype(str).isin([str(a) for a in recipe.arms])]
         if rows.empty:
-            raise MissingData(f"study `{recipe.study}`: none of the arms {list(recipe.arms)} found; "
-                              f"its {recipe.hue} values are {present}")
+            raise MissingData(
+                f"study `{recipe.study}`: none of the arms {list(recipe.arms)} found; "
+                f"its {recipe.hue} values are {present}"
+            )
     if rows.empty:
-        raise MissingData(f"study `{recipe.study}`: no usable runs in states {list(ctx.states)} "
-                          f"({n_folders} run folders; see the completeness report)")
+        raise MissingData(
+            f"study `{recipe.study}`: no usable runs in states {list(ctx.states)} "
+            f"({n_folders} run folders; see the completeness report)"
+        )
     return rows, arm_order(ctx, recipe, rows[recipe.hue].astype(str))
 
 
@@ -87,8 +108,10 @@ def _seed_range(counts) -> str:
 def band_caption(summary: pd.DataFrame, hue: str, facet: str, what: str = "the mean over seeds") -> str:
     """What the lines and bands of a curve figure are, and how many seeds they cover."""
     seeds = summary.groupby([hue, facet], observed=True)["n"].max()
-    return (f"Lines: {what}; bands: 95% Student-t CI of that mean (none where one run). "
-            f"Seeds per arm and task: {_seed_range(seeds)}.")
+    return (
+        f"Lines: {what}; bands: 95% Student-t CI of that mean (none where one run). "
+        f"Seeds per arm and task: {_seed_range(seeds)}."
+    )
 
 
 def build_curves(ctx: Context, recipe: Recipe) -> Artefact:
@@ -101,9 +124,17 @@ def build_curves(ctx: Context, recipe: Recipe) -> Artefact:
         notes.append(f"mixed eval grids in {mixed}: runs interpolated onto the study's common grid")
     summary = scores.curve_summary(rows, metric, by=(recipe.hue, recipe.facets))
     caption = band_caption(summary, recipe.hue, recipe.facets)
-    fig = plots.plot_curves(summary, hue=recipe.hue, facet=recipe.facets, hue_order=order, labels=_labels(recipe),
-                            title=recipe.display_title, ylabel=metric.replace("_", " "), yscale=recipe.yscale,
-                            caption=caption)
+    fig = plots.plot_curves(
+        summary,
+        hue=recipe.hue,
+        facet=recipe.facets,
+        hue_order=order,
+        labels=_labels(recipe),
+        title=recipe.display_title,
+        ylabel=metric.replace("_", " "),
+        yscale=recipe.yscale,
+        caption=caption,
+    )
     notes.insert(0, caption)
     files = plots.save_figure(fig, ctx.out_dir, recipe.name)
     summary.to_csv(ctx.out_dir / f"{recipe.name}.data.csv", index=False)
@@ -120,9 +151,18 @@ def build_kl(ctx: Context, recipe: Recipe) -> Artefact:
         raise MissingData(f"study `{recipe.study}`: no train.csv column {wanted} in the usable runs")
     summary = scores.curve_summary(rows, metric, by=(recipe.hue, recipe.facets))
     caption = band_caption(summary, recipe.hue, recipe.facets, f"the mean {metric} per update over seeds")
-    fig = plots.plot_kl(summary, target=recipe.kl_target, hue=recipe.hue, facet=recipe.facets, hue_order=order,
-                        labels=_labels(recipe), title=recipe.display_title, yscale=recipe.yscale,
-                        ylabel=f"mean {metric.replace('_', ' ')} per update", caption=caption)
+    fig = plots.plot_kl(
+        summary,
+        target=recipe.kl_target,
+        hue=recipe.hue,
+        facet=recipe.facets,
+        hue_order=order,
+        labels=_labels(recipe),
+        title=recipe.display_title,
+        yscale=recipe.yscale,
+        ylabel=f"mean {metric.replace('_', ' ')} per update",
+        caption=caption,
+    )
     files = plots.save_figure(fig, ctx.out_dir, recipe.name)
     notes = [caption, *[f"`{p}`: {i}" for p, i in zip(issues["path"], issues["issue"])][:20]]
     return Artefact(recipe, files, notes=notes)
@@ -171,8 +211,16 @@ def _per_run_scores(ctx: Context, recipe: Recipe) -> tuple[pd.DataFrame, list[st
     """Per-run final and auc of the recipe's arms; diverged and failed runs enter by the
     survivorship rule (`outcomes.run_outcomes`)."""
     rows, order = study_rows(ctx, recipe)
-    per_run = outcomes.run_outcomes(ctx.runset, cast(str, recipe.study), recipe.metric or "return_mean", "floor",
-                                    recipe.score_range[0], recipe.last_frac, recipe.last_k, ctx.states)
+    per_run = outcomes.run_outcomes(
+        ctx.runset,
+        cast(str, recipe.study),
+        recipe.metric or "return_mean",
+        "floor",
+        recipe.score_range[0],
+        recipe.last_frac,
+        recipe.last_k,
+        ctx.states,
+    )
     if recipe.hue != "arm":
         hue = dict(zip(ctx.runset.runs["run"], ctx.runset.runs[recipe.hue].astype(str)))
         per_run["arm"] = per_run["run"].map(hue)
@@ -191,24 +239,33 @@ def build_effects(ctx: Context, recipe: Recipe) -> Artefact:
     table["diverged_base"] = [lookup.get((str(t), baseline), 0) for t in table[recipe.facets]]
     evals = ctx.runset.evals[ctx.runset.evals["run"].isin(set(per_run["run"]))]
     found = outcomes.flags(per_run, "final", evals=evals, task=recipe.facets)
-    table["flags"] = ["; ".join(f"{a}: {f}" for a in (arm, baseline) for f in found.get(a, [])
-                                if f == "mixed eval grids" or f.endswith(f" on {t}"))
-                      for t, arm in zip(table[recipe.facets], table["arm"])]
+    table["flags"] = [
+        "; ".join(
+            f"{a}: {f}"
+            for a in (arm, baseline)
+            for f in found.get(a, [])
+            if f == "mixed eval grids" or f.endswith(f" on {t}")
+        )
+        for t, arm in zip(table[recipe.facets], table["arm"])
+    ]
     shown = [c if c != "env" else recipe.facets for c in EFFECT_SHOWN]
     caption = f"{recipe.display_title}: each arm against {baseline}"
     files = write_table(table, ctx.out_dir, recipe.name, caption=caption, columns=shown)
-    notes.append(f"baseline `{baseline}`; final = mean of the last "
-                 f"{recipe.last_k or f'{recipe.last_frac:.0%} of'} evaluations; diverged and failed runs score the "
-                 "floor after their last evaluation; CI: Welch t, unadjusted; p_*_holm: Holm over the rows of one "
-                 "score (final, auc); seeds_needed: a priori for a 50-point difference")
+    notes.append(
+        f"baseline `{baseline}`; final = mean of the last "
+        f"{recipe.last_k or f'{recipe.last_frac:.0%} of'} evaluations; diverged and failed runs score the "
+        "floor after their last evaluation; CI: Welch t, unadjusted; p_*_holm: Holm over the rows of one "
+        "score (final, auc); seeds_needed: a priori for a 50-point difference"
+    )
     return Artefact(recipe, files, markdown=to_markdown(table[shown]), notes=notes)
 
 
 def build_aggregate(ctx: Context, recipe: Recipe) -> Artefact:
     per_run, order = _per_run_scores(ctx, recipe)
     baseline, notes = _baseline(ctx, recipe, order)
-    matrix, tasks = aggregate.score_dict(per_run, "final", task=recipe.facets, score_range=recipe.score_range,
-                                         arms=order)
+    matrix, tasks = aggregate.score_dict(
+        per_run, "final", task=recipe.facets, score_range=recipe.score_range, arms=order
+    )
     kw = {"n_resamples": ctx.n_resamples}
     iqm_point, iqm_interval = aggregate.interval_estimates(matrix, "iqm", **kw)
     mean_point, mean_interval = aggregate.interval_estimates(matrix, "mean", **kw)
@@ -216,28 +273,51 @@ def build_aggregate(ctx: Context, recipe: Recipe) -> Artefact:
     improvement = aggregate.improvement_estimates(matrix, pairs) if pairs else None
     taus = np.linspace(0, 1, 51)
     profiles = aggregate.performance_profiles(matrix, taus, **kw)
-    table = pd.DataFrame({
-        "arm": order, "runs": [int(np.isfinite(matrix[a]).sum()) for a in order], "tasks": len(tasks),
-        "iqm": [iqm_point[a] for a in order], "iqm_low": [iqm_interval[a][0] for a in order],
-        "iqm_high": [iqm_interval[a][1] for a in order], "mean": [mean_point[a] for a in order],
-        "mean_low": [mean_interval[a][0] for a in order], "mean_high": [mean_interval[a][1] for a in order],
-        f"P(> {baseline})": [improvement[0].get((a, baseline), np.nan) if improvement else np.nan for a in order],
-        "P_low": [improvement[1].get((a, baseline), (np.nan,) * 2)[0] if improvement else np.nan for a in order],
-        "P_high": [improvement[1].get((a, baseline), (np.nan,) * 2)[1] if improvement else np.nan for a in order],
-    })
+    table = pd.DataFrame(
+        {
+            "arm": order,
+            "runs": [int(np.isfinite(matrix[a]).sum()) for a in order],
+            "tasks": len(tasks),
+            "iqm": [iqm_point[a] for a in order],
+            "iqm_low": [iqm_interval[a][0] for a in order],
+            "iqm_high": [iqm_interval[a][1] for a in order],
+            "mean": [mean_point[a] for a in order],
+            "mean_low": [mean_interval[a][0] for a in order],
+            "mean_high": [mean_interval[a][1] for a in order],
+            f"P(> {baseline})": [improvement[0].get((a, baseline), np.nan) if improvement else np.nan for a in order],
+            "P_low": [improvement[1].get((a, baseline), (np.nan,) * 2)[0] if improvement else np.nan for a in order],
+            "P_high": [improvement[1].get((a, baseline), (np.nan,) * 2)[1] if improvement else np.nan for a in order],
+        }
+    )
     runs_per_arm = _seed_range([np.isfinite(matrix[a]).sum() for a in order])
-    caption = (f"IQM and profiles: stratified percentile-bootstrap 95% CIs; P(improvement): Wilson score 95% CIs "
-               f"(DeLong effective n). Runs per arm: {runs_per_arm} over {len(tasks)} task(s).")
-    fig = plots.plot_aggregate(iqm_point, iqm_interval, profiles, improvement, taus=taus, order=order,
-                               labels=_labels(recipe), title=recipe.display_title, caption=caption)
+    caption = (
+        f"IQM and profiles: stratified percentile-bootstrap 95% CIs; P(improvement): Wilson score 95% CIs "
+        f"(DeLong effective n). Runs per arm: {runs_per_arm} over {len(tasks)} task(s)."
+    )
+    fig = plots.plot_aggregate(
+        iqm_point,
+        iqm_interval,
+        profiles,
+        improvement,
+        taus=taus,
+        order=order,
+        labels=_labels(recipe),
+        title=recipe.display_title,
+        caption=caption,
+    )
     files = plots.save_figure(fig, ctx.out_dir, recipe.name)
     files += write_table(table, ctx.out_dir, recipe.name, caption=f"{recipe.display_title}: across tasks")
     notes.append(f"final scores / {recipe.score_range[1]:g}, {len(tasks)} tasks. {caption}")
     return Artefact(recipe, files, markdown=to_markdown(table), notes=notes)
 
 
-BUILDERS = {"curves": build_curves, "kl": build_kl, "initdist": build_initdist,
-            "effects": build_effects, "aggregate": build_aggregate}
+BUILDERS = {
+    "curves": build_curves,
+    "kl": build_kl,
+    "initdist": build_initdist,
+    "effects": build_effects,
+    "aggregate": build_aggregate,
+}
 
 
 def build(ctx: Context, recipe: Recipe) -> Artefact:

@@ -1,4 +1,5 @@
 """Parquet cache of loaded frames, invalidated by the sizes and mtimes of the files read."""
+
 from __future__ import annotations
 
 import hashlib

@@ -7,6 +7,7 @@ with `all_of` holds when every listed claim holds (intersection-union). Verdicts
 supported, contradicted, not significant (with the seeds a decision needs), not run.
 The rules are in docs/analysis.md.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -30,8 +31,16 @@ INITDIST_METRICS = ("action_sd", "mass_at_limits")
 METRICS = (*RETURN_METRICS, *KL_METRICS, *INITDIST_METRICS)
 KL_COLUMNS = ("approx_kl", "kl")
 VERDICTS = ("supported", "contradicted", "not significant", "not run")
-DEFAULT_MIN_EFFECT = {"final": 50.0, "auc": 50.0, "auc_spread": 25.0, "kl_mean": 0.005, "kl_above": 0.1,
-                      "kl_peak": 0.05, "action_sd": 0.0, "mass_at_limits": 0.0}
+DEFAULT_MIN_EFFECT = {
+    "final": 50.0,
+    "auc": 50.0,
+    "auc_spread": 25.0,
+    "kl_mean": 0.005,
+    "kl_above": 0.1,
+    "kl_peak": 0.05,
+    "action_sd": 0.0,
+    "mass_at_limits": 0.0,
+}
 
 
 class ClaimError(ValueError):
@@ -44,15 +53,15 @@ class Claim:
     quote: str
     section: str
     study: str | None = None
-    a: object = None                   # arm label or {factor: value}
-    b: object = None                   # arm label, {factor: value}, or a number
+    a: object = None  # arm label or {factor: value}
+    b: object = None  # arm label, {factor: value}, or a number
     metric: str = "final"
     expect: str = "greater"
-    tasks: tuple | None = None         # None: every task both arms have
-    min_effect: float | None = None    # minimum effect of interest; equivalence margin
-    algo: str | None = None            # initdist metrics: which algorithm's CSV
-    all_of: tuple = ()                 # composite claim: every listed claim holds
-    figure: str | None = None          # recipe name of the figure (default <study>_curves / _kl)
+    tasks: tuple | None = None  # None: every task both arms have
+    min_effect: float | None = None  # minimum effect of interest; equivalence margin
+    algo: str | None = None  # initdist metrics: which algorithm's CSV
+    all_of: tuple = ()  # composite claim: every listed claim holds
+    figure: str | None = None  # recipe name of the figure (default <study>_curves / _kl)
     note: str | None = None
 
 
@@ -62,7 +71,7 @@ class Settings:
     power: float = ct.POWER
     kl_threshold: float = 0.01
     min_effect: dict = field(default_factory=lambda: dict(DEFAULT_MIN_EFFECT))
-    initdist: str = "data/initdist_{algo}.csv"   # relative to the output folder, then the repository
+    initdist: str = "data/initdist_{algo}.csv"  # relative to the output folder, then the repository
 
 
 _CLAIM_FIELDS = {f.name for f in fields(Claim)}
@@ -128,6 +137,7 @@ def load_claims(path) -> tuple[list[Claim], Settings]:
 
 # --- per-run values of a metric ---------------------------------------------------------------
 
+
 def _kl_values(runset: RunSet, study: str, runs: pd.DataFrame, threshold: float, use_cache: bool) -> pd.DataFrame:
     train, _ = load_train(runset, [study], columns=list(KL_COLUMNS), use_cache=use_cache)
     train = train[train["run"].isin(set(runs["run"]))]
@@ -136,12 +146,24 @@ def _kl_values(runset: RunSet, study: str, runs: pd.DataFrame, threshold: float,
         return pd.DataFrame(columns=["run", "arm", "env"])
     kl = train[["run", "arm", "env", column]].dropna()
     grouped = kl.groupby(["run", "arm", "env"], sort=False)[column]
-    return pd.DataFrame({"kl_mean": grouped.mean(), "kl_above": grouped.apply(lambda s: float((s > threshold).mean())),
-                         "kl_peak": grouped.max()}).reset_index()
+    return pd.DataFrame(
+        {
+            "kl_mean": grouped.mean(),
+            "kl_above": grouped.apply(lambda s: float((s > threshold).mean())),
+            "kl_peak": grouped.max(),
+        }
+    ).reset_index()
 
 
-def metric_values(runset: RunSet, study: str, metric: str, rule: str = "floor", threshold: float = 0.01,
-                  use_cache: bool = True, memo: dict | None = None) -> pd.DataFrame:
+def metric_values(
+    runset: RunSet,
+    study: str,
+    metric: str,
+    rule: str = "floor",
+    threshold: float = 0.01,
+    use_cache: bool = True,
+    memo: dict | None = None,
+) -> pd.DataFrame:
     """One row per run entering the statistics: `run, arm, env, value`, and `state`.
 
     `memo` (a dict) keeps each study's per-run table between calls: the return metrics come
@@ -177,11 +199,20 @@ def _fmt_arm(spec) -> str:
 
 # --- one claim ----------------------------------------------------------------------------------
 
+
 def _empty_row(claim: Claim, reason: str) -> dict:
-    return {"id": claim.id, "section": claim.section, "study": claim.study or (claim.algo and f"initdist_{claim.algo}"),
-            "a": _fmt_arm(claim.a) if claim.a is not None else "", "b": _fmt_arm(claim.b) if claim.b is not None else "",
-            "metric": claim.metric if not claim.all_of else "", "expect": claim.expect if not claim.all_of else "all_of",
-            "verdict": "not run", "reason": reason, "quote": claim.quote}
+    return {
+        "id": claim.id,
+        "section": claim.section,
+        "study": claim.study or (claim.algo and f"initdist_{claim.algo}"),
+        "a": _fmt_arm(claim.a) if claim.a is not None else "",
+        "b": _fmt_arm(claim.b) if claim.b is not None else "",
+        "metric": claim.metric if not claim.all_of else "",
+        "expect": claim.expect if not claim.all_of else "all_of",
+        "verdict": "not run",
+        "reason": reason,
+        "quote": claim.quote,
+    }
 
 
 def evaluate_contrast(values: pd.DataFrame, a: str, b, tasks) -> tuple[ct.Contrast, list[str]]:
@@ -197,8 +228,14 @@ def evaluate_contrast(values: pd.DataFrame, a: str, b, tasks) -> tuple[ct.Contra
 
 def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
     row = _empty_row(claim, "")
-    path = next((d / settings.initdist.format(algo=claim.algo) for d in search
-                 if (d / settings.initdist.format(algo=claim.algo)).is_file()), None)
+    path = next(
+        (
+            d / settings.initdist.format(algo=claim.algo)
+            for d in search
+            if (d / settings.initdist.format(algo=claim.algo)).is_file()
+        ),
+        None,
+    )
     if path is None:
         row["reason"] = f"no {settings.initdist.format(algo=claim.algo)} (make figures writes it)"
         return row
@@ -210,22 +247,37 @@ def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
         p = p / p.sum() if p.sum() > 0 else p
         x = sub["bin_center"].to_numpy(float)
         mean = float(np.sum(p * x))
-        value[scheme] = {"action_sd": float(np.sqrt(max(np.sum(p * x**2) - mean**2, 0.0))),
-                         "mass_at_limits": float(sub["mass_at_limits"].iloc[0]) if "mass_at_limits" in sub else np.nan}
+        value[scheme] = {
+            "action_sd": float(np.sqrt(max(np.sum(p * x**2) - mean**2, 0.0))),
+            "mass_at_limits": float(sub["mass_at_limits"].iloc[0]) if "mass_at_limits" in sub else np.nan,
+        }
     a, b = str(claim.a), str(claim.b)
     if a not in value or b not in value:
         row["reason"] = f"scheme {a if a not in value else b!r} not in {path.name} (has {sorted(value)})"
         return row
     diff = value[a][claim.metric] - value[b][claim.metric]
     holds = diff > 0 if claim.expect in ("greater", "not_less") else diff < 0 if claim.expect == "less" else diff == 0
-    row.update(verdict="supported" if holds else "contradicted", reason="", diff=diff,
-               mean_a=value[a][claim.metric], mean_b=value[b][claim.metric], tasks="cartpole_swingup shapes",
-               test="computed (no sampling test: averaged over the policies in the CSV)", data=path.as_posix())
+    row.update(
+        verdict="supported" if holds else "contradicted",
+        reason="",
+        diff=diff,
+        mean_a=value[a][claim.metric],
+        mean_b=value[b][claim.metric],
+        tasks="cartpole_swingup shapes",
+        test="computed (no sampling test: averaged over the policies in the CSV)",
+        data=path.as_posix(),
+    )
     return row
 
 
-def evaluate_one(runset: RunSet, claim: Claim, settings: Settings, rule: str = "floor",
-                 use_cache: bool = True, memo: dict | None = None) -> dict:
+def evaluate_one(
+    runset: RunSet,
+    claim: Claim,
+    settings: Settings,
+    rule: str = "floor",
+    use_cache: bool = True,
+    memo: dict | None = None,
+) -> dict:
     """The row of one non-composite, non-initdist claim before the Holm adjustment."""
     row = _empty_row(claim, "")
     runs = runset.runs[runset.runs["study"] == claim.study]
@@ -247,23 +299,41 @@ def evaluate_one(runset: RunSet, claim: Claim, settings: Settings, rule: str = "
     c, used = evaluate_contrast(values, a, b, tasks)
     row.update(a=a, b=b if isinstance(b, str) else f"{b:g}", min_effect=margin)
     if c.tasks == 0:
-        row["reason"] = (f"no task with >= 2 runs in both arms (tasks asked: {list(claim.tasks or present)}, "
-                         f"with data: {present})")
+        row["reason"] = (
+            f"no task with >= 2 runs in both arms (tasks asked: {list(claim.tasks or present)}, with data: {present})"
+        )
         return row
     low, high = c.ci(1 - settings.alpha)
     b_arm = None if c.one_sample else cast(str, b)  # b is a number exactly when the contrast is one-sample
     arms_used = [a] if b_arm is None else [a, b_arm]
     sub = values[values["arm"].isin(arms_used) & values["env"].isin(used)]
     arm_flags = flags(sub, "value", evals=runset.evals[runset.evals["run"].isin(set(sub["run"]))])
-    row.update(verdict="", reason="", diff=c.diff, ci_low=low, ci_high=high, se=c.se, df=c.df,
-               two_sd=("" if c.one_sample else f"{c.two_sd}/{c.tasks}"),
-               p=ct.test_p(c, claim.expect, margin), p_against=ct.against_p(c, claim.expect, margin),
-               n_a=c.n_a, n_b=c.n_b, tasks=",".join(used), n_tasks=c.tasks, sd=c.sd,
-               mean_a=_task_mean(values, a, used),
-               mean_b=float(b) if b_arm is None else _task_mean(values, b_arm, used),
-               flags="; ".join([*(f"{arm}: {f}" for arm in arms_used for f in arm_flags.get(arm, [])),
-                                *_failed_flags(runs[runs["env"].isin(used)], arms_used)]),
-               _contrast=c)
+    row.update(
+        verdict="",
+        reason="",
+        diff=c.diff,
+        ci_low=low,
+        ci_high=high,
+        se=c.se,
+        df=c.df,
+        two_sd=("" if c.one_sample else f"{c.two_sd}/{c.tasks}"),
+        p=ct.test_p(c, claim.expect, margin),
+        p_against=ct.against_p(c, claim.expect, margin),
+        n_a=c.n_a,
+        n_b=c.n_b,
+        tasks=",".join(used),
+        n_tasks=c.tasks,
+        sd=c.sd,
+        mean_a=_task_mean(values, a, used),
+        mean_b=float(b) if b_arm is None else _task_mean(values, b_arm, used),
+        flags="; ".join(
+            [
+                *(f"{arm}: {f}" for arm in arms_used for f in arm_flags.get(arm, [])),
+                *_failed_flags(runs[runs["env"].isin(used)], arms_used),
+            ]
+        ),
+        _contrast=c,
+    )
     row.update(divergence(runs[runs["env"].isin(used)], a, b_arm))
     return row
 
@@ -311,12 +381,16 @@ def adjust(rows: list[dict], claims: dict[str, Claim], settings: Settings) -> No
             row["p_holm"], row["family"] = float(p_holm), m
             row["ci_fam_low"], row["ci_fam_high"] = c.ci(1 - settings.alpha / m)
             row["verdict"] = _verdict(row, claim.expect, settings.alpha, m)
-            row["seeds_needed"] = ct.seeds_needed(c.tasks, row["min_effect"], c.sd, claim.expect,
-                                                  settings.alpha / m, settings.power, c.one_sample)
+            row["seeds_needed"] = ct.seeds_needed(
+                c.tasks, row["min_effect"], c.sd, claim.expect, settings.alpha / m, settings.power, c.one_sample
+            )
             t = "one-sample t" if c.one_sample else "Welch t"
-            row["test"] = {"greater": f"{t} (two-sided)", "less": f"{t} (two-sided)",
-                           "equivalent": f"TOST ±{row['min_effect']:g}",
-                           "not_less": f"non-inferiority (margin {row['min_effect']:g})"}[claim.expect]
+            row["test"] = {
+                "greater": f"{t} (two-sided)",
+                "less": f"{t} (two-sided)",
+                "equivalent": f"TOST ±{row['min_effect']:g}",
+                "not_less": f"non-inferiority (margin {row['min_effect']:g})",
+            }[claim.expect]
 
 
 def _composite(claim: Claim, done: dict[str, dict]) -> dict:
@@ -332,15 +406,27 @@ def _composite(claim: Claim, done: dict[str, dict]) -> dict:
     else:
         verdict = "not significant"
     studies = list(dict.fromkeys(str(p["study"]) for p in parts))
-    row.update(study=",".join(studies), verdict=verdict, test=f"all of {len(parts)} claims (intersection-union)",
-               reason="; ".join(f"{p['id']}: {p['verdict']}" for p in parts),
-               seeds_needed=max((p.get("seeds_needed", np.nan) for p in parts if p["verdict"] == "not significant"),
-                                default=np.nan))
+    row.update(
+        study=",".join(studies),
+        verdict=verdict,
+        test=f"all of {len(parts)} claims (intersection-union)",
+        reason="; ".join(f"{p['id']}: {p['verdict']}" for p in parts),
+        seeds_needed=max(
+            (p.get("seeds_needed", np.nan) for p in parts if p["verdict"] == "not significant"), default=np.nan
+        ),
+    )
     return row
 
 
-def evaluate(runset: RunSet, claims: list[Claim], settings: Settings, *, rule: str = "floor",
-             search: Sequence[Path] = (), use_cache: bool = True) -> pd.DataFrame:
+def evaluate(
+    runset: RunSet,
+    claims: list[Claim],
+    settings: Settings,
+    *,
+    rule: str = "floor",
+    search: Sequence[Path] = (),
+    use_cache: bool = True,
+) -> pd.DataFrame:
     """One row per claim, in file order (composites after their parts are known)."""
     by_id = {c.id: c for c in claims}
     rows: list[dict | None] = []
@@ -358,10 +444,47 @@ def evaluate(runset: RunSet, claims: list[Claim], settings: Settings, *, rule: s
         if claim.all_of:
             rows[i] = done[claim.id] = _composite(claim, done)
     frame = pd.DataFrame(rows)
-    columns = ["id", "section", "study", "a", "b", "metric", "expect", "verdict", "diff", "ci_low", "ci_high",
-               "ci_fam_low", "ci_fam_high", "two_sd", "test", "p", "p_holm", "family", "p_against", "seeds_needed",
-               "min_effect", "n_a", "n_b", "n_tasks", "tasks", "div_a", "ended_a", "div_b", "ended_b", "p_div",
-               "flags", "reason", "mean_a", "mean_b", "se", "df", "sd", "quote", "data"]
+    columns = [
+        "id",
+        "section",
+        "study",
+        "a",
+        "b",
+        "metric",
+        "expect",
+        "verdict",
+        "diff",
+        "ci_low",
+        "ci_high",
+        "ci_fam_low",
+        "ci_fam_high",
+        "two_sd",
+        "test",
+        "p",
+        "p_holm",
+        "family",
+        "p_against",
+        "seeds_needed",
+        "min_effect",
+        "n_a",
+        "n_b",
+        "n_tasks",
+        "tasks",
+        "div_a",
+        "ended_a",
+        "div_b",
+        "ended_b",
+        "p_div",
+        "flags",
+        "reason",
+        "mean_a",
+        "mean_b",
+        "se",
+        "df",
+        "sd",
+        "quote",
+        "data",
+    ]
     for col in columns:
         if col not in frame:
             frame[col] = np.nan

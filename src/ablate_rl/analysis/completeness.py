@@ -1,4 +1,5 @@
 """The completeness report: what each study should have, what it has, what is wrong."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -21,8 +22,9 @@ def _study_dir(runset: RunSet, study: str) -> Path:
 def missing_runs(runset: RunSet) -> pd.DataFrame:
     """Expected jobs with no run folder: study, arm, env, seed, path (where it would be)."""
     missing = runset.expected[runset.expected["run"].isna()].copy()
-    missing["path"] = [(_study_dir(runset, s) / j).as_posix() if pd.notna(j) else ""
-                       for s, j in zip(missing["study"], missing["job"])]
+    missing["path"] = [
+        (_study_dir(runset, s) / j).as_posix() if pd.notna(j) else "" for s, j in zip(missing["study"], missing["job"])
+    ]
     return missing[["study", "arm", "env", "seed", "path"]].reset_index(drop=True)
 
 

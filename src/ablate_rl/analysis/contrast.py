@@ -8,6 +8,7 @@ with Welch-Satterthwaite degrees of freedom. Runs of different tasks are indepen
 this is the textbook Welch interval of a linear contrast; for T = 1 it is `ttest_ind(equal_var=False)`.
 The interval and the two-sided p-value come from the same t statistic, so they always agree.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -33,9 +34,9 @@ class Contrast:
     tasks: int
     n_a: int
     n_b: int
-    sd: float                # pooled within-arm SD (the planning SD of `seeds_needed`)
-    two_sd: int              # tasks meeting the paper's |diff| > 2 * sqrt((s1² + s2²) / 2)
-    one_sample: bool         # B is a constant
+    sd: float  # pooled within-arm SD (the planning SD of `seeds_needed`)
+    two_sd: int  # tasks meeting the paper's |diff| > 2 * sqrt((s1² + s2²) / 2)
+    one_sample: bool  # B is a constant
 
     def ci(self, confidence: float = 1 - ALPHA) -> tuple[float, float]:
         """Two-sided t interval at `confidence`."""
@@ -92,10 +93,22 @@ def contrast(a_tasks, b_tasks=None, constant: float | None = None) -> Contrast:
     denominator = sum(p**2 / (n - 1) for p, n in parts)
     df = var**2 / denominator if denominator > 0 else float(sum(n - 1 for _, n in parts))
     variances = [v for a, b in pairs for (_, v, n) in (a, b) if n > 0]
-    two_sd = 0 if one_sample else sum(abs(a[0] - b[0]) > 2 * paper_pooled_std(np.sqrt(a[1]), np.sqrt(b[1]))
-                                      for a, b in pairs)
-    return Contrast(diff, float(np.sqrt(var)), float(df), T, sum(a[2] for a, _ in pairs),
-                    sum(b[2] for _, b in pairs), float(np.sqrt(np.mean(variances))), int(two_sd), one_sample)
+    two_sd = (
+        0
+        if one_sample
+        else sum(abs(a[0] - b[0]) > 2 * paper_pooled_std(np.sqrt(a[1]), np.sqrt(b[1])) for a, b in pairs)
+    )
+    return Contrast(
+        diff,
+        float(np.sqrt(var)),
+        float(df),
+        T,
+        sum(a[2] for a, _ in pairs),
+        sum(b[2] for _, b in pairs),
+        float(np.sqrt(np.mean(variances))),
+        int(two_sd),
+        one_sample,
+    )
 
 
 def test_p(c: Contrast, expect: str, margin: float) -> float:
@@ -126,8 +139,9 @@ def against_p(c: Contrast, expect: str, margin: float) -> float:
     return c.p_less(-margin)
 
 
-def power(n: int, tasks: int, effect: float, sd: float, expect: str, alpha: float = ALPHA,
-          one_sample: bool = False) -> float:
+def power(
+    n: int, tasks: int, effect: float, sd: float, expect: str, alpha: float = ALPHA, one_sample: bool = False
+) -> float:
     """Power with n runs per arm and task on `tasks` tasks when the true contrast is `effect`
     (greater/less/not_less) or 0 with margin `effect` (equivalent), within-arm SD `sd`."""
     arms = 1 if one_sample else 2
@@ -145,8 +159,16 @@ def power(n: int, tasks: int, effect: float, sd: float, expect: str, alpha: floa
     return float(max(0.0, 2 * stats.nct.sf(crit, df, nc) - 1))  # TOST at D = 0
 
 
-def seeds_needed(tasks: int, effect: float, sd: float, expect: str, alpha: float = ALPHA,
-                 target: float = POWER, one_sample: bool = False, max_n: int = 10_000) -> float:
+def seeds_needed(
+    tasks: int,
+    effect: float,
+    sd: float,
+    expect: str,
+    alpha: float = ALPHA,
+    target: float = POWER,
+    one_sample: bool = False,
+    max_n: int = 10_000,
+) -> float:
     """Smallest runs per arm and task giving `target` power for the stated minimum effect
     `effect` (a priori: the observed difference is not used). NaN without an SD; inf past `max_n`."""
     if not (np.isfinite(sd) and np.isfinite(effect) and effect > 0 and tasks > 0):

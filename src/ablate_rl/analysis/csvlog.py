@@ -5,6 +5,7 @@ resumed by an older version may mix columns. Each file is checked with a few byt
 files with the same header are then parsed together in one pyarrow call instead of one
 pandas call per file (the difference between seconds and minutes on a paper-sized grid).
 """
+
 from __future__ import annotations
 
 import io

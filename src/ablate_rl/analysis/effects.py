@@ -1,5 +1,6 @@
 """Effect-size tables: every arm against the study's baseline arm, per task and score
 (any other pair: `claims` and the `contrast` command)."""
+
 from __future__ import annotations
 
 from collections.abc import Mapping
@@ -12,8 +13,27 @@ from . import stats
 from .factors import normalize_value
 
 SCORES = ("final", "auc")
-COLUMNS = ["env", "score", "arm", "baseline", "n", "n_base", "mean", "mean_base", "diff", "ci_low", "ci_high",
-           "hedges_g", "paper_sd", "two_sd", "p_welch", "p_welch_holm", "p_mw", "p_mw_holm", "seeds_needed"]
+COLUMNS = [
+    "env",
+    "score",
+    "arm",
+    "baseline",
+    "n",
+    "n_base",
+    "mean",
+    "mean_base",
+    "diff",
+    "ci_low",
+    "ci_high",
+    "hedges_g",
+    "paper_sd",
+    "two_sd",
+    "p_welch",
+    "p_welch_holm",
+    "p_mw",
+    "p_mw_holm",
+    "seeds_needed",
+]
 
 
 def resolve_baseline(runs: pd.DataFrame, spec, arms: list[str]) -> str | None:
@@ -45,16 +65,32 @@ def compare(x, y, *, confidence=stats.CONFIDENCE, alpha=0.05, power=0.8, min_eff
     low, high = c.ci(confidence)
     g = stats.hedges_g(x, y)
     sd = stats.paper_pooled_std(np.std(x, ddof=1), np.std(y, ddof=1)) if min(len(x), len(y)) > 1 else np.nan
-    return {"n": len(x), "n_base": len(y), "mean": x.mean() if len(x) else np.nan,
-            "mean_base": y.mean() if len(y) else np.nan,
-            "diff": x.mean() - y.mean() if len(x) and len(y) else np.nan, "ci_low": float(low), "ci_high": float(high),
-            "hedges_g": g, "paper_sd": sd, "two_sd": stats.two_sd_effect(x, y),
-            "p_welch": stats.welch_p(x, y), "p_mw": stats.mann_whitney_p(x, y),
-            "seeds_needed": ct.seeds_needed(1, min_effect, stats.pooled_std(x, y), "greater", alpha, power)}
+    return {
+        "n": len(x),
+        "n_base": len(y),
+        "mean": x.mean() if len(x) else np.nan,
+        "mean_base": y.mean() if len(y) else np.nan,
+        "diff": x.mean() - y.mean() if len(x) and len(y) else np.nan,
+        "ci_low": float(low),
+        "ci_high": float(high),
+        "hedges_g": g,
+        "paper_sd": sd,
+        "two_sd": stats.two_sd_effect(x, y),
+        "p_welch": stats.welch_p(x, y),
+        "p_mw": stats.mann_whitney_p(x, y),
+        "seeds_needed": ct.seeds_needed(1, min_effect, stats.pooled_std(x, y), "greater", alpha, power),
+    }
 
 
-def effect_table(scores: pd.DataFrame, baseline: str, arms: list[str] | None = None, task: str = "env",
-                 arm: str = "arm", score_columns=SCORES, **kw) -> pd.DataFrame:
+def effect_table(
+    scores: pd.DataFrame,
+    baseline: str,
+    arms: list[str] | None = None,
+    task: str = "env",
+    arm: str = "arm",
+    score_columns=SCORES,
+    **kw,
+) -> pd.DataFrame:
     """One row per (task, score, arm != baseline) from a per-run score frame.
 
     Holm's correction runs over the rows of one score (final, auc: each a family of its own,
@@ -70,8 +106,15 @@ def effect_table(scores: pd.DataFrame, baseline: str, arms: list[str] | None = N
                 if name == baseline:
                     continue
                 other = sub[sub[arm].astype(str) == name]
-                rows.append({"env": env, "score": score, "arm": name, "baseline": baseline,
-                             **compare(other[score], base[score], **kw)})
+                rows.append(
+                    {
+                        "env": env,
+                        "score": score,
+                        "arm": name,
+                        "baseline": baseline,
+                        **compare(other[score], base[score], **kw),
+                    }
+                )
     table = pd.DataFrame(rows, columns=COLUMNS)
     for score in score_columns:
         family = table["score"] == score

@@ -2,6 +2,7 @@
 
 Everything here is pure string/dict work, shared by the loader and the completeness report.
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
@@ -118,4 +119,3 @@ def arm_label(values: Mapping[str, str | None], keys: list[str]) -> str:
     if len(keys) == 1:
         return str(values.get(keys[0]))
     return ", ".join(f"{k}={values.get(k)}" for k in keys)
-

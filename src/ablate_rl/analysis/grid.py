@@ -6,6 +6,7 @@ overrides are known), `seed` and `job` (folder name). Values an entity does not 
 filled with the study's default: the most common value among runs that did not override
 that key (None when no such run is known). The arm keys are the factors (other than the task and the seed) that vary.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -23,8 +24,7 @@ def job_entity(job: dict) -> dict:
     if "env.name" in values:  # env=dmc env.name=finger_spin: the task is finger_spin, as its run's config says
         values["env"] = values["env.name"]
     seed = overrides.get("seed")
-    return {"values": values, "overridden": set(values), "cfg": None,
-            "seed": _int_or_none(seed), "job": job.get("dir")}
+    return {"values": values, "overridden": set(values), "cfg": None, "seed": _int_or_none(seed), "job": job.get("dir")}
 
 
 def _int_or_none(value):

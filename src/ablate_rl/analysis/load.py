@@ -5,6 +5,7 @@
 path) and each study's expected grid (`expected`). Nothing is dropped silently: a run with
 broken logs stays in `runs` with its issues, and only the analysis chooses what to use.
 """
+
 from __future__ import annotations
 
 import json
@@ -107,16 +108,19 @@ def _parse(text: str | None, parse, issues: list[str], what: str):
 
 def _json(kind: type):
     """A parser of JSON text that must hold a `kind`."""
+
     def parse(text: str):
         data = json.loads(text)
         if not isinstance(data, kind):
             raise TypeError(f"expected a JSON {kind.__name__}, got {type(data).__name__}")
         return data
+
     return parse
 
 
 def _yaml(kind: type):
     """A parser of YAML text that must hold a `kind` (dict or list)."""
+
     def parse(text: str):
         data = yaml.load(text, Loader=_Loader)
         if data is None:
@@ -124,6 +128,7 @@ def _yaml(kind: type):
         if not isinstance(data, kind):
             raise TypeError(f"expected a {kind.__name__}")
         return data
+
     return parse
 
 
@@ -144,20 +149,31 @@ def mixed_code(history) -> str | None:
     code = lambda h: (h.get("version"), h.get("git_rev"), json.dumps(h.get("versions"), sort_keys=True))  # noqa: E731
     if len({code(h) for h in wrote}) < 2:
         return None
-    return ", ".join(f"steps {h.get('from_step') or 0}-{h.get('to_step')} by {h.get('version')} "
-                     f"({h.get('git_rev')})" for h in wrote)
+    return ", ".join(
+        f"steps {h.get('from_step') or 0}-{h.get('to_step')} by {h.get('version')} ({h.get('git_rev')})" for h in wrote
+    )
 
 
 def read_run(run_dir: Path, root: Path) -> dict:
     """The metadata of one run folder, as a grid entity plus `state`, `steps`, `issues`."""
     issues: list[str] = []
-    status = _parse(_read_text(run_dir / "status.json", issues, "status.json"), _json(dict), issues, "status.json") or {}
+    status = (
+        _parse(_read_text(run_dir / "status.json", issues, "status.json"), _json(dict), issues, "status.json") or {}
+    )
     cfg, overrides = None, None
     if (run_dir / ".hydra").is_dir():
-        cfg = _parse(_read_text(run_dir / ".hydra/config.yaml", issues, ".hydra/config.yaml"),
-                     _yaml(dict), issues, ".hydra/config.yaml")
-        overrides = _parse(_read_text(run_dir / ".hydra/overrides.yaml", issues, ".hydra/overrides.yaml"),
-                           _yaml(list), issues, ".hydra/overrides.yaml")
+        cfg = _parse(
+            _read_text(run_dir / ".hydra/config.yaml", issues, ".hydra/config.yaml"),
+            _yaml(dict),
+            issues,
+            ".hydra/config.yaml",
+        )
+        overrides = _parse(
+            _read_text(run_dir / ".hydra/overrides.yaml", issues, ".hydra/overrides.yaml"),
+            _yaml(list),
+            issues,
+            ".hydra/overrides.yaml",
+        )
     else:
         issues.append("missing .hydra/ (factors read from the folder name)")
     if overrides is None:
@@ -209,8 +225,10 @@ def _flag_mixed_versions(runs: list[dict]) -> None:
     for r in runs:
         arm_labels = {o["versions"] for o in runs if o["arm"] == r["arm"] and o.get("versions")}
         where = f"arm {r['arm']}" if len(arm_labels) > 1 else "study"
-        r["issues"].append(f"mixed library versions in the {where} ({len(labels)} installs); "
-                           f"this run: {r.get('versions') or 'not recorded'}")
+        r["issues"].append(
+            f"mixed library versions in the {where} ({len(labels)} installs); "
+            f"this run: {r.get('versions') or 'not recorded'}"
+        )
 
 
 def safe_study(name, issues: list[str]) -> str:
@@ -249,11 +267,15 @@ def _sane_study(data, problems: list[str]) -> dict:
     if not isinstance(jobs, list):
         problems.append(f"study.json: `jobs` is a {type(jobs).__name__}, not a list (ignored)")
         jobs = []
-    good = [j for j in jobs if isinstance(j, dict) and isinstance(j.get("dir", ""), str)
-            and isinstance(j.get("overrides") or {}, dict)]
+    good = [
+        j
+        for j in jobs
+        if isinstance(j, dict) and isinstance(j.get("dir", ""), str) and isinstance(j.get("overrides") or {}, dict)
+    ]
     if len(good) < len(jobs):
-        problems.append(f"study.json: {len(jobs) - len(good)} job(s) that are not "
-                        f"{{dir: str, overrides: {{key: value}}}} (ignored)")
+        problems.append(
+            f"study.json: {len(jobs) - len(good)} job(s) that are not {{dir: str, overrides: {{key: value}}}} (ignored)"
+        )
     factors = data.get("factors", {})
     if not isinstance(factors, dict) or not all(isinstance(v, list) for v in factors.values()):
         problems.append("study.json: `factors` is not a mapping of lists (ignored)")
@@ -266,8 +288,7 @@ def _sane_study(data, problems: list[str]) -> dict:
     if study is not None and not isinstance(study, str):
         problems.append("study.json: `study` is not a string (the folder name is used)")
         study = None
-    return {**data, "jobs": good, "factors": factors, "baseline": baseline,
-            "study": study}
+    return {**data, "jobs": good, "factors": factors, "baseline": baseline, "study": study}
 
 
 def _log_checks(records: list[dict], frame: pd.DataFrame, headers: list[tuple]) -> None:
@@ -312,8 +333,9 @@ def _row_checks(records: list[dict], frame: pd.DataFrame) -> None:
         if repeated.get(i):
             r["issues"].append(f"eval.csv: {repeated[i]} repeated step(s){LEFT_OUT}")
         if r["steps"] is not None and r["last_step"] is not None and r["last_step"] > r["steps"]:
-            r["issues"].append(f"eval.csv: an evaluation at step {r['last_step']}, beyond the budget "
-                               f"steps={r['steps']}{LEFT_OUT}")
+            r["issues"].append(
+                f"eval.csv: an evaluation at step {r['last_step']}, beyond the budget steps={r['steps']}{LEFT_OUT}"
+            )
 
 
 def _arm_checks(records: list[dict], frame: pd.DataFrame) -> None:
@@ -336,8 +358,10 @@ def _arm_checks(records: list[dict], frame: pd.DataFrame) -> None:
             if grid is None or mine is None or r["steps"] != budget:
                 continue
             if mine != grid and (r["state"] == "completed" or mine != grid[: len(mine)]):
-                r["issues"].append(f"eval.csv: evaluation steps differ from its arm's ({len(mine)} steps, "
-                                   f"the arm's {len(grid)}){LEFT_OUT}")
+                r["issues"].append(
+                    f"eval.csv: evaluation steps differ from its arm's ({len(mine)} steps, "
+                    f"the arm's {len(grid)}){LEFT_OUT}"
+                )
 
 
 def _resolve_studies(records: list[dict], studies: dict[str, dict]) -> tuple[dict[str, list[str]], list[dict]]:
@@ -351,8 +375,16 @@ def _resolve_studies(records: list[dict], studies: dict[str, dict]) -> tuple[dic
         arm_keys[name], expected = grid.resolve_study(runs, study_json)
         matched, unmatched = grid.match(expected, runs)
         for e, i in zip(expected, matched):
-            expected_rows.append({"study": name, "job": e["job"], "arm": e["arm"], "env": e["values"].get("env"),
-                                  "seed": e["seed"], "run": runs[i]["run"] if i is not None else None})
+            expected_rows.append(
+                {
+                    "study": name,
+                    "job": e["job"],
+                    "arm": e["arm"],
+                    "env": e["values"].get("env"),
+                    "seed": e["seed"],
+                    "run": runs[i]["run"] if i is not None else None,
+                }
+            )
         if study_json and study_json.get("jobs"):
             for i in sorted(unmatched):
                 runs[i]["issues"].append("not in the grid of study.json")
@@ -374,8 +406,14 @@ def _runs_frame(records: list[dict], has_return: list[bool]) -> pd.DataFrame:
         row = {"run": r["run"], "study": r["study"], "job": r["job"], "arm": r["arm"]}
         row.update({k: r["values"].get(k) for k in keys})
         short = any(s.startswith("stops short") or s.endswith(LEFT_OUT) for s in r["issues"])
-        row.update(seed=r["seed"], state=r["state"], steps=r["steps"], n_evals=r["n_evals"],
-                   last_step=r["last_step"], usable=bool(ok and r["n_evals"] > 0 and not short))
+        row.update(
+            seed=r["seed"],
+            state=r["state"],
+            steps=r["steps"],
+            n_evals=r["n_evals"],
+            last_step=r["last_step"],
+            usable=bool(ok and r["n_evals"] > 0 and not short),
+        )
         rows.append(row)
     columns = ["run", "study", "job", "arm", *keys, "seed", "state", "steps", "n_evals", "last_step", "usable"]
     frame = pd.DataFrame(rows, columns=columns)
@@ -418,8 +456,9 @@ def _progress(items, enabled: bool, desc: str):
     return items
 
 
-def build(root: Path, run_dirs: list[Path], study_files: list[Path], progress: bool = False,
-          refused: Sequence[str] = ()) -> RunSet:
+def build(
+    root: Path, run_dirs: list[Path], study_files: list[Path], progress: bool = False, refused: Sequence[str] = ()
+) -> RunSet:
     """Read every run folder (no cache); `refused` are lines about folders not read (links out)."""
     records = [read_run(d, root) for d in _progress(run_dirs, progress, "reading runs")]
     studies = _read_studies(study_files)
@@ -437,16 +476,24 @@ def build(root: Path, run_dirs: list[Path], study_files: list[Path], progress: b
     if len(frame):
         frame = frame.sort_values([RUN, "step"], kind="stable")
     evals = attach_metadata(runs, frame)
-    rows = [{"study": r["study"], "run": r["run"], "path": (root / r["run"]).as_posix(), "issue": text}
-            for r in records for text in r["issues"]]
-    rows += [{"study": name, "run": "", "path": data["_path"], "issue": data["_error"]}
-             for name, data in studies.items() if "_error" in data]
-    rows += [{"study": "", "run": "", "path": line.split(": ", 1)[0], "issue": line.split(": ", 1)[1]}
-             for line in refused]
+    rows = [
+        {"study": r["study"], "run": r["run"], "path": (root / r["run"]).as_posix(), "issue": text}
+        for r in records
+        for text in r["issues"]
+    ]
+    rows += [
+        {"study": name, "run": "", "path": data["_path"], "issue": data["_error"]}
+        for name, data in studies.items()
+        if "_error" in data
+    ]
+    rows += [
+        {"study": "", "run": "", "path": line.split(": ", 1)[0], "issue": line.split(": ", 1)[1]} for line in refused
+    ]
     issues = pd.DataFrame(rows, columns=["study", "run", "path", "issue"]).astype("str")
     expected_frame = pd.DataFrame(expected, columns=["study", "job", "arm", "env", "seed", "run"])
-    expected_frame = expected_frame.astype({"study": "str", "job": "str", "arm": "str", "env": "str",
-                                            "seed": "Int64", "run": "str"})
+    expected_frame = expected_frame.astype(
+        {"study": "str", "job": "str", "arm": "str", "env": "str", "seed": "Int64", "run": "str"}
+    )
     return RunSet(root, runs, evals, issues, expected_frame, studies, arm_keys)
 
 
@@ -463,8 +510,15 @@ def load_runs(root, use_cache: bool = True, cache_dir=None, progress: bool = Fal
         hit = cache.read(cache_dir, "runset", key)
         if hit:
             frames, extra = hit
-            return RunSet(root, frames["runs"], frames["evals"], frames["issues"], frames["expected"],
-                          extra["studies"], extra["arm_keys"])
+            return RunSet(
+                root,
+                frames["runs"],
+                frames["evals"],
+                frames["issues"],
+                frames["expected"],
+                extra["studies"],
+                extra["arm_keys"],
+            )
     runset = build(root, run_dirs, study_files, progress, refused)
     if use_cache:
         frames = {"runs": runset.runs, "evals": runset.evals, "issues": runset.issues, "expected": runset.expected}
@@ -492,9 +546,13 @@ def load_train(runset: RunSet, studies=None, columns=None, use_cache: bool = Tru
         frame = frame.sort_values([RUN, "step"], kind="stable")
     train = attach_metadata(runs, frame)
     issues = pd.DataFrame(
-        [{"study": s, "run": run, "path": (runset.root / run).as_posix(), "issue": text}
-         for s, run, found in zip(runs["study"], runs["run"], log_issues) for text in found],
-        columns=["study", "run", "path", "issue"]).astype("str")
+        [
+            {"study": s, "run": run, "path": (runset.root / run).as_posix(), "issue": text}
+            for s, run, found in zip(runs["study"], runs["run"], log_issues)
+            for text in found
+        ],
+        columns=["study", "run", "path", "issue"],
+    ).astype("str")
     if use_cache:
         cache.write(cache_dir, name, key, {"train": train, "issues": issues}, {})
     return train, issues

@@ -6,6 +6,7 @@ scores the task's minimum (`floor`, 0 for dm_control). A run that ended before i
 evaluation therefore scores the floor throughout. `rule="drop"` (completed runs only) is
 kept to show what the rule changes, never as the default.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,14 +37,33 @@ def _padding(runs: pd.DataFrame, evals: pd.DataFrame, grid: np.ndarray, metric: 
         after = grid[grid > last.get(run.run, -np.inf)]
         if len(after) == 0 and run.run not in last.index:
             after = np.array([0.0])
-        rows.append(pd.DataFrame({"run": run.run, "study": run.study, "arm": run.arm, "algo": run.algo,
-                                  "env": run.env, "seed": run.seed, "step": after, metric: floor}))
+        rows.append(
+            pd.DataFrame(
+                {
+                    "run": run.run,
+                    "study": run.study,
+                    "arm": run.arm,
+                    "algo": run.algo,
+                    "env": run.env,
+                    "seed": run.seed,
+                    "step": after,
+                    metric: floor,
+                }
+            )
+        )
     return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
 
 
-def run_outcomes(runset: RunSet, study: str, metric: str = "return_mean", rule: str = "floor",
-                 floor: float = 0.0, last_frac: float = 0.1, last_k: int | None = None,
-                 states=("completed",)) -> pd.DataFrame:
+def run_outcomes(
+    runset: RunSet,
+    study: str,
+    metric: str = "return_mean",
+    rule: str = "floor",
+    floor: float = 0.0,
+    last_frac: float = 0.1,
+    last_k: int | None = None,
+    states=("completed",),
+) -> pd.DataFrame:
     """One row per run of `study` that enters the statistics: `final`, `auc`, `state`, and
     `imputed` (how many grid evaluations the rule filled in)."""
     if rule not in RULES:
@@ -97,8 +117,9 @@ def mixed_grids(evals: pd.DataFrame) -> list[str]:
     return sorted(out)
 
 
-def flags(per_run: pd.DataFrame, value: str, evals: pd.DataFrame | None = None,
-          task: str = "env") -> dict[str, list[str]]:
+def flags(
+    per_run: pd.DataFrame, value: str, evals: pd.DataFrame | None = None, task: str = "env"
+) -> dict[str, list[str]]:
     """`{arm: [flag, ...]}`: runs identical across seeds (a seeding bug's signature), fewer
     than MIN_SEEDS runs on a task, and runs of one arm on different evaluation grids."""
     out: dict[str, list[str]] = {}

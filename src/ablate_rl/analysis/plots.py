@@ -3,6 +3,7 @@
 Every function takes summary frames (see `scores.curve_summary`) and returns a matplotlib
 Figure; `save_figure` writes PNG and PDF. The Agg backend is selected on import.
 """
+
 from __future__ import annotations
 
 import math
@@ -64,8 +65,9 @@ def facet_axes(n: int, ncols: int = 3, size=(4.0, 3.0)):
     nrows = max(1, math.ceil(n / ncols))
     if n == 1:  # room for the legend and the title
         size = (max(size[0], 5.5), max(size[1], 3.6))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(size[0] * ncols, size[1] * nrows), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(size[0] * ncols, size[1] * nrows), squeeze=False, layout="constrained"
+    )
     flat = list(axes.ravel())
     for ax in flat[n:]:
         ax.remove()
@@ -81,8 +83,9 @@ def _finish(fig, axes, handles_labels, title, caption: str | None = None):
     if handles:
         widest = max(len(str(label)) for label in labels) * 0.075 + 0.8  # inches at the default font
         ncol = max(1, min(len(labels), int(fig.get_figwidth() // widest)))
-        fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False, title=caption,
-                   title_fontsize=8)
+        fig.legend(
+            handles, labels, loc="outside lower center", ncol=ncol, frameon=False, title=caption, title_fontsize=8
+        )
     elif caption:
         fig.supxlabel(caption, fontsize=8)
     if title:
@@ -90,10 +93,22 @@ def _finish(fig, axes, handles_labels, title, caption: str | None = None):
     return fig
 
 
-def plot_curves(summary: pd.DataFrame, *, hue: str = "arm", facet: str = "env", x: str = "step",
-                hue_order=None, labels=None, title=None, ylabel="return", xlabel=STEP_LABEL,
-                hline: float | None = None, hline_label: str | None = None, yscale: str | None = None,
-                caption: str | None = None):
+def plot_curves(
+    summary: pd.DataFrame,
+    *,
+    hue: str = "arm",
+    facet: str = "env",
+    x: str = "step",
+    hue_order=None,
+    labels=None,
+    title=None,
+    ylabel="return",
+    xlabel=STEP_LABEL,
+    hline: float | None = None,
+    hline_label: str | None = None,
+    yscale: str | None = None,
+    caption: str | None = None,
+):
     """Mean curves with shaded 95% CIs: one panel per `facet`, one colour (and line style) per `hue`."""
     hue_order = list(hue_order or sorted(summary[hue].astype(str).unique()))
     labels = {a: short_label(a) for a in hue_order} | dict(labels or {})
@@ -150,8 +165,15 @@ def plot_initdist(frame: pd.DataFrame, *, facet: str | None = None, title=None, 
                 notes.append((scheme, float(curve["mass_at_limits"].iloc[0])))
         if notes:
             text = "mass at limits\n" + "\n".join(f"{s}: {m:.1%}" for s, m in notes)
-            ax.text(0.02, 0.98, text, transform=ax.transAxes, va="top", fontsize=8,
-                    bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "0.8"})
+            ax.text(
+                0.02,
+                0.98,
+                text,
+                transform=ax.transAxes,
+                va="top",
+                fontsize=8,
+                bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "0.8"},
+            )
         for limit in (-1, 1):
             ax.axvline(limit, color="0.5", ls=":", lw=1)
         ax.set_title("" if name is None else str(name).upper())
@@ -173,9 +195,19 @@ def _interval_panel(ax, names, point, interval, colours, ticklabels, xlabel):
     ax.grid(alpha=0.3, axis="x")
 
 
-def plot_aggregate(point: dict, interval: dict, profiles: tuple, improvement: tuple | None, *,
-                   taus, order=None, labels=None, title=None, metric="IQM of normalised score",
-                   caption: str | None = None):
+def plot_aggregate(
+    point: dict,
+    interval: dict,
+    profiles: tuple,
+    improvement: tuple | None,
+    *,
+    taus,
+    order=None,
+    labels=None,
+    title=None,
+    metric="IQM of normalised score",
+    caption: str | None = None,
+):
     """Three panels: IQM with CIs per arm, performance profiles with CI bands, and
     P(arm > baseline) with CIs."""
     order = list(order or point)
@@ -183,8 +215,9 @@ def plot_aggregate(point: dict, interval: dict, profiles: tuple, improvement: tu
     look = styles(order)
     colours = {a: c for a, (c, _) in look.items()}
     n = 3 if improvement else 2
-    fig, grid = plt.subplots(1, n, figsize=(5.2 * n, max(3.6, 0.55 * len(order) + 2.4)), layout="constrained",
-                             squeeze=False)
+    fig, grid = plt.subplots(
+        1, n, figsize=(5.2 * n, max(3.6, 0.55 * len(order) + 2.4)), layout="constrained", squeeze=False
+    )
     axes = list(grid.ravel())
     _interval_panel(axes[0], order, point, interval, colours, [labels[a] for a in order], metric)
     ax = axes[1]

@@ -4,6 +4,7 @@ A recipes file (`analysis/recipes.yaml`) holds `defaults:` (merged into every en
 `recipes:`, a list of entries. An entry whose `kind` is a list expands into one recipe per
 kind, named `<name>_<kind>`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, replace
@@ -30,18 +31,18 @@ class Recipe:
     kind: str
     study: str | None = None
     title: str | None = None
-    metric: str | None = None          # default: return_mean; kl: approx_kl, else kl
-    hue: str = "arm"                   # column giving one colour / one arm
-    facets: str = "env"                # column giving one panel / one task
-    baseline: object = None            # arm label or {factor: value}; default: study.json
-    arms: tuple | None = None          # arms to show, in order (default: all)
-    labels: dict = field(default_factory=dict)   # display names of arms
+    metric: str | None = None  # default: return_mean; kl: approx_kl, else kl
+    hue: str = "arm"  # column giving one colour / one arm
+    facets: str = "env"  # column giving one panel / one task
+    baseline: object = None  # arm label or {factor: value}; default: study.json
+    arms: tuple | None = None  # arms to show, in order (default: all)
+    labels: dict = field(default_factory=dict)  # display names of arms
     kl_target: float = 0.01
     yscale: str | None = None
-    data: tuple = ()                   # initdist: CSV files (columns scheme, bin_center, density)
-    last_frac: float = 0.1             # final performance: mean of the last 10% of evaluations
-    last_k: int | None = None          # ... or of exactly k evaluations
-    score_range: tuple = (0.0, 1000.0) # aggregate: normalisation (DMC returns lie in [0, 1000])
+    data: tuple = ()  # initdist: CSV files (columns scheme, bin_center, density)
+    last_frac: float = 0.1  # final performance: mean of the last 10% of evaluations
+    last_k: int | None = None  # ... or of exactly k evaluations
+    score_range: tuple = (0.0, 1000.0)  # aggregate: normalisation (DMC returns lie in [0, 1000])
     caption: str | None = None
 
     @property

@@ -1,4 +1,5 @@
 """Build recipes from whatever runs exist and write `report.md` with every figure and table."""
+
 from __future__ import annotations
 
 import datetime as _dt
@@ -12,7 +13,6 @@ from .artefacts import KL_COLUMNS, Artefact, Context, build
 from .load import RunSet
 from .recipes import FIGURE_KINDS, KINDS, Recipe, default_recipes
 from .verdicts import write_claims
-
 
 
 def logs_kl(runset: RunSet, study: str) -> bool:
@@ -82,8 +82,14 @@ def write_report_md(runset: RunSet, artefacts: list[Artefact], out_dir: Path, cl
     now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
     parts = ["# ablate_rl analysis report", "", f"Generated {now} from `{runset.root}`.", ""]
     if claims_md:
-        parts += ["## The paper's claims", "", "Details and the paper's wording: [claims.md](claims.md), "
-                  "all numbers: [claims.csv](claims.csv).", "", claims_md, ""]
+        parts += [
+            "## The paper's claims",
+            "",
+            "Details and the paper's wording: [claims.md](claims.md), all numbers: [claims.csv](claims.csv).",
+            "",
+            claims_md,
+            "",
+        ]
     parts += ["## Completeness", "", completeness.report_markdown(runset)]
     reasons: dict[str, list[str]] = {}
     for a in artefacts:
@@ -106,8 +112,11 @@ def write_report_md(runset: RunSet, artefacts: list[Artefact], out_dir: Path, cl
 def write_completeness(runset: RunSet, out_dir: Path) -> list[Path]:
     """completeness.csv, missing.csv and issues.csv next to the report."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    frames = {"completeness": completeness.summary(runset), "missing": completeness.missing_runs(runset),
-              "issues": runset.issues}
+    frames = {
+        "completeness": completeness.summary(runset),
+        "missing": completeness.missing_runs(runset),
+        "issues": runset.issues,
+    }
     paths = []
     for name, frame in frames.items():
         frame.to_csv(out_dir / f"{name}.csv", index=False)
@@ -115,10 +124,22 @@ def write_completeness(runset: RunSet, out_dir: Path) -> list[Path]:
     return paths
 
 
-def build_all(runset: RunSet, recipes: list[Recipe], out_dir: Path, *, kinds=KINDS, studies=None,
-              states=("completed",), auto: bool = True, base_dir: Path = Path("."), write_md: bool = True,
-              use_cache: bool = True, n_resamples: int = 2000, verbose: bool = False,
-              claims: tuple | None = None) -> Report:
+def build_all(
+    runset: RunSet,
+    recipes: list[Recipe],
+    out_dir: Path,
+    *,
+    kinds=KINDS,
+    studies=None,
+    states=("completed",),
+    auto: bool = True,
+    base_dir: Path = Path("."),
+    write_md: bool = True,
+    use_cache: bool = True,
+    n_resamples: int = 2000,
+    verbose: bool = False,
+    claims: tuple | None = None,
+) -> Report:
     """Build the selected recipes (plus automatic ones for uncovered studies) into `out_dir`;
     with `claims` (`(claims, settings)` of `claims.load_claims`), also claims.csv and claims.md."""
     out_dir = Path(out_dir)

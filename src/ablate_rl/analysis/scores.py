@@ -1,4 +1,5 @@
 """From tidy per-step rows to numbers: per-run scores and per-step curve summaries."""
+
 from __future__ import annotations
 
 import warnings
@@ -30,8 +31,9 @@ def last_k(n_evals, last_frac: float = 0.1, k: int | None = None) -> np.ndarray:
     return np.clip(chosen, 1, np.maximum(n, 1)).astype(int)
 
 
-def run_scores(frame: pd.DataFrame, metric: str = "return_mean", last_frac: float = 0.1,
-               k: int | None = None) -> pd.DataFrame:
+def run_scores(
+    frame: pd.DataFrame, metric: str = "return_mean", last_frac: float = 0.1, k: int | None = None
+) -> pd.DataFrame:
     """One row per run: `final` (mean of the last k evaluations) and `auc` (trapezoid over
     steps divided by the step span, i.e. the curve's time-average), plus `n_evals`."""
     keys = [c for c in RUN_KEYS if c in frame]
@@ -57,8 +59,9 @@ def run_scores(frame: pd.DataFrame, metric: str = "return_mean", last_frac: floa
     return out.assign(final=final, auc=auc, n_evals=counts)
 
 
-def curve_summary(frame: pd.DataFrame, metric: str, by=("arm", "env"), x: str = "step",
-                  confidence: float = CONFIDENCE) -> pd.DataFrame:
+def curve_summary(
+    frame: pd.DataFrame, metric: str, by=("arm", "env"), x: str = "step", confidence: float = CONFIDENCE
+) -> pd.DataFrame:
     """Mean across runs at each `x` with a Student-t CI of the mean, per group of `by`.
 
     Runs missing some steps (still running, stopped short) enter only the steps they
@@ -77,8 +80,9 @@ def curve_summary(frame: pd.DataFrame, metric: str, by=("arm", "env"), x: str = 
             half = sps.t.ppf(0.5 + confidence / 2, n - 1) * np.nanstd(values, axis=0, ddof=1) / np.sqrt(n)
         half = np.where(n >= 2, half, np.nan)
         key = key if isinstance(key, tuple) else (key,)
-        part = pd.DataFrame({x: matrix.columns.to_numpy(), "mean": mean, "low": mean - half, "high": mean + half,
-                             "n": n})
+        part = pd.DataFrame(
+            {x: matrix.columns.to_numpy(), "mean": mean, "low": mean - half, "high": mean + half, "n": n}
+        )
         for name, value in zip(by, key):
             part.insert(list(by).index(name), name, value)
         out.append(part)

@@ -2,6 +2,7 @@
 
 Thin, tested wrappers over `scipy.stats`; each takes plain arrays (NaNs dropped).
 """
+
 from __future__ import annotations
 
 import warnings
@@ -18,8 +19,7 @@ def finite(x) -> np.ndarray:
     return x[np.isfinite(x)]
 
 
-def bootstrap_ci(samples, statistic, *, confidence=CONFIDENCE, n_resamples=5000, method="BCa",
-                 seed=0, axis=0) -> tuple:
+def bootstrap_ci(samples, statistic, *, confidence=CONFIDENCE, n_resamples=5000, method="BCa", seed=0, axis=0) -> tuple:
     """`scipy.stats.bootstrap` CI of `statistic(*samples, axis)`, resampling each sample
     independently. BCa falls back to percentile where BCa is undefined (constant data);
     fewer than two values in any sample give NaN."""
@@ -28,8 +28,16 @@ def bootstrap_ci(samples, statistic, *, confidence=CONFIDENCE, n_resamples=5000,
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # DegenerateDataWarning on constant samples
         for how in dict.fromkeys([method, "percentile"]):
-            ci = stats.bootstrap(samples, statistic, n_resamples=n_resamples, confidence_level=confidence,
-                                 method=how, rng=np.random.default_rng(seed), axis=axis, vectorized=True)
+            ci = stats.bootstrap(
+                samples,
+                statistic,
+                n_resamples=n_resamples,
+                confidence_level=confidence,
+                method=how,
+                rng=np.random.default_rng(seed),
+                axis=axis,
+                vectorized=True,
+            )
             low, high = ci.confidence_interval
             if np.all(np.isfinite(low)) and np.all(np.isfinite(high)):
                 break
@@ -70,7 +78,7 @@ def paper_pooled_std(s1: float, s2: float) -> float:
     The paper's public code computed sqrt(s1² + s2²) / 2, which is √2 too small and
     inflates every standardised effect by √2; this is the intended formula.
     """
-    return float(np.sqrt((s1 ** 2 + s2 ** 2) / 2))
+    return float(np.sqrt((s1**2 + s2**2) / 2))
 
 
 def two_sd_effect(x, y) -> bool:

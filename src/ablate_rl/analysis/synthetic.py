@@ -3,6 +3,7 @@
 `make_study` writes a study folder with `study.json` and one run per (arm, env, seed);
 each arm's final return is planted, so the statistics have a known answer.
 """
+
 from __future__ import annotations
 
 import json
@@ -18,9 +19,13 @@ from .factors import GROUP_KEYS
 _Dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 EVAL_HEADER = "step,return_mean,return_std,return_min,return_max,episodes,wall_time"
 DEFAULTS = {"algo": "ppo", "env": "cartpole_balance", "init": "default", "normalization": "none", "adaptive": []}
-ADAPTIVE_PARAMS: dict[str, dict[str, Any]] = {"lrs": {"schedule": "linear"}, "an": {"eps": 1e-8},
-                                              "grad_clip": {"max_norm": 0.5}, "kl_stop": {"target": 0.01},
-                                              "kl_cutoff": {"target": 0.01, "coef": 100.0}}
+ADAPTIVE_PARAMS: dict[str, dict[str, Any]] = {
+    "lrs": {"schedule": "linear"},
+    "an": {"eps": 1e-8},
+    "grad_clip": {"max_norm": 0.5},
+    "kl_stop": {"target": 0.01},
+    "kl_cutoff": {"target": 0.01, "coef": 100.0},
+}
 
 
 def override_text(key: str, value) -> str:
@@ -41,15 +46,29 @@ def job_config(study: str, seed: int, steps: int, eval_every: int, overrides: Ma
     adaptive = choice["adaptive"] if isinstance(choice["adaptive"], (list, tuple)) else [choice["adaptive"]]
     domain, _, task = str(choice["env"]).partition("_")
     cfg: dict[str, Any] = {
-        "study": study, "seed": seed, "steps": steps, "run_root": "runs",
+        "study": study,
+        "seed": seed,
+        "steps": steps,
+        "run_root": "runs",
         "eval": {"every": eval_every, "episodes": 10},
-        "algo": {"name": choice["algo"], "lr": 3e-4, "gamma": 0.99, "gae_lambda": 0.95, "hidden": [64, 64],
-                 "activation": "tanh", "batch_size": 2048, "minibatch_size": 64, "epochs": 10, "clip": 0.2},
+        "algo": {
+            "name": choice["algo"],
+            "lr": 3e-4,
+            "gamma": 0.99,
+            "gae_lambda": 0.95,
+            "hidden": [64, 64],
+            "activation": "tanh",
+            "batch_size": 2048,
+            "minibatch_size": 64,
+            "epochs": 10,
+            "clip": 0.2,
+        },
         "env": {"name": choice["env"], "domain": domain, "task": task, "time_limit": 1000, "action_repeat": 1},
         "init": {"name": choice["init"], "gain": 1.0, "policy_head_gain": 0.01, "value_head_gain": 1.0},
         "normalization": {"name": choice["normalization"], "clip": 10.0, "eps": 1e-8},
         "adaptive": {name: dict(ADAPTIVE_PARAMS.get(name, {})) for name in adaptive if name != "none"},
-        "device": "cpu", "checkpoint": {"every": 50000, "keep": 2},
+        "device": "cpu",
+        "checkpoint": {"every": 50000, "keep": 2},
     }
     for key, value in overrides.items():
         if "." in key:
@@ -75,8 +94,19 @@ def _train_rows(steps: np.ndarray, kl: np.ndarray, kl_column: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_run(study_dir: Path, overrides: Mapping, *, study: str, seed: int, returns, steps: int,
-              eval_every: int, state: str = "completed", kl=None, hydra: bool = True) -> Path:
+def write_run(
+    study_dir: Path,
+    overrides: Mapping,
+    *,
+    study: str,
+    seed: int,
+    returns,
+    steps: int,
+    eval_every: int,
+    state: str = "completed",
+    kl=None,
+    hydra: bool = True,
+) -> Path:
     """One run folder: eval.csv, status.json, .hydra/ (and train.csv when `kl` is given).
 
     `returns` are the `return_mean` of evaluations at 0, eval_every, 2*eval_every, ...
@@ -93,11 +123,20 @@ def write_run(study_dir: Path, overrides: Mapping, *, study: str, seed: int, ret
         kl = np.asarray(kl, dtype=float)
         column = "kl" if cfg["algo"]["name"] == "trpo" else "approx_kl"
         (run_dir / "train.csv").write_text(_train_rows(np.linspace(last / len(kl), last, len(kl)), kl, column))
-    status = {"state": state, "step": last, "steps": steps, "wall_time": 1.5 * len(returns),
-              "error": "RuntimeError: synthetic failure" if state == "failed" else None,
-              "diverged_metric": "value_loss" if state == "diverged" else None, "version": "0.1.0",
-              "git_rev": "0000000", "host": "synthetic", "slurm_job_id": None,
-              "started": "2024-01-01T00:00:00", "updated": "2024-01-01T01:00:00"}
+    status = {
+        "state": state,
+        "step": last,
+        "steps": steps,
+        "wall_time": 1.5 * len(returns),
+        "error": "RuntimeError: synthetic failure" if state == "failed" else None,
+        "diverged_metric": "value_loss" if state == "diverged" else None,
+        "version": "0.1.0",
+        "git_rev": "0000000",
+        "host": "synthetic",
+        "slurm_job_id": None,
+        "started": "2024-01-01T00:00:00",
+        "updated": "2024-01-01T01:00:00",
+    }
     (run_dir / "status.json").write_text(json.dumps(status))
     if hydra:
         (run_dir / ".hydra").mkdir(exist_ok=True)
@@ -106,8 +145,12 @@ def write_run(study_dir: Path, overrides: Mapping, *, study: str, seed: int, ret
         (run_dir / ".hydra" / "overrides.yaml").write_text(yaml.dump(texts, Dumper=_Dumper))
         choices = {k: cfg[k]["name"] for k in GROUP_KEYS if k != "adaptive"}
         choices["adaptive"] = "[" + ",".join(cfg["adaptive"]) + "]"
-        hydra_cfg = {"hydra": {"runtime": {"choices": choices},
-                               "job": {"name": "ablate_rl", "override_dirname": job_dirname(overrides)}}}
+        hydra_cfg = {
+            "hydra": {
+                "runtime": {"choices": choices},
+                "job": {"name": "ablate_rl", "override_dirname": job_dirname(overrides)},
+            }
+        }
         (run_dir / ".hydra" / "hydra.yaml").write_text(yaml.dump(hydra_cfg, Dumper=_Dumper))
     return run_dir
 
@@ -118,10 +161,23 @@ def learning_curve(final: float, n_evals: int, noise: float, rng: np.random.Gene
     return np.clip(final * (1 - np.exp(-5 * t)) + rng.normal(0, noise, n_evals), 0, 1000)
 
 
-def make_study(root: Path, study: str, arms: Mapping[str, Mapping], finals: Mapping[str, float], *,
-               envs=("cartpole_balance", "cartpole_swingup"), seeds=range(3), algo: str = "ppo",
-               n_evals: int = 11, eval_every: int = 1000, noise: float = 20.0, baseline=None,
-               kl: Mapping[str, float] | None = None, study_json: bool = True, seed: int = 0) -> Path:
+def make_study(
+    root: Path,
+    study: str,
+    arms: Mapping[str, Mapping],
+    finals: Mapping[str, float],
+    *,
+    envs=("cartpole_balance", "cartpole_swingup"),
+    seeds=range(3),
+    algo: str = "ppo",
+    n_evals: int = 11,
+    eval_every: int = 1000,
+    noise: float = 20.0,
+    baseline=None,
+    kl: Mapping[str, float] | None = None,
+    study_json: bool = True,
+    seed: int = 0,
+) -> Path:
     """A complete synthetic study: arms `{label: overrides}`, planted final returns per arm.
 
     With `kl`, runs also get a train.csv whose KL hovers around `kl[label]`.
@@ -134,16 +190,41 @@ def make_study(root: Path, study: str, arms: Mapping[str, Mapping], finals: Mapp
         for env in envs:
             for s in seeds:
                 overrides = {"algo": algo, **arm, "env": env}
-                run_dir = write_run(study_dir, overrides, study=study, seed=s, steps=steps, eval_every=eval_every,
-                                    returns=learning_curve(finals[label], n_evals, noise, rng),
-                                    kl=None if kl is None else np.abs(rng.normal(kl[label], kl[label] / 3, 20)))
-                jobs.append({"dir": run_dir.name, "overrides": {k: override_text(k, v).partition("=")[2]
-                                                                for k, v in {**overrides, "seed": s}.items()}})
+                run_dir = write_run(
+                    study_dir,
+                    overrides,
+                    study=study,
+                    seed=s,
+                    steps=steps,
+                    eval_every=eval_every,
+                    returns=learning_curve(finals[label], n_evals, noise, rng),
+                    kl=None if kl is None else np.abs(rng.normal(kl[label], kl[label] / 3, 20)),
+                )
+                jobs.append(
+                    {
+                        "dir": run_dir.name,
+                        "overrides": {
+                            k: override_text(k, v).partition("=")[2] for k, v in {**overrides, "seed": s}.items()
+                        },
+                    }
+                )
     if study_json:
-        factors = {k: list(dict.fromkeys(override_text(k, a[k]).partition("=")[2] for a in arms.values()))
-                   for k in next(iter(arms.values()))}
+        factors = {
+            k: list(dict.fromkeys(override_text(k, a[k]).partition("=")[2] for a in arms.values()))
+            for k in next(iter(arms.values()))
+        }
         factors.update(env=list(envs), seed=list(seeds))
-        (study_dir / "study.json").write_text(json.dumps(
-            {"study": study, "sweep": study, "factors": factors, "baseline": baseline or {}, "steps": steps,
-             "jobs": jobs}, indent=1))
+        (study_dir / "study.json").write_text(
+            json.dumps(
+                {
+                    "study": study,
+                    "sweep": study,
+                    "factors": factors,
+                    "baseline": baseline or {},
+                    "steps": steps,
+                    "jobs": jobs,
+                },
+                indent=1,
+            )
+        )
     return study_dir

@@ -1,4 +1,5 @@
 """Write tables as CSV, Markdown and LaTeX (no `tabulate` needed)."""
+
 from __future__ import annotations
 
 import math
@@ -25,8 +26,7 @@ def to_markdown(frame: pd.DataFrame, digits: int = 3) -> str:
     header = [str(c) for c in frame.columns]
     numeric = [_numeric(frame[c]) for c in frame.columns]
     rows = [[format_cell(v, digits).replace("|", "\\|") for v in row] for row in frame.itertuples(index=False)]
-    lines = ["| " + " | ".join(header) + " |",
-             "|" + "|".join("---:" if n else "---" for n in numeric) + "|"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---:" if n else "---" for n in numeric) + "|"]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines) + "\n"
 
@@ -43,8 +43,9 @@ def _numeric(column: pd.Series) -> bool:
     return pd.api.types.is_numeric_dtype(column) and not pd.api.types.is_bool_dtype(column)
 
 
-def write_table(frame: pd.DataFrame, out_dir: Path, name: str, caption: str | None = None,
-                columns: list[str] | None = None) -> list[Path]:
+def write_table(
+    frame: pd.DataFrame, out_dir: Path, name: str, caption: str | None = None, columns: list[str] | None = None
+) -> list[Path]:
     """`name.csv` (every column, full precision), `name.md` and `name.tex` (the `columns`
     shown, all by default); returns the paths."""
     out_dir = Path(out_dir)

@@ -1,4 +1,5 @@
 """claims.csv and claims.md: one row per claim of the paper, with the numbers behind its verdict."""
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -11,8 +12,26 @@ from .claims import Claim, Settings, evaluate, evaluate_one
 from .load import RunSet
 from .tables import format_cell, to_markdown
 
-SHOWN = ["id", "verdict", "a", "b", "metric", "diff", "CI 95%", "CI family", "2 SD", "test", "p", "p (Holm)",
-         "seeds", "n", "tasks", "diverged", "flags", "figure"]
+SHOWN = [
+    "id",
+    "verdict",
+    "a",
+    "b",
+    "metric",
+    "diff",
+    "CI 95%",
+    "CI family",
+    "2 SD",
+    "test",
+    "p",
+    "p (Holm)",
+    "seeds",
+    "n",
+    "tasks",
+    "diverged",
+    "flags",
+    "figure",
+]
 
 
 def _interval(low, high) -> str:
@@ -47,6 +66,7 @@ def _verdict_text(row) -> str:
 
 def display(frame: pd.DataFrame, claims: dict[str, Claim], out_dir: Path) -> pd.DataFrame:
     """The columns shown in claims.md, formatted."""
+
     def count(x, n):
         return f"{int(x)}/{int(n)}" if np.isfinite(x) and np.isfinite(n) else ""
 
@@ -56,17 +76,28 @@ def display(frame: pd.DataFrame, claims: dict[str, Claim], out_dir: Path) -> pd.
         diverged = count(r["div_a"], r["ended_a"])
         if np.isfinite(r["div_b"]):
             diverged += f" vs {count(r['div_b'], r['ended_b'])} (Fisher p {format_cell(r['p_div'])})"
-        rows.append({
-            "id": r["id"], "verdict": _verdict_text(r), "a": r["a"], "b": r["b"], "metric": r["metric"],
-            "diff": r["diff"], "CI 95%": _interval(r["ci_low"], r["ci_high"]),
-            "CI family": _interval(r["ci_fam_low"], r["ci_fam_high"]),
-            "2 SD": r["two_sd"] if isinstance(r["two_sd"], str) else "",
-            "test": r["test"] if isinstance(r["test"], str) else "", "p": r["p"], "p (Holm)": r["p_holm"],
-            "seeds": r["seeds_needed"] if r["verdict"] == "not significant" else np.nan,
-            "n": _runs(r["n_a"], r["n_b"]),
-            "tasks": r["n_tasks"] if np.isfinite(r["n_tasks"]) else "",
-            "diverged": diverged, "flags": r["flags"] if isinstance(r["flags"], str) else "",
-            "figure": _figure_link(claim, out_dir)})
+        rows.append(
+            {
+                "id": r["id"],
+                "verdict": _verdict_text(r),
+                "a": r["a"],
+                "b": r["b"],
+                "metric": r["metric"],
+                "diff": r["diff"],
+                "CI 95%": _interval(r["ci_low"], r["ci_high"]),
+                "CI family": _interval(r["ci_fam_low"], r["ci_fam_high"]),
+                "2 SD": r["two_sd"] if isinstance(r["two_sd"], str) else "",
+                "test": r["test"] if isinstance(r["test"], str) else "",
+                "p": r["p"],
+                "p (Holm)": r["p_holm"],
+                "seeds": r["seeds_needed"] if r["verdict"] == "not significant" else np.nan,
+                "n": _runs(r["n_a"], r["n_b"]),
+                "tasks": r["n_tasks"] if np.isfinite(r["n_tasks"]) else "",
+                "diverged": diverged,
+                "flags": r["flags"] if isinstance(r["flags"], str) else "",
+                "figure": _figure_link(claim, out_dir),
+            }
+        )
     return pd.DataFrame(rows, columns=SHOWN)
 
 
@@ -81,12 +112,24 @@ def rule_demo(runset: RunSet, claims: list[Claim], settings: Settings, frame: pd
     claim = next(c for c in claims if c.id == row["id"])
     drop = evaluate_one(runset, claim, settings, rule="drop")
     drop.pop("_contrast", None)
-    out = pd.DataFrame([
-        {"rule": "floor (default)", "n": _runs(row["n_a"], row["n_b"]), "diff": row["diff"],
-         "CI 95%": _interval(row["ci_low"], row["ci_high"]), "p (unadjusted)": row["p"]},
-        {"rule": "drop (completed runs only)", "n": _runs(drop.get("n_a", np.nan), drop.get("n_b", 0)),
-         "diff": drop.get("diff", np.nan), "CI 95%": _interval(drop.get("ci_low", np.nan), drop.get("ci_high", np.nan)),
-         "p (unadjusted)": drop.get("p", np.nan)}])
+    out = pd.DataFrame(
+        [
+            {
+                "rule": "floor (default)",
+                "n": _runs(row["n_a"], row["n_b"]),
+                "diff": row["diff"],
+                "CI 95%": _interval(row["ci_low"], row["ci_high"]),
+                "p (unadjusted)": row["p"],
+            },
+            {
+                "rule": "drop (completed runs only)",
+                "n": _runs(drop.get("n_a", np.nan), drop.get("n_b", 0)),
+                "diff": drop.get("diff", np.nan),
+                "CI 95%": _interval(drop.get("ci_low", np.nan), drop.get("ci_high", np.nan)),
+                "p (unadjusted)": drop.get("p", np.nan),
+            },
+        ]
+    )
     out.attrs["claim"] = claim.id
     return out
 
@@ -105,8 +148,14 @@ survivorship rule (docs/analysis.md). Verdicts: *supported*, *contradicted*, *no
 *not run* (no data: the reason is in claims.csv)."""
 
 
-def write_claims(runset: RunSet, claims: list[Claim], settings: Settings, out_dir: Path,
-                 search: Sequence[Path] = (), use_cache: bool = True) -> tuple[list[Path], str]:
+def write_claims(
+    runset: RunSet,
+    claims: list[Claim],
+    settings: Settings,
+    out_dir: Path,
+    search: Sequence[Path] = (),
+    use_cache: bool = True,
+) -> tuple[list[Path], str]:
     """Evaluate every claim; write claims.csv and claims.md; return the paths and the
     Markdown table (report.md opens with it)."""
     out_dir = Path(out_dir)
@@ -115,21 +164,43 @@ def write_claims(runset: RunSet, claims: list[Claim], settings: Settings, out_di
     by_id = {c.id: c for c in claims}
     frame.to_csv(out_dir / "claims.csv", index=False)
     counts = frame["verdict"].value_counts()
-    summary = ", ".join(f"{counts[v]} {v}" for v in ("supported", "contradicted", "not significant", "not run")
-                        if v in counts) or "none concerns the studies analysed"
+    summary = (
+        ", ".join(
+            f"{counts[v]} {v}" for v in ("supported", "contradicted", "not significant", "not run") if v in counts
+        )
+        or "none concerns the studies analysed"
+    )
     table = to_markdown(display(frame, by_id, out_dir))
-    parts = ["# The paper's claims and their verdicts", "", f"{len(frame)} claims: {summary}.", "", LEGEND, "",
-             table, "", "## The claims, in the paper's words", ""]
+    parts = [
+        "# The paper's claims and their verdicts",
+        "",
+        f"{len(frame)} claims: {summary}.",
+        "",
+        LEGEND,
+        "",
+        table,
+        "",
+        "## The claims, in the paper's words",
+        "",
+    ]
     for _, r in frame.iterrows():
         c = by_id[r["id"]]
-        reason = f" — {r['reason']}" if isinstance(r["reason"], str) and r["reason"] and r["verdict"] == "not run" else ""
-        parts.append(f"- **{r['id']}** ({c.section}; {_verdict_text(r)}{reason}): “{c.quote.strip()}”"
-                     + (f" *Note:* {c.note.strip()}" if c.note else ""))
+        reason = (
+            f" — {r['reason']}" if isinstance(r["reason"], str) and r["reason"] and r["verdict"] == "not run" else ""
+        )
+        parts.append(
+            f"- **{r['id']}** ({c.section}; {_verdict_text(r)}{reason}): “{c.quote.strip()}”"
+            + (f" *Note:* {c.note.strip()}" if c.note else "")
+        )
     demo = rule_demo(runset, claims, settings, frame)
     if demo is not None:
-        parts += ["", "## The survivorship rule, shown once", "",
-                  f"Claim `{demo.attrs['claim']}` with diverged and failed runs scored by the rule and with them "
-                  "dropped:", "", to_markdown(demo)]
+        parts += [
+            "",
+            "## The survivorship rule, shown once",
+            "",
+            f"Claim `{demo.attrs['claim']}` with diverged and failed runs scored by the rule and with them dropped:",
+            "",
+            to_markdown(demo),
+        ]
     (out_dir / "claims.md").write_text("\n".join(parts) + "\n")
     return [out_dir / "claims.csv", out_dir / "claims.md"], f"{len(frame)} claims: {summary}.\n\n{LEGEND}\n\n{table}"
-

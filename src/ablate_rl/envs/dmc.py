@@ -9,6 +9,7 @@ index)`` only: the task's random state is reseeded at each reset. That makes run
 reproducible, evaluation independent of training history, and lets a checkpoint
 restore the envs from their episode counters alone.
 """
+
 from __future__ import annotations
 
 import functools

@@ -9,6 +9,7 @@ index, episode index)``, as for dm_control.
 Needs the optional ``gymnasium`` extra (``pip install 'ablate_rl[gymnasium]'``); it is
 imported only when a Gymnasium task is used.
 """
+
 from __future__ import annotations
 
 import functools
@@ -88,4 +89,3 @@ class GymEnv(SingleEnv):
         row[:] = self._flatten(obs)
         terminated = bool(terminated)
         return float(reward), terminated, bool(truncated) and not terminated
-

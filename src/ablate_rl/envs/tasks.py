@@ -5,6 +5,7 @@ study tasks among them, unchanged) or ``gym:<id>`` of a Gymnasium continuous-con
 a config, ``env.name`` is the task's name in its suite and ``env.suite`` says which suite
 (``task_of``); the study's tasks name none, so their configs and hashes stay as they were.
 """
+
 from __future__ import annotations
 
 from omegaconf import DictConfig, OmegaConf
@@ -25,8 +26,10 @@ def problem(name: object) -> str | None:
             return str(e)
     if isinstance(name, str) and (name in TASKS or name in suite_tasks()):  # the study's: no dm_control import
         return None
-    return (f"a dm_control suite task, one of {', '.join(suite_tasks())}; "
-            f"or a Gymnasium continuous-control task: env=gym env.name=<id>")
+    return (
+        f"a dm_control suite task, one of {', '.join(suite_tasks())}; "
+        f"or a Gymnasium continuous-control task: env=gym env.name=<id>"
+    )
 
 
 def make_env(name: str, seed: int, stream: int = 0, index: int = 0):
@@ -57,16 +60,24 @@ def task_of(env: object) -> str:
     check(isinstance(env, DictConfig), "env", None, f"a task: {problem(None)}")
     assert isinstance(env, DictConfig)  # for the type checker: check raised otherwise
     unknown = sorted({str(key) for key in env.keys()} - ENV_KEYS)
-    check(not unknown, f"env.{unknown[0]}" if unknown else "", "(new key)",
-          f"not a key of env; allowed: {', '.join(sorted(ENV_KEYS))}")
+    check(
+        not unknown,
+        f"env.{unknown[0]}" if unknown else "",
+        "(new key)",
+        f"not a key of env; allowed: {', '.join(sorted(ENV_KEYS))}",
+    )
     suite = env.get("suite", "dmc")
     check(suite in SUITES, "env.suite", suite, f"one of {', '.join(SUITES)}")
     gym = suite == "gym"
     allowed = "a Gymnasium environment id, e.g. env=gym env.name=Pendulum-v1" if gym else f"a task: {problem(None)}"
     check(not OmegaConf.is_missing(env, "name"), "env.name", "???", allowed)
     name = env.name
-    check(gym or not str(name).startswith(GYM_PREFIX), "env.name", name,
-          f"a dm_control task; a Gymnasium one is env=gym env.name={str(name).removeprefix(GYM_PREFIX)}")
+    check(
+        gym or not str(name).startswith(GYM_PREFIX),
+        "env.name",
+        name,
+        f"a dm_control task; a Gymnasium one is env=gym env.name={str(name).removeprefix(GYM_PREFIX)}",
+    )
     task = f"{GYM_PREFIX}{name}" if gym else name
     why = problem(task)
     check(why is None, "env.name", name, why or "")

@@ -24,6 +24,7 @@ The approximate KL is the paper's estimator ``E[log pi_old(a|s) - log pi_new(a|s
 the samples at hand: for KL-stopping those of its ``scope``, for the cutoff penalty the current
 minibatch (differentiated through).
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable
@@ -41,13 +42,13 @@ NAMES = ("lrs", "an", "grad_clip", "kl_stop", "kl_cutoff")
 
 # -- configs (the one source of their defaults) -----------------------------------------------
 
+
 @dataclass
 class LRSConfig:
     final_fraction: float = 0.0
 
     def __post_init__(self):
-        check(0 <= self.final_fraction <= 1, "adaptive.lrs.final_fraction", self.final_fraction,
-              "a number in [0, 1]")
+        check(0 <= self.final_fraction <= 1, "adaptive.lrs.final_fraction", self.final_fraction, "a number in [0, 1]")
 
 
 @dataclass
@@ -77,8 +78,12 @@ class KLStopConfig:
         positive("adaptive.kl_stop.threshold", self.threshold)
         one_of("adaptive.kl_stop.scope", self.scope, ("batch", "minibatch"))
         whole("adaptive.kl_stop.check_every", self.check_every)
-        check(self.scope == "batch" or self.check_every == 1, "adaptive.kl_stop.check_every",
-              self.check_every, "1 with adaptive.kl_stop.scope=minibatch (it checks every minibatch)")
+        check(
+            self.scope == "batch" or self.check_every == 1,
+            "adaptive.kl_stop.check_every",
+            self.check_every,
+            "1 with adaptive.kl_stop.scope=minibatch (it checks every minibatch)",
+        )
         positive("adaptive.kl_stop.margin", self.margin)
 
 
@@ -92,8 +97,13 @@ class KLCutoffConfig:
         non_negative("adaptive.kl_cutoff.coef", self.coef)
 
 
-ADAPTIVE_SCHEMAS = {"lrs": LRSConfig, "an": ANConfig, "grad_clip": GradClipConfig,
-                    "kl_stop": KLStopConfig, "kl_cutoff": KLCutoffConfig}
+ADAPTIVE_SCHEMAS = {
+    "lrs": LRSConfig,
+    "an": ANConfig,
+    "grad_clip": GradClipConfig,
+    "kl_stop": KLStopConfig,
+    "kl_cutoff": KLCutoffConfig,
+}
 
 
 class ConstantLR:
@@ -173,8 +183,7 @@ class NoKLStop:
 class KLStop(NoKLStop):
     SCOPES = ("batch", "minibatch")
 
-    def __init__(self, threshold: float = 0.01, scope: str = "batch", check_every: int = 1,
-                 margin: float = 1.0):
+    def __init__(self, threshold: float = 0.01, scope: str = "batch", check_every: int = 1, margin: float = 1.0):
         if scope not in self.SCOPES:
             raise ValueError(f"scope={scope!r}: one of {', '.join(self.SCOPES)}")
         self.threshold, self.scope, self.check_every, self.margin = threshold, scope, check_every, margin
@@ -208,12 +217,32 @@ def approx_kl(logp_old: torch.Tensor, logp_new: torch.Tensor) -> torch.Tensor:
 
 # -- registration (the paper's order) -------------------------------------------------------
 
-register(Technique("lrs", LRSConfig, frozenset({"learning_rate"}),
-                   lambda c: partial(LinearLR, final_fraction=c.final_fraction), lambda: ConstantLR))
+register(
+    Technique(
+        "lrs",
+        LRSConfig,
+        frozenset({"learning_rate"}),
+        lambda c: partial(LinearLR, final_fraction=c.final_fraction),
+        lambda: ConstantLR,
+    )
+)
 register(Technique("an", ANConfig, frozenset({"advantages"}), lambda c: AdvantageNorm(c.eps), NoAdvantageNorm))
-register(Technique("grad_clip", GradClipConfig, frozenset({"gradients"}), lambda c: GradClip(c.max_norm),
-                   NoGradClip))
-register(Technique("kl_stop", KLStopConfig, frozenset({"policy_kl_stop"}),
-                   lambda c: KLStop(c.threshold, c.scope, c.check_every, c.margin), NoKLStop))
-register(Technique("kl_cutoff", KLCutoffConfig, frozenset({"policy_kl_penalty"}),
-                   lambda c: KLCutoff(c.threshold, c.coef), NoKLCutoff))
+register(Technique("grad_clip", GradClipConfig, frozenset({"gradients"}), lambda c: GradClip(c.max_norm), NoGradClip))
+register(
+    Technique(
+        "kl_stop",
+        KLStopConfig,
+        frozenset({"policy_kl_stop"}),
+        lambda c: KLStop(c.threshold, c.scope, c.check_every, c.margin),
+        NoKLStop,
+    )
+)
+register(
+    Technique(
+        "kl_cutoff",
+        KLCutoffConfig,
+        frozenset({"policy_kl_penalty"}),
+        lambda c: KLCutoff(c.threshold, c.coef),
+        NoKLCutoff,
+    )
+)

@@ -2,6 +2,7 @@
 Q network becomes ``act(LayerNorm(W x + b))``, with a learned gain (starting at 1) and bias
 (starting at 0) per unit and twin. The linear layers are initialised as without it.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -42,7 +43,7 @@ class LayerNormTwinQ(TwinQ):
             if dtype is not None:
                 g, b = g.to(dtype), b.to(dtype)
             norms.append((g, b))
-        return [(*wb, *gb) for wb, gb in zip(out, norms)] + out[len(norms):]
+        return [(*wb, *gb) for wb, gb in zip(out, norms)] + out[len(norms) :]
 
     def _run(self, x: torch.Tensor, params: list, dtype: torch.dtype | None) -> torch.Tensor:
         activation = self.INPLACE[self.activation]
@@ -68,5 +69,6 @@ class CriticLayerNorm:
         return LayerNormTwinQ(critic, self.eps)
 
 
-register(Technique("critic_layer_norm", CriticLayerNormConfig, frozenset({"critic_net"}),
-                   lambda c: CriticLayerNorm(c.eps)))
+register(
+    Technique("critic_layer_norm", CriticLayerNormConfig, frozenset({"critic_net"}), lambda c: CriticLayerNorm(c.eps))
+)

@@ -22,6 +22,7 @@ studies); OpenAI Baselines' orthogonal init corresponds to ``policy_head_scale=0
 ``naive`` is the paper's "LeCun" (the authors' code names it so; docs/techniques.md).
 Only networks' linear layers are set: SAC's log-std head is not one of them.
 """
+
 from __future__ import annotations
 
 import math

@@ -8,6 +8,7 @@ batch at a time with Chan et al.'s exact merge, which equals the per-sample recu
 The normaliser is agent state: a module with buffers (saved in checkpoints), updated
 only from training transitions, never during evaluation.
 """
+
 from __future__ import annotations
 
 import torch

@@ -20,6 +20,7 @@ empty (an agent skips an empty one on its hot path). A selected technique's obje
 checkpointed with the agent when it has ``state_dict``/``load_state_dict``.
 Technique modules register on import; ``load()`` imports every module of this package.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -38,10 +39,10 @@ SINGLE = frozenset({"value_loss"})
 
 @dataclass(frozen=True)
 class Technique:
-    name: str                     # its key under ``adaptive`` (``adaptive=[<name>]`` selects it)
-    config: type                  # its config dataclass: the one source of its defaults
-    hooks: frozenset[str]         # the hooks it needs
-    build: Callable[[Any], Any]   # config -> the object agents use
+    name: str  # its key under ``adaptive`` (``adaptive=[<name>]`` selects it)
+    config: type  # its config dataclass: the one source of its defaults
+    hooks: frozenset[str]  # the hooks it needs
+    build: Callable[[Any], Any]  # config -> the object agents use
     off: Callable[[], Any] | None = None  # the identity object of a slot; None: a pipeline
 
 
@@ -53,8 +54,9 @@ def register(technique: Technique) -> Technique:
         raise ValueError(f"technique {technique.name!r} is registered twice")
     TECHNIQUES[technique.name] = technique
     # Its config entry: ``adaptive=[<name>]`` selects it, with the dataclass's defaults.
-    ConfigStore.instance().store(group=GROUP, name=technique.name, node=technique.config,
-                                 package=f"{GROUP}.{technique.name}")
+    ConfigStore.instance().store(
+        group=GROUP, name=technique.name, node=technique.config, package=f"{GROUP}.{technique.name}"
+    )
     return technique
 
 

@@ -4,6 +4,7 @@ divided by the running standard deviation of the discounted return ``R_t = gamma
 
 Its state (each env's ``R`` and the running moments) is checkpointed with the agent.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -35,7 +36,7 @@ class RewardScale:
         n, m, v = len(x), float(x.mean()), float(x.var())
         total = self.count + n
         delta = m - self.mean
-        self.var = (self.var * self.count + v * n + delta ** 2 * self.count * n / total) / total
+        self.var = (self.var * self.count + v * n + delta**2 * self.count * n / total) / total
         self.mean += delta * n / total
         self.count = total
 
@@ -49,13 +50,16 @@ class RewardScale:
         return scaled
 
     def state_dict(self) -> dict:
-        return {"ret": None if self.ret is None else self.ret.copy(), "count": self.count,
-                "mean": self.mean, "var": self.var}
+        return {
+            "ret": None if self.ret is None else self.ret.copy(),
+            "count": self.count,
+            "mean": self.mean,
+            "var": self.var,
+        }
 
     def load_state_dict(self, state: dict) -> None:
         self.ret = None if state["ret"] is None else np.array(state["ret"])
         self.count, self.mean, self.var = int(state["count"]), float(state["mean"]), float(state["var"])
 
 
-register(Technique("reward_scale", RewardScaleConfig, frozenset({"rewards"}),
-                   lambda c: RewardScale(c.gamma, c.eps)))
+register(Technique("reward_scale", RewardScaleConfig, frozenset({"rewards"}), lambda c: RewardScale(c.gamma, c.eps)))

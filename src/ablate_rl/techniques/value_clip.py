@@ -3,6 +3,7 @@ loss is the larger of the squared errors of the new prediction and of the predic
 to within ``clip`` of the value the batch was collected with,
 ``max((V - R)^2, (V_old + clamp(V - V_old, -clip, clip) - R)^2)``, averaged over the minibatch.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
