@@ -12,7 +12,7 @@ from ablate_rl.algos import registry as algos
 from ablate_rl.config import RunConfig
 from ablate_rl.envs import VecEnv, make_vec_env
 from ablate_rl.techniques import registry
-from ablate_rl.techniques.normalize import IdentityNormalizer, ObsNormalizer
+from ablate_rl.techniques.normalize import ObsNormalizer, identity_normalizer
 
 TRAIN_STREAM, EVAL_STREAM = 0, 1
 
@@ -21,11 +21,7 @@ def make_techniques(run: RunConfig) -> Techniques:
     norm, known = run.normalization, registry.load()
     return Techniques(
         init=run.init,
-        normalizer=(
-            partial(ObsNormalizer, clip=norm.clip, eps=norm.eps)
-            if norm.name == "obs"
-            else lambda dim: IdentityNormalizer()
-        ),
+        normalizer=partial(ObsNormalizer, clip=norm.clip, eps=norm.eps) if norm.name == "obs" else identity_normalizer,
         **{name: known[name].build(cfg) for name, cfg in run.adaptive.items()},
     )
 

@@ -152,7 +152,7 @@ def typed(schema: type, node: Any, key: str):
     """Merge ``node`` into dataclass ``schema``; type errors become one-line ConfigErrors."""
     if isinstance(node, DictConfig):  # a node typed by ``schema`` already would drop a key added with +
         names = [f.name for f in dataclasses.fields(schema)]
-        extra = [k for k in node if k not in names]
+        extra = [str(k) for k in node if k not in names]
         check(
             not extra,
             f"{key}.{extra[0]}" if extra else key,
@@ -183,7 +183,7 @@ def validate(cfg: DictConfig) -> RunConfig:
     from ablate_rl.techniques import registry
     from ablate_rl.techniques.init import InitScheme
 
-    unknown = set(cfg.keys()) - TOP_LEVEL
+    unknown = {str(k) for k in cfg.keys()} - TOP_LEVEL
     check(
         not unknown,
         sorted(unknown)[0] if unknown else "",
@@ -202,7 +202,7 @@ def validate(cfg: DictConfig) -> RunConfig:
     scalars = typed(Scalars, {k: cfg[k] for k in dataclasses.asdict(Scalars()) if k in cfg}, "run")
     try:
         run = RunConfig(
-            algo=typed(algos.ALGORITHMS[algo_name].config, cfg.algo, "algo"),
+            algo=typed(algos.ALGORITHMS[str(algo_name)].config, cfg.algo, "algo"),
             env=env_name,
             init=typed(InitScheme, cfg.get("init"), "init"),
             normalization=typed(NormalizationConfig, cfg.get("normalization"), "normalization"),

@@ -332,7 +332,7 @@ class Run:
             changed = differences(previous.get("versions"), library_versions()) if previous else []
             if changed and checkpoint.exists(self.dir):
                 raise VersionMismatch(
-                    f"{self.dir} was trained up to step {previous.get('step')} under other "
+                    f"{self.dir} was trained up to step {(previous or {}).get('step')} under other "
                     f"library versions ({', '.join(changed)}); resume it with those "
                     f"versions, or remove the folder to train it anew"
                 )

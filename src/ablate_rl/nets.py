@@ -74,13 +74,13 @@ class MLP(nn.Module):
             x = activation(nn.functional.linear(x, w, b))
         return nn.functional.linear(x, *layers[-1])
 
-    def linear_layers(self) -> list[nn.Module]:
+    def linear_layers(self) -> list[nn.Linear | EnsembleLinear]:
         return [m for m in self.net if isinstance(m, (nn.Linear, EnsembleLinear))]
 
-    def hidden_layers(self) -> list[nn.Module]:
+    def hidden_layers(self) -> list[nn.Linear | EnsembleLinear]:
         return self.linear_layers()[:-1]
 
-    def head_layers(self) -> list[nn.Module]:
+    def head_layers(self) -> list[nn.Linear | EnsembleLinear]:
         return self.linear_layers()[-1:]
 
 
@@ -153,7 +153,7 @@ class TwinQ(MLP):
     def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int], activation: str = "relu", members: int = 2):
         super().__init__(obs_dim + act_dim, hidden, 1, activation, members=members)
 
-    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
+    def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:  # type: ignore[override]  # Q(s, a): the MLP of their concatenation
         return self.evaluator()(obs, act)
 
     def q1(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
@@ -263,7 +263,7 @@ class TanhGaussianActor(MLP):
             self.log_std_head.weight.zero_()
             self.log_std_head.bias.fill_(math.log(init_std))
 
-    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:  # type: ignore[override]  # (mean, log-std)
         activation, layers = FUNCTIONAL[self.activation], self._weights
         x = obs
         for w, b in layers[:-1]:

@@ -12,10 +12,10 @@ from __future__ import annotations
 import os
 import re
 import warnings
-from collections.abc import Collection
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import yaml
 from hydra import compose, initialize_config_dir
@@ -54,7 +54,7 @@ def conf_dirs() -> list[Path]:
 
 
 #: the config groups whose options are registered in code (Hydra's ConfigStore), not files
-STORED = {registry.GROUP: registry.load, algos.GROUP: algos.load}
+STORED: dict[str, Callable[[], Mapping[str, Any]]] = {registry.GROUP: registry.load, algos.GROUP: algos.load}
 
 
 def load_stored() -> None:

@@ -18,6 +18,7 @@ from torch import nn
 
 from ablate_rl.techniques import registry
 from ablate_rl.techniques.init import InitScheme
+from ablate_rl.techniques.normalize import IdentityNormalizer, ObsNormalizer, identity_normalizer
 
 
 class Techniques:
@@ -27,7 +28,10 @@ class Techniques:
     selected objects that fill a pipeline hook (empty when none is selected)."""
 
     def __init__(
-        self, init: InitScheme | None = None, normalizer: Callable[[int], nn.Module] | None = None, **selected: Any
+        self,
+        init: InitScheme | None = None,
+        normalizer: Callable[[int], ObsNormalizer | IdentityNormalizer] = identity_normalizer,
+        **selected: Any,
     ):
         self.init = init if init is not None else InitScheme()
         self.normalizer = normalizer

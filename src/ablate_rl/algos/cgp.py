@@ -50,8 +50,8 @@ from ablate_rl.techniques.init import initialize
 
 def native_bfloat16() -> bool:
     """Whether this CPU multiplies bfloat16 in hardware (torch's own probes; True if unknown)."""
-    probes = [getattr(torch.cpu, n, None) for n in ("_is_avx512_bf16_supported", "_is_amx_tile_supported")]
-    probes = [p for p in probes if p is not None]
+    names = ("_is_avx512_bf16_supported", "_is_amx_tile_supported")
+    probes = [p for n in names if (p := getattr(torch.cpu, n, None)) is not None]
     return not probes or any(p() for p in probes)
 
 

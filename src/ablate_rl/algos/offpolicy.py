@@ -171,7 +171,7 @@ class OffPolicyAgent(Agent):
         data = self.buffer.sample(g * b)
         data["obs"] = self.normalizer(data["obs"])
         data["next_obs"] = self.normalizer(data["next_obs"])
-        sums = dict.fromkeys(self.METRICS, 0.0)
+        sums: dict[str, torch.Tensor | float] = dict.fromkeys(self.METRICS, 0.0)
         counts = dict.fromkeys(self.METRICS, 0)
         for i in range(g):
             self.updates += 1

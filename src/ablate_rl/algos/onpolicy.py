@@ -69,7 +69,7 @@ class OnPolicyAgent(Agent):
         initialize(self.policy.mean, techniques.init, "policy")
         initialize(self.value, techniques.init, "value")
         self.buffer = RolloutBuffer(cfg.batch_size // num_envs, num_envs, obs_dim, act_dim)
-        self._pending: tuple[torch.Tensor, torch.Tensor] | None = None
+        self._pending: tuple[np.ndarray, np.ndarray] | None = None  # act's inputs and actions, for observe
 
     @torch.inference_mode()
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
@@ -85,6 +85,7 @@ class OnPolicyAgent(Agent):
 
     @torch.inference_mode()
     def observe(self, obs, actions, rewards, next_obs, terminated, truncated) -> None:
+        assert self._pending is not None, "observe follows act"
         x, a = self._pending
         if self.reward_pipeline:
             rewards = self.train_rewards(rewards, terminated, truncated)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import torch
 
@@ -112,7 +113,7 @@ class PPO(OnPolicyAgent):
             # rows as indexing each minibatch by its slice of the permutation).
             perm = torch.randperm(n, generator=self.gen)
             obs, actions, logp_old, adv_p, returns = (t[perm] for t in (b.obs, b.actions, b.logp, adv, b.returns))
-            old_values = b.values[perm] if self.value_loss_fn else None
+            old_values = cast(torch.Tensor, b.values[perm] if self.value_loss_fn else None)  # read only then
             for i in range(0, n, mb):
                 if policy_active and tech.kl_stop.due(policy_steps):
                     batch_kl = self.batch_approx_kl(b)
@@ -128,7 +129,7 @@ class PPO(OnPolicyAgent):
                 loss = value_loss
                 if policy_active:
                     logp, entropy = self.policy.log_prob(mb_obs, actions[i : i + mb])
-                    kl = approx_kl(mb_logp_old, logp) if needs_kl else None
+                    kl = cast(torch.Tensor, approx_kl(mb_logp_old, logp) if needs_kl else None)  # read only then
                     if stop_on_minibatch and tech.kl_stop(float(kl.detach())):
                         policy_active, kl_stopped, stop_value = False, 1.0, float(kl.detach())
                     else:

@@ -18,9 +18,12 @@ import importlib
 import pkgutil
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hydra.core.config_store import ConfigStore
+
+if TYPE_CHECKING:
+    from ablate_rl.algos.base import Agent
 
 #: the config group that selects the algorithm
 GROUP = "algo"
@@ -29,7 +32,7 @@ FAMILIES = ("on-policy", "off-policy")
 
 @dataclass(frozen=True)
 class Algorithm:
-    agent: type  # the Agent subclass
+    agent: type[Agent]
     train_steps_per_s: float  # one run on one core, for the SLURM limit (slurm.py)
     overrides: Mapping[str, Any] = field(default_factory=dict)  # group -> option it selects
     settings: Mapping[str, Any] = field(default_factory=dict)  # other run keys it sets
@@ -60,9 +63,9 @@ def register(algorithm: Algorithm) -> Algorithm:
     name = algorithm.name
     if name in ALGORITHMS and ALGORITHMS[name] != algorithm:
         raise ValueError(f"algorithm {name!r} is registered twice")
-    if algorithm.config.name != name or algorithm.family not in FAMILIES:
+    if getattr(algorithm.config, "name", None) != name or algorithm.family not in FAMILIES:
         raise ValueError(
-            f"algorithm {name!r}: its Config.name is {algorithm.config.name!r} and its "
+            f"algorithm {name!r}: its Config.name is {getattr(algorithm.config, 'name', None)!r} and its "
             f"FAMILY {algorithm.family!r} (one of {', '.join(FAMILIES)})"
         )
     ALGORITHMS[name] = algorithm
@@ -79,7 +82,7 @@ def load() -> dict[str, Algorithm]:
     return ALGORITHMS
 
 
-def agent_class(name: str) -> type:
+def agent_class(name: str) -> type[Agent]:
     return load()[name].agent
 
 

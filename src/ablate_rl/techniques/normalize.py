@@ -80,3 +80,8 @@ class IdentityNormalizer(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return x
+
+
+def identity_normalizer(obs_dim: int) -> IdentityNormalizer:
+    """The normalizer factory of ``normalization=none`` (``ObsNormalizer``'s is ``ObsNormalizer``)."""
+    return IdentityNormalizer()
