@@ -16,6 +16,8 @@ EXPECTED = {  # arms per study
     "sac_norm": 2,
     "ppo_adaptive": 4,
     "ppo_adaptive_extra": 4,
+    "ppo_new_details": 3,  # beyond the paper: the registry's new techniques
+    "td3_layer_norm": 2,
 }
 STUDIES = sorted(p.stem for p in (CONF_DIR / "sweep").glob("*.yaml"))
 

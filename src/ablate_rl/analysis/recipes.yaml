@@ -77,6 +77,22 @@ recipes:
     labels: {lrs+an: LRS+AN, lrs+an+kl_cutoff: + KL-cutoff, lrs+an+kl_stop: + KL-stopping, lrs+an+grad_clip: + grad clipping}
     baseline: {adaptive: lrs+an}
 
+  # Beyond the paper: details added through the technique registry (docs/extending.md)
+  - name: ppo_new_details
+    kind: [curves, kl, effects, aggregate]
+    study: ppo_new_details
+    title: PPO with LRS+AN and one of value clipping, reward scaling
+    arms: [lrs+an, lrs+an+value_clip, lrs+an+reward_scale]
+    labels: {lrs+an: LRS+AN, lrs+an+value_clip: + value clipping, lrs+an+reward_scale: + reward scaling}
+    baseline: {adaptive: lrs+an}
+  - name: td3_layer_norm
+    kind: [curves, effects, aggregate]
+    study: td3_layer_norm
+    title: TD3 with and without layer normalisation in the critics
+    arms: [none, critic_layer_norm]
+    labels: {none: plain critics, critic_layer_norm: layer-normalised critics}
+    baseline: {adaptive: none}
+
   # The demo study (`make demo`): PPO on cartpole_balance, 3 seeds
   - name: demo
     kind: [curves, kl, effects, aggregate]
