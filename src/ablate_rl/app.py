@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
 
 import hydra
@@ -11,6 +12,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
+from ablate_rl import contract as C
 from ablate_rl.study import CONF_DIR, load_stored  # also registers the ${job_dir:} resolver
 
 load_stored()  # the algorithms' and techniques' config entries (Hydra's ConfigStore), before @hydra.main composes
@@ -60,6 +62,11 @@ def hydra_main(cfg: DictConfig) -> str:
             sys.exit(1)
         return "failed"
     print(f"[{state}] {out}", flush=True)
+    if state != C.INTERRUPTED and os.environ.get("SUBMITIT_EXECUTOR") == "slurm":
+        # The run is over: a time-limit USR2 from now on would kill the exiting process (Python
+        # restores the default action of handled signals at shutdown, not of ignored ones) and
+        # SLURM would record the finished job FAILED.
+        signal.signal(signal.SIGUSR2, signal.SIG_IGN)
     if orphaned.is_set():  # the launcher died: nobody will collect this worker
         os._exit(0)
     return state
