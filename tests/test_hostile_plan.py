@@ -58,13 +58,17 @@ def test_a_study_cannot_be_split_over_folders(overrides, words):
 def test_delete_overrides_are_pre_validated():
     from ablate_rl.__main__ import is_plain
 
-    assert is_plain(["-m", "~algo.weight_decay", "algo.gamma=0.9,1.5"])
+    assert is_plain(["-m", "~checkpoint.every", "algo.gamma=0.9,1.5"])
     assert "env=None is not allowed" in refused(["~env"], multirun=False)
-    assert "algo.gamma=1.5 is not allowed" in refused(["~algo.weight_decay", "algo.gamma=0.9,1.5"])
+    assert "algo.gamma=1.5 is not allowed" in refused(["~checkpoint.every", "algo.gamma=0.9,1.5"])
+    # an algorithm's keys are its dataclass's: none can be deleted, and the refusal names the override
+    assert refused(["~algo.weight_decay"], multirun=False) == (
+        "Error merging override ~algo.weight_decay: PPOConfig (DictConfig) does not support deletion"
+    )
 
 
 def test_the_cli_refuses_a_bad_job_behind_a_delete_override_before_any_job(tmp_path):
-    proc = cli(["-m", "~algo.weight_decay", "algo.gamma=0.9,1.5", *TINY], tmp_path, check=False)
+    proc = cli(["-m", "~checkpoint.every", "algo.gamma=0.9,1.5", *TINY], tmp_path, check=False)
     assert proc.returncode == 2
     assert [ln for ln in proc.stderr.splitlines() if ln.strip()] == [
         "error: algo.gamma=1.5 is not allowed: a number in (0, 1]"

@@ -19,6 +19,14 @@ def test_every_technique_module_is_found_without_a_list():
     assert list(registry.load())[:5] == list(adaptive.NAMES)  # the paper's order first
 
 
+def test_the_order_does_not_depend_on_which_module_was_imported_first(monkeypatch):
+    first = list(registry.load())
+    items = list(registry.TECHNIQUES.items())
+    late = [kv for kv in items if kv[0] == "value_clip"]  # as if its module had been imported first
+    monkeypatch.setattr(registry, "TECHNIQUES", dict(late + [kv for kv in items if kv not in late]))
+    assert list(registry.load()) == first
+
+
 def test_a_slot_left_off_is_its_identity_version_and_a_pipeline_is_empty():
     t = Techniques()
     assert type(t.an) is adaptive.NoAdvantageNorm and t.lrs is adaptive.ConstantLR

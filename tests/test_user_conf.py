@@ -7,8 +7,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from ablate_rl.config import ConfigError
-from ablate_rl.study import CONF_DIR, USER_CONF, compose_run, plan
-from ablate_rl.techniques import registry
+from ablate_rl.study import CONF_DIR, USER_CONF, compose_run, load_stored, plan
 
 
 def write(root, rel: str, text: str) -> None:
@@ -18,7 +17,7 @@ def write(root, rel: str, text: str) -> None:
 
 
 def test_hydra_searches_the_folder_the_planner_checks():
-    registry.load()  # the techniques' config entries, which the defaults list names
+    load_stored()  # the algorithms' and techniques' config entries, which the defaults list names
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", return_hydra_config=True)
     assert list(cfg.hydra.searchpath) == [f"file://{USER_CONF}"]
@@ -50,6 +49,13 @@ def test_a_study_of_ones_own_plans_and_its_folders_are_named_as_usual(tmp_runs):
 
 
 def test_a_shipped_option_wins_over_a_user_file_of_the_same_name(tmp_runs):
-    shipped = compose_run(["algo=ppo"]).algo.lr
+    write(tmp_runs, "env/walker_run.yaml", "name: cheetah_run\n")
+    assert compose_run(["env=walker_run"]).env == "walker_run"
+
+
+def test_a_user_file_named_as_a_registered_algorithm_fails_in_one_line(tmp_runs):
+    """Algorithms are ConfigStore entries (algos.registry): a file of the same name clashes loudly."""
     write(tmp_runs, "algo/ppo.yaml", "# @package algo\nlr: 0.5\n")
-    assert compose_run(["algo=ppo"]).algo.lr == shipped != 0.5
+    with pytest.raises(ConfigError, match="algo/ppo") as e:
+        compose_run(["algo=ppo"])
+    assert "\n" not in str(e.value)

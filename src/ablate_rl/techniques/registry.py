@@ -61,12 +61,16 @@ def register(technique: Technique) -> Technique:
 
 
 def load() -> dict[str, Technique]:
-    """Every registered technique (importing each module of ``ablate_rl.techniques`` once)."""
+    """Every registered technique (importing each module of ``ablate_rl.techniques`` once), in the
+    order of their modules' names and, within a module, of registration: the same whichever module
+    was imported first."""
     import ablate_rl.techniques as package
 
-    for info in pkgutil.iter_modules(package.__path__):
-        importlib.import_module(f"{package.__name__}.{info.name}")
-    return TECHNIQUES
+    modules = [f"{package.__name__}.{info.name}" for info in pkgutil.iter_modules(package.__path__)]
+    for module in modules:
+        importlib.import_module(module)
+    rank = {module: i for i, module in enumerate(modules)}
+    return dict(sorted(TECHNIQUES.items(), key=lambda item: rank.get(item[1].config.__module__, len(rank))))
 
 
 def supported(agent_hooks: frozenset[str]) -> list[str]:
