@@ -58,6 +58,7 @@ def test_short_run_writes_the_run_contract(tmp_path):
     assert status["state"] == "completed" and status["step"] == 2048 and status["steps"] == 2048
     for key in ("wall_time", "version", "git_rev", "host", "error"):
         assert key in status
+    assert status["precision"] == {"networks": "float32"}
     assert (run / ".hydra" / "config.yaml").exists() and (run / ".hydra" / "overrides.yaml").exists()
     assert not (run / "checkpoint.pt").exists() and (run / "model.pt").exists()
 

@@ -18,6 +18,7 @@ EXPECTED = {  # arms per study
     "ppo_adaptive_extra": 4,
     "ppo_new_details": 3,  # beyond the paper: the registry's new techniques
     "td3_layer_norm": 2,
+    "precision_td3_sac": 4,  # beyond the paper: algo.precision, TD3 and SAC at float32 and bfloat16
 }
 STUDIES = sorted(p.stem for p in (CONF_DIR / "sweep").glob("*.yaml"))
 

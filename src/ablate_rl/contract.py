@@ -35,6 +35,20 @@ STUDY = "study.json"  # the study folder's plan
 HASH_EXCLUDED = ("progress", "threads", "run_root", "study")
 #: ``log.*`` keys left out of ``config_hash``
 HASH_EXCLUDED_LOG = ("train_every", "tensorboard", "wandb")
+#: (section, key) -> value: keys added since the identities were pinned (890b011,
+#: tests/test_identity_pins.py), left out of ``config_hash`` at the value that computes what every
+#: run before them computed, so those runs keep their identity; any other value is hashed
+HASH_NEW_KEYS = {("algo", "precision"): "float32"}
+
+
+def without_new_keys(cfg: dict) -> dict:
+    """``cfg`` (a config as a dict, changed in place) less the ``HASH_NEW_KEYS`` at their value."""
+    for (section, key), value in HASH_NEW_KEYS.items():
+        if cfg.get(section, {}).get(key, value) == value:
+            cfg.get(section, {}).pop(key, None)
+    return cfg
+
+
 #: overrides left out of a job's folder name (``hydra.job.config.override_dirname.exclude_keys``
 #: in conf/config.yaml, which must list exactly these). ``checkpoint.every`` is not among them:
 #: runs launched before it could be excluded keep their folder names and hashes.

@@ -92,6 +92,7 @@ def config_hash(run: RunConfig) -> str:
         d.pop(k, None)
     for k in C.HASH_EXCLUDED_LOG:
         d.get("log", {}).pop(k, None)
+    C.without_new_keys(d)
     return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
@@ -358,6 +359,7 @@ class Run:
         loop = self._start(envs, agent, state)
         sinks = open_sinks(cfg, self.dir, loop.eval_log, loop.train_log)  # replays the rows kept, then follows
         self._init_status(read_json(self.dir / C.STATUS), loop.step)
+        self.status["precision"] = agent.precision()
         self.set_status(C.RUNNING)
         until_trained = Until(cfg.steps)
         bar = self._progress_bar(loop.step)

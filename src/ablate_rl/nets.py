@@ -44,7 +44,15 @@ class EnsembleLinear(nn.Module):
 
 
 class MLP(nn.Module):
-    """Fully connected network; ``members > 1`` builds an ensemble sharing nothing."""
+    """Fully connected network; ``members > 1`` builds an ensemble sharing nothing.
+
+    ``compute_dtype`` (``algo.precision``, ``ablate_rl.precision``): None computes at the
+    weights' own float32; bfloat16 runs the hidden layers with bfloat16 copies of the weights
+    (gradients reach the float32 weights through the casts) and the output layer at the input's
+    dtype, so what leaves the network is float32 either way.
+    """
+
+    compute_dtype: torch.dtype | None = None
 
     def __init__(self, in_dim: int, hidden: Sequence[int], out_dim: int, activation: str = "tanh", members: int = 1):
         super().__init__()
@@ -69,10 +77,20 @@ class MLP(nn.Module):
         acting is call-bound)."""
         if self.members > 1:
             return self.net(x)
-        activation, layers = FUNCTIONAL[self.activation], self._weights
-        for w, b in layers[:-1]:
-            x = activation(nn.functional.linear(x, w, b))
-        return nn.functional.linear(x, *layers[-1])
+        return nn.functional.linear(self.features(x), *self._weights[-1])
+
+    def features(self, x: torch.Tensor) -> torch.Tensor:
+        """The last hidden layer's output, computed at ``compute_dtype`` and returned at ``x``'s dtype."""
+        activation, layers, dtype = FUNCTIONAL[self.activation], self._weights[:-1], self.compute_dtype
+        if dtype is None:
+            for w, b in layers:
+                x = activation(nn.functional.linear(x, w, b))
+            return x
+        out = x.dtype
+        x = x.to(dtype)
+        for w, b in layers:
+            x = activation(nn.functional.linear(x, w.to(dtype), b.to(dtype)))
+        return x.to(out)
 
     def linear_layers(self) -> list[nn.Linear | EnsembleLinear]:
         return [m for m in self.net if isinstance(m, (nn.Linear, EnsembleLinear))]
@@ -154,11 +172,11 @@ class TwinQ(MLP):
         super().__init__(obs_dim + act_dim, hidden, 1, activation, members=members)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:  # type: ignore[override]  # Q(s, a): the MLP of their concatenation
-        return self.evaluator()(obs, act)
+        return self.evaluator(None, self.compute_dtype)(obs, act)
 
     def q1(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
         """The first member only, ``(B,)`` (TD3's actor loss): half the work."""
-        return self.evaluator(0)(obs, act)
+        return self.evaluator(0, self.compute_dtype)(obs, act)
 
     def evaluator(self, member: int | None = None, dtype: torch.dtype | None = None):
         """``(obs, act) -> Q`` with the *current* weights fetched (and cast) once, for many
@@ -264,11 +282,8 @@ class TanhGaussianActor(MLP):
             self.log_std_head.bias.fill_(math.log(init_std))
 
     def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:  # type: ignore[override]  # (mean, log-std)
-        activation, layers = FUNCTIONAL[self.activation], self._weights
-        x = obs
-        for w, b in layers[:-1]:
-            x = activation(nn.functional.linear(x, w, b))
-        mean = nn.functional.linear(x, *layers[-1])
+        x = self.features(obs)
+        mean = nn.functional.linear(x, *self._weights[-1])
         log_std = nn.functional.linear(x, self.log_std_head.weight, self.log_std_head.bias)
         return mean, log_std.clamp(self.log_std_min, self.log_std_max)
 

@@ -13,6 +13,7 @@ from omegaconf import OmegaConf
 from ablate_rl.algos import registry
 from ablate_rl.algos.base import Agent
 from ablate_rl.algos.ppo import PPO, PPOConfig
+from ablate_rl.contract import without_new_keys
 from ablate_rl.study import CONF_DIR, load_stored
 
 #: Every run key of these compositions at 4a2579a, when conf/algo/<name>.yaml held the defaults
@@ -36,7 +37,7 @@ def typed_json(d: dict) -> str:
 
 @pytest.mark.parametrize("overrides", list(PINNED), ids=lambda k: k or "(defaults)")
 def test_every_algorithm_composes_what_its_yaml_file_composed(overrides):
-    got = composed(overrides.split())
+    got = without_new_keys(composed(overrides.split()))  # keys added since, at the value that computes as then
     assert typed_json(got) == typed_json(PINNED[overrides])
     assert list(got) == list(PINNED[overrides])  # the top-level order too (the algo keys' order may differ)
 

@@ -439,3 +439,27 @@ def test_flags_name_identical_seeds_few_seeds_and_mixed_grids(tmp_path):
     effect = pd.read_csv(table.files[0]).set_index(["env", "score", "arm"])
     assert "lecun: identical across seeds on cheetah_run" in effect.loc[("cheetah_run", "final", "lecun"), "flags"]
     assert "kaiming: 2 seed(s) on cheetah_run" in effect.loc[("cheetah_run", "final", "kaiming"), "flags"]
+
+
+def _precision_study(root, sac_bf16: float):
+    arms = {f"{a}-{p}": {"algo": a, "algo.precision": p} for a in ("td3", "sac") for p in ("float32", "bfloat16")}
+    finals = {"td3-float32": 600, "td3-bfloat16": 600, "sac-float32": 700, "sac-bfloat16": sac_bf16}
+    synthetic.make_study(
+        root, "precision_td3_sac", arms, finals, algo="td3", envs=ENVS, seeds=range(10), noise=10.0, seed=3
+    )
+    return root
+
+
+@pytest.mark.parametrize(
+    "sac_bf16, sac_verdict, harmless", [(700, "supported", "supported"), (500, "contradicted", "contradicted")]
+)
+def test_the_precision_claims_compare_each_algorithm_with_itself(tmp_path, sac_bf16, sac_verdict, harmless):
+    """The study varies algo and precision: each claim contrasts one algorithm's two precisions."""
+    root = _precision_study(tmp_path / "runs", sac_bf16)
+    parsed, settings = cl.load_claims(DEFAULT_CLAIMS)
+    parsed = [c for c in parsed if c.id.startswith("precision.")]
+    rows = cl.evaluate(load_runs(root, use_cache=False), parsed, settings, use_cache=False).set_index("id")
+    assert rows.loc["precision.td3_bfloat16_equivalent.final", "verdict"] == "supported"
+    assert rows.loc["precision.td3_bfloat16_equivalent.final", "diff"] == pytest.approx(0, abs=15)
+    assert rows.loc["precision.sac_bfloat16_equivalent.final", "verdict"] == sac_verdict
+    assert rows.loc["precision.bfloat16_harmless", "verdict"] == harmless

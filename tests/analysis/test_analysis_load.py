@@ -239,3 +239,34 @@ def test_runs_made_under_different_library_versions_are_flagged(tmp_path):
     for path in statuses:  # the odd run's arm is named; the other arm only shares the study
         arm = runset.runs.loc[runset.runs["run"] == path.parent.relative_to(root).as_posix(), "arm"].iloc[0]
         assert (f"in the arm {odd_arm}" in lines[path.parent.as_posix()]) == (arm == odd_arm)
+
+
+def test_an_arm_whose_runs_mix_precisions_is_flagged_and_arms_that_differ_are_not(tmp_path):
+    root = tmp_path / "runs"
+    study = synthetic.make_study(
+        root,
+        "mix",
+        {"lecun": {"init": "lecun"}, "orthogonal": {"init": "orthogonal"}},
+        {"lecun": 400.0, "orthogonal": 700.0},
+        algo="td3",
+        baseline={"init": "orthogonal"},
+    )
+    statuses = sorted(study.glob("*/status.json"))
+
+    def arm_of(path):
+        return runset.runs.loc[runset.runs["run"] == path.parent.relative_to(root).as_posix(), "arm"].iloc[0]
+
+    runset = load.load_runs(root, use_cache=False)
+    lecun = [p for p in statuses if arm_of(p) == "lecun"]
+    for path in lecun:  # a whole arm at bfloat16: arms differ, none mixes
+        status = json.loads(path.read_text())
+        path.write_text(json.dumps({**status, "precision": {"networks": "bfloat16"}}))
+    runset = load.load_runs(root, use_cache=False)
+    assert not runset.issues["issue"].str.startswith("mixed precisions").any()
+    status = json.loads(lecun[0].read_text())
+    lecun[0].write_text(json.dumps({**status, "precision": {"networks": "float32"}}))
+    runset = load.load_runs(root, use_cache=False)
+    flagged = runset.issues[runset.issues["issue"].str.startswith("mixed precisions")]
+    assert sorted(flagged["path"]) == sorted(p.parent.as_posix() for p in lecun)
+    line = flagged.set_index("path")["issue"][lecun[0].parent.as_posix()]
+    assert line == "mixed precisions in the arm lecun (networks=bfloat16; networks=float32); this run: networks=float32"

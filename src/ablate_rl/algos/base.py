@@ -103,6 +103,10 @@ class Agent(nn.Module):
     def update(self, step: int) -> dict[str, float]:
         raise NotImplementedError
 
+    def precision(self) -> dict[str, str]:
+        """The arithmetic this agent computes with, as ``status.json`` records it (``ablate_rl.precision``)."""
+        return {"networks": "float32"}
+
     def train_rewards(self, rewards: np.ndarray, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
         """The training rewards after the ``rewards`` pipeline (call only when it is not empty)."""
         for technique in self.reward_pipeline:

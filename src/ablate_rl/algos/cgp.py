@@ -45,15 +45,8 @@ from ablate_rl.algos.registry import Algorithm, register
 from ablate_rl.checks import ConfigError, check, non_negative, one_of, whole
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.optim import adam
+from ablate_rl.precision import require_native
 from ablate_rl.techniques.init import initialize
-
-
-def native_bfloat16() -> bool:
-    """Whether this CPU multiplies bfloat16 in hardware (torch's own probes; True if unknown)."""
-    names = ("_is_avx512_bf16_supported", "_is_amx_tile_supported")
-    probes = [p for n in names if (p := getattr(torch.cpu, n, None)) is not None]
-    return not probes or any(p() for p in probes)
-
 
 #: the search's arithmetic: the dtype of its hidden layers (None: the weights' own), and whether
 #: each hidden layer's matmul, bias and activation run as one oneDNN kernel (``TwinQ.fused_evaluator``)
@@ -95,19 +88,19 @@ class CGP(OffPolicyAgent):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         self.policy = DeterministicActor(obs_dim, act_dim, cfg.hidden, cfg.activation)
         initialize(self.policy, techniques.init, "policy")
+        self.at_precision(self.policy)
         self.policy_params = list(self.policy.parameters())
         self.policy_opt = adam(self.policy_params, cfg.lr)
         self.cem_dtype, self.cem_fused = CEM_PRECISIONS[cfg.cem_precision]
-        if self.cem_dtype is torch.bfloat16 and not native_bfloat16():
-            raise ConfigError(
-                "algo.cem_precision=bfloat16 needs a CPU with native bfloat16 (AVX512-BF16 or "
-                "AMX), which this one lacks (emulated it is many times slower): use float32"
-            )
+        require_native("algo.cem_precision", cfg.cem_precision)
         if self.cem_fused:  # one probe row: a critic_net technique, or a torch without oneDNN, fails here
             try:
                 self.critic.fused_evaluator(0)(torch.zeros(1, obs_dim), torch.zeros(1, act_dim))
             except (TypeError, RuntimeError, AttributeError, NotImplementedError) as e:
                 raise ConfigError(f"algo.cem_precision=float32_fused is not available: {e}; use float32") from None
+
+    def precision(self) -> dict[str, str]:
+        return {**super().precision(), "search": self.cfg.cem_precision}
 
     def search(self, q_fn, states: torch.Tensor, return_values: bool = False):
         """CEM's action for each state (and the value CEM found) under ``q_fn``."""

@@ -38,9 +38,10 @@ from torch import nn
 
 from ablate_rl.algos.base import Agent
 from ablate_rl.buffers import ReplayBuffer
-from ablate_rl.checks import check, check_network, positive, unit_interval, whole
-from ablate_rl.nets import TwinQ
+from ablate_rl.checks import check, check_network, one_of, positive, unit_interval, whole
+from ablate_rl.nets import MLP, TwinQ
 from ablate_rl.optim import adam
+from ablate_rl.precision import PRECISIONS, require_native
 from ablate_rl.techniques.init import initialize
 
 # -- pure functions -------------------------------------------------------------------------
@@ -100,6 +101,7 @@ class OffPolicyConfig:
     gradient_steps: int = 5  # gradient steps per round ("update steps 5": one per env step)
     learning_starts: int = 1000
     warmup_steps: int = 0
+    precision: str = "float32"  # the networks' hidden layers; bfloat16 needs native bf16 (ablate_rl.precision)
 
     def __post_init__(self):
         check_network("algo", self.hidden, self.activation)
@@ -117,6 +119,7 @@ class OffPolicyConfig:
             "a whole number of env steps >= 1 (the buffer must hold a transition)",
         )
         check(self.warmup_steps >= 0, "algo.warmup_steps", self.warmup_steps, "a whole number of env steps >= 0")
+        one_of("algo.precision", self.precision, PRECISIONS)
 
 
 # -- agent ----------------------------------------------------------------------------------
@@ -132,11 +135,13 @@ class OffPolicyAgent(Agent):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         if num_envs != 1:
             raise ValueError(f"num_envs={num_envs}: the off-policy agents step one env")
+        require_native("algo.precision", cfg.precision)
         self.buffer = ReplayBuffer(cfg.buffer_size, obs_dim, act_dim, self.rng)
         self.critic = TwinQ(obs_dim, act_dim, cfg.hidden, cfg.activation)
         for technique in techniques.pipeline("critic_net"):
             self.critic = technique.critic_net(self.critic)
         initialize(self.critic, techniques.init, "value")
+        self.at_precision(self.critic)
         self.critic_target = frozen_copy(self.critic)  # member i of the target copies member i
         self.critic_params = list(self.critic.parameters())
         self.critic_target_params = list(self.critic_target.parameters())
@@ -181,7 +186,15 @@ class OffPolicyAgent(Agent):
                 counts[k] += 1
         return {"lr": lr, **{k: float(sums[k] / counts[k]) if counts[k] else math.nan for k in self.METRICS}}
 
+    def precision(self) -> dict[str, str]:
+        return {"networks": self.cfg.precision}
+
     # -- for subclasses -------------------------------------------------------------------
+    def at_precision(self, net: MLP) -> MLP:
+        """``net`` with its hidden layers at ``algo.precision``; call it before taking a target copy."""
+        net.compute_dtype = PRECISIONS[self.cfg.precision]
+        return net
+
     def policy_action(self, x: torch.Tensor, explore: bool) -> torch.Tensor:
         raise NotImplementedError
 

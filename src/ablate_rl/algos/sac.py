@@ -82,6 +82,7 @@ class SAC(OffPolicyAgent):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         self.actor = TanhGaussianActor(obs_dim, act_dim, cfg.hidden, cfg.activation, cfg.init_std)
         initialize(self.actor, techniques.init, "policy")
+        self.at_precision(self.actor)
         self.actor_params = list(self.actor.parameters())
         self.actor_opt = adam(self.actor_params, cfg.lr)
         self.log_alpha = nn.Parameter(torch.tensor(math.log(cfg.alpha)), requires_grad=cfg.autotune)

@@ -64,7 +64,7 @@ class TD3(OffPolicyAgent):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         self.actor = DeterministicActor(obs_dim, act_dim, cfg.hidden, cfg.activation)
         initialize(self.actor, techniques.init, "policy")
-        self.actor_target = frozen_copy(self.actor)
+        self.actor_target = frozen_copy(self.at_precision(self.actor))
         self.actor_params = list(self.actor.parameters())
         self.actor_target_params = list(self.actor_target.parameters())
         self.actor_opt = adam(self.actor_params, cfg.lr)

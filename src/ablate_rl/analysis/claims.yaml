@@ -521,3 +521,48 @@ claims:
     quote: *best
     all_of: [ppo_adaptive_extra.kl_cutoff_not_worse.final, ppo_adaptive_extra.kl_cutoff_beats_kl_stop.final,
              ppo_adaptive_extra.kl_cutoff_beats_grad_clip.final]
+
+  # --- beyond the paper: bfloat16 changes nothing that matters (docs/performance.md, "bfloat16") --
+  # The margin is the table's default (min_effect above): 50 return points, 5% of dm_control's
+  # [0, 1000], the smallest difference the paper's own contrasts treat as an effect.
+  - id: precision.td3_bfloat16_equivalent.final
+    section: beyond the paper (docs/performance.md)
+    quote: &bf16 "bfloat16 off-policy training proven harmless by our own statistics (the cost issue: a default changes only if equivalence holds)"
+    study: precision_td3_sac
+    a: {algo: td3, algo.precision: bfloat16}
+    b: {algo: td3, algo.precision: float32}
+    metric: final
+    expect: equivalent
+    figure: precision_td3_curves
+  - id: precision.td3_bfloat16_equivalent.auc
+    section: beyond the paper (docs/performance.md)
+    quote: *bf16
+    study: precision_td3_sac
+    a: {algo: td3, algo.precision: bfloat16}
+    b: {algo: td3, algo.precision: float32}
+    metric: auc
+    expect: equivalent
+    figure: precision_td3_curves
+  - id: precision.sac_bfloat16_equivalent.final
+    section: beyond the paper (docs/performance.md)
+    quote: *bf16
+    study: precision_td3_sac
+    a: {algo: sac, algo.precision: bfloat16}
+    b: {algo: sac, algo.precision: float32}
+    metric: final
+    expect: equivalent
+    figure: precision_sac_curves
+  - id: precision.sac_bfloat16_equivalent.auc
+    section: beyond the paper (docs/performance.md)
+    quote: *bf16
+    study: precision_td3_sac
+    a: {algo: sac, algo.precision: bfloat16}
+    b: {algo: sac, algo.precision: float32}
+    metric: auc
+    expect: equivalent
+    figure: precision_sac_curves
+  - id: precision.bfloat16_harmless
+    section: beyond the paper (docs/performance.md)
+    quote: *bf16
+    all_of: [precision.td3_bfloat16_equivalent.final, precision.td3_bfloat16_equivalent.auc,
+             precision.sac_bfloat16_equivalent.final, precision.sac_bfloat16_equivalent.auc]

@@ -206,6 +206,7 @@ def read_run(run_dir: Path, root: Path) -> dict:
         "state": state,
         "steps": grid._int_or_none(status.get("steps", cfg_or_empty.get("steps"))),
         "versions": _versions_label(status.get("versions")),
+        "precision": _precision_label(status.get("precision"), cfg),
         "issues": issues,
     }
 
@@ -229,6 +230,36 @@ def _flag_mixed_versions(runs: list[dict]) -> None:
             f"mixed library versions in the {where} ({len(labels)} installs); "
             f"this run: {r.get('versions') or 'not recorded'}"
         )
+
+
+def _precision_label(recorded, cfg) -> str | None:
+    """``'networks=bfloat16 search=float32'``: the arithmetic status.json records
+    (``ablate_rl.precision``); for a run from before it was recorded, what its config asked for
+    (float32 where the config has no ``algo.precision``); None without either."""
+    if not isinstance(recorded, dict):
+        algo = (cfg or {}).get("algo")
+        if not isinstance(algo, dict):
+            return None
+        recorded = {"networks": algo.get("precision", "float32")}
+        if "cem_precision" in algo:
+            recorded["search"] = algo["cem_precision"]
+    return " ".join(f"{k}={recorded[k]}" for k in sorted(recorded))
+
+
+def _flag_mixed_precision(runs: list[dict]) -> None:
+    """An arm whose runs computed at different precisions: each of its runs says so (arms that
+    differ in precision are a study of it, not a flaw)."""
+    by_arm: dict[str, set[str]] = {}
+    for r in runs:
+        if r.get("precision"):
+            by_arm.setdefault(r["arm"], set()).add(r["precision"])
+    for r in runs:
+        labels = by_arm.get(r["arm"], set())
+        if len(labels) > 1:
+            r["issues"].append(
+                f"mixed precisions in the arm {r['arm']} ({'; '.join(sorted(labels))}); "
+                f"this run: {r.get('precision') or 'not recorded'}"
+            )
 
 
 def safe_study(name, issues: list[str]) -> str:
@@ -389,6 +420,7 @@ def _resolve_studies(records: list[dict], studies: dict[str, dict]) -> tuple[dic
             for i in sorted(unmatched):
                 runs[i]["issues"].append("not in the grid of study.json")
         _flag_mixed_versions(runs)
+        _flag_mixed_precision(runs)
         seen: dict[tuple, str] = {}
         for r in runs:
             cell = (r["arm"], r["values"].get("env"), r["seed"])

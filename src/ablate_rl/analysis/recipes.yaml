@@ -93,6 +93,22 @@ recipes:
     labels: {none: plain critics, critic_layer_norm: layer-normalised critics}
     baseline: {adaptive: none}
 
+  # Beyond the paper: bfloat16 hidden layers for TD3 and SAC (docs/performance.md, "bfloat16")
+  - name: precision_td3
+    kind: [curves, effects, aggregate]
+    study: precision_td3_sac
+    title: TD3 with float32 and bfloat16 hidden layers
+    arms: ["algo=td3, algo.precision=float32", "algo=td3, algo.precision=bfloat16"]
+    labels: {"algo=td3, algo.precision=float32": float32, "algo=td3, algo.precision=bfloat16": bfloat16}
+    baseline: {algo: td3, algo.precision: float32}
+  - name: precision_sac
+    kind: [curves, effects, aggregate]
+    study: precision_td3_sac
+    title: SAC with float32 and bfloat16 hidden layers
+    arms: ["algo=sac, algo.precision=float32", "algo=sac, algo.precision=bfloat16"]
+    labels: {"algo=sac, algo.precision=float32": float32, "algo=sac, algo.precision=bfloat16": bfloat16}
+    baseline: {algo: sac, algo.precision: float32}
+
   # The demo study (`make demo`): PPO on cartpole_balance, 3 seeds
   - name: demo
     kind: [curves, kl, effects, aggregate]
