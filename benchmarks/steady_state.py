@@ -14,7 +14,9 @@ update rounds from it in fresh processes, alternated round by round:
 * ``sb3`` (``--sb3``): Stable-Baselines3 trained for the same env steps with the same
   hyper-parameters (its own state, IEEE mode as shipped), timing ``model.train``;
 * ``sb3 ftz`` (``--sb3``): the same SB3 state with denormals flushed: how much of the
-  difference is the flag alone (SB3 users can set it too).
+  difference is the flag alone (SB3 users can set it too);
+* ``ours bf16`` (``--bf16``): the same state, flushed, updated at ``algo.precision=bfloat16``
+  (the cost issue's target: >= 2.5x ``ours ftz``; needs a CPU with native bfloat16).
 
 Printed: the denormal share of each Adam state, the median ms per gradient step of each side,
 and the ratios. The training jobs run two at a time (they are not timed); the timed
@@ -72,10 +74,12 @@ TIME_OURS = (
     COMMON
     + """
 from ablate_rl.build import build
+if sys.argv[5] == "bf16":  # the float32 state, updated with bfloat16 hidden layers
+    run = compose_run([f"algo={algo}", f"env={task}", "algo.precision=bfloat16"])
 built = build(run)
 agent = built.agent
 agent.load_checkpoint_state(torch.load(path, weights_only=False))
-torch.set_flush_denormal(sys.argv[5] == "ftz")
+torch.set_flush_denormal(sys.argv[5] != "ieee")
 step = int(agent.env_steps)
 agent.update(step)  # warm-up: allocations, first-call paths
 t = time.perf_counter()
@@ -142,7 +146,14 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--sb3", action="store_true", help="also Stable-Baselines3 (TD3, SAC)")
     p.add_argument("--keep", type=Path, help="keep the trained states here and reuse them on the next call")
+    p.add_argument("--bf16", action="store_true", help="also our update at algo.precision=bfloat16 (native bf16 only)")
     args = p.parse_args(argv)
+    if args.bf16:
+        sys.path.insert(0, str(ROOT / "src"))
+        from ablate_rl.precision import native_bfloat16
+
+        if not native_bfloat16():
+            p.error("--bf16 needs a CPU with native bfloat16 (AVX512-BF16 or AMX); this one has none")
     sb3_algos = [a for a in args.algos if args.sb3 and a in ("td3", "sac")]
 
     with tempfile.TemporaryDirectory(prefix="steady_state_") as tmp:
@@ -170,6 +181,7 @@ def main(argv: list[str] | None = None) -> None:
             ("ours ftz", TIME_OURS, "ftz"),
             ("sb3", TIME_SB3, "ieee"),
             ("sb3 ftz", TIME_SB3, "ftz"),
+            *([("ours bf16", TIME_OURS, "bf16")] if args.bf16 else []),
         ]
         times: dict[tuple[str, str], list[float]] = {}
         for r in range(args.rounds):
@@ -187,8 +199,10 @@ def main(argv: list[str] | None = None) -> None:
         f"\n{args.task}, after {args.train_steps} env steps of training; median of {args.rounds} "
         f"round(s), {args.updates} update rounds each\n"
     )
-    print("| algo | side | Adam state denormal | ms per gradient step | ieee / ftz | sb3 / ours ftz |")
-    print("|---|---|---:|---:|---:|---:|")
+    print(
+        "| algo | side | Adam state denormal | ms per gradient step | ieee / ftz | sb3 / ours ftz | ours ftz / side |"
+    )
+    print("|---|---|---:|---:|---:|---:|---:|")
     for algo in args.algos:
         med = {name: statistics.median(times[(name, algo)]) for name, _, _ in sides if (name, algo) in times}
         for name in med:
@@ -196,7 +210,8 @@ def main(argv: list[str] | None = None) -> None:
             ieee = {"ours ieee": "ours ftz", "sb3": "sb3 ftz"}.get(name)
             ratio = f"{med[name] / med[ieee]:.2f}x" if ieee in med else ""
             vs = f"{med[name] / med['ours ftz']:.2f}x" if name.startswith("sb3") else ""
-            print(f"| {algo} | {name} | {d:.1%} | {med[name]:.3f} | {ratio} | {vs} |")
+            speedup = f"{med['ours ftz'] / med[name]:.2f}x" if name == "ours bf16" else ""
+            print(f"| {algo} | {name} | {d:.1%} | {med[name]:.3f} | {ratio} | {vs} | {speedup} |")
     print(json.dumps({f"{n}/{a}": v for (n, a), v in times.items()}))
 
 

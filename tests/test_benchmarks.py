@@ -38,6 +38,16 @@ def test_steady_state_trains_saves_and_times_both_denormal_modes(tmp_path, capsy
     assert (tmp_path / "td3_cartpole_swingup_1050.pt.json").exists()  # a second call only times
 
 
+def test_steady_state_refuses_the_bfloat16_side_without_native_support(monkeypatch, capsys):
+    import steady_state
+    from ablate_rl import precision
+
+    monkeypatch.setattr(precision, "native_bfloat16", lambda: False)
+    with pytest.raises(SystemExit) as e:
+        steady_state.main(["--bf16"])
+    assert e.value.code == 2 and "--bf16 needs a CPU with native bfloat16" in capsys.readouterr().err
+
+
 def test_calibration_simulates_the_analysis_intervals_and_flags_misses():
     import calibration
 

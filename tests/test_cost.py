@@ -122,3 +122,28 @@ def test_the_paper_grid_counts_runs_shared_between_studies():
     rows = {line.split("|")[1].strip(): line.split("|") for line in table.splitlines() if line.startswith("| td3")}
     assert rows["td3_init"][3].strip() == "0"
     assert rows["td3_norm"][3].strip() == "60"  # normalization=none is td3_init's orthogonal arm
+
+
+def test_check_sets_the_estimate_beside_the_measured_loop_of_runs_finished_in_one_attempt(tmp_path):
+    from omegaconf import OmegaConf
+
+    from ablate_rl.study import load_stored
+    from helpers import composed
+
+    load_stored()  # the registered algorithms' options
+    rates = cost.Rates({"ppo": 0.001}, {"cartpole_swingup": 0.0005}, {"cartpole_swingup": 0.001}, startup_s=10)
+    overrides = ["algo=ppo", "env=cartpole_swingup", "steps=20000", "eval.every=10000", "eval.episodes=2"]
+    loop = rates.run_seconds("ppo", "cartpole_swingup", 20_000, 10_000, 2) - 10  # 20000 * 1.5 ms + 3 * 2000 * 1 ms
+    assert loop == pytest.approx(36.0)
+    for seed, (wall, attempts, started) in enumerate(
+        [(45.0, 1, 200.0), (27.0, 1, 300.0), (99.0, 2, 300.0), (9, 1, 50.0)]
+    ):
+        run = tmp_path / f"seed={seed}"
+        (run / ".hydra").mkdir(parents=True)
+        OmegaConf.save(composed([*overrides, f"seed={seed}"]), run / ".hydra/config.yaml")
+        status = {"state": "completed", "attempts": attempts, "wall_time": wall, "started": started}
+        (run / "status.json").write_text(json.dumps(status))
+    lines = cost.check(tmp_path, rates, since=100.0).splitlines()
+    assert lines[2:4] == ["| seed=0 | 36 | 45 | 1.25 |", "| seed=1 | 36 | 27 | 0.75 |"]
+    assert lines[4] == "| **all 2** | 72 | 72 | **1.00** |"  # the resumed run and the early one are left out
+    assert "2 runs compared, 2 left out" in lines[-1]

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ablate_rl import __version__, slurm
+from ablate_rl import contract as C
 from ablate_rl.versions import cpu_info, library_versions
 
 EPISODE_STEPS = slurm.EPISODE_STEPS
@@ -275,6 +276,46 @@ PAPER_STUDIES = (
 )
 
 
+def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> str:
+    """The estimate against what the finished runs of ``study_dir`` took: per run, the training
+    loop's estimated seconds (``run_seconds`` less the start-up) against its ``wall_time``, for
+    runs completed in one attempt that started after ``since`` (a Unix time). The start-up is not
+    in ``status.json``; it is the calibrated one, measured as a real process by ``--calibrate``."""
+    from ablate_rl.evaluate import EvaluateError, load_config
+    from ablate_rl.logger import read_json
+
+    rates = rates or load_rates()
+    rows, left_out = [], 0
+    for run_dir in sorted(p.parent for p in Path(study_dir).glob(f"*/{C.STATUS}")):
+        status = read_json(run_dir / C.STATUS) or {}
+        one_attempt = status.get("state") == C.COMPLETED and status.get("attempts") == 1
+        if not one_attempt or float(status.get("started", 0)) < since:
+            left_out += 1
+            continue
+        try:
+            run = load_config(run_dir)
+        except EvaluateError:
+            left_out += 1
+            continue
+        ev = run.eval
+        loop = rates.run_seconds(run.algo.name, run.env, run.steps, ev.every, ev.episodes) - rates.startup_s
+        rows.append((run_dir.name, loop, float(status["wall_time"])))
+    if not rows:
+        return f"{study_dir}: no run completed in one attempt after the given time ({left_out} left out)"
+    est, real = sum(r[1] for r in rows), sum(r[2] for r in rows)
+    lines = ["| run | estimated loop s | measured wall_time s | measured / estimated |", "|---|---:|---:|---:|"]
+    lines += [f"| {name} | {e:.0f} | {m:.0f} | {m / e:.2f} |" for name, e, m in rows]
+    lines.append(f"| **all {len(rows)}** | {est:.0f} | {real:.0f} | **{real / est:.2f}** |")
+    return "\n".join(
+        [
+            *lines,
+            "",
+            f"{len(rows)} runs compared, {left_out} left out (not completed, resumed, or started before the "
+            f"given time); start-up {rates.startup_s:.1f} s per run, calibrated; rates: {rates.source}",
+        ]
+    )
+
+
 def grid_table(
     studies=PAPER_STUDIES, overrides: tuple[str, ...] = (), rates: Rates | None = None, cores_per_node: int = 32
 ) -> str:
@@ -331,7 +372,17 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="cost of every study of the paper (Markdown table), e.g. --grid budget=reduced",
     )
+    p.add_argument(
+        "--check",
+        type=Path,
+        metavar="STUDY_DIR",
+        help="the estimate against the measured wall time of a study's finished runs (Markdown table)",
+    )
+    p.add_argument("--since", type=float, default=0.0, help="with --check: runs started after this Unix time")
     args = p.parse_args(argv)
+    if args.check is not None:
+        print(check(args.check, since=args.since))
+        return 0
     if args.grid is not None:
         print(grid_table(overrides=tuple(args.grid)))
         return 0
