@@ -135,15 +135,28 @@ def test_check_sets_the_estimate_beside_the_measured_loop_of_runs_finished_in_on
     overrides = ["algo=ppo", "env=cartpole_swingup", "steps=20000", "eval.every=10000", "eval.episodes=2"]
     loop = rates.run_seconds("ppo", "cartpole_swingup", 20_000, 10_000, 2) - 10  # 20000 * 1.5 ms + 3 * 2000 * 1 ms
     assert loop == pytest.approx(36.0)
-    for seed, (wall, attempts, started) in enumerate(
-        [(45.0, 1, 200.0), (27.0, 1, 300.0), (99.0, 2, 300.0), (9, 1, 50.0)]
-    ):
+    cases = [  # wall_time, attempts, started, other status keys: only the first two are comparable
+        (45.0, 1, 200.0, {}),
+        (27.0, 1, 300.0, {}),
+        (99.0, 2, 300.0, {}),  # resumed
+        (9.0, 1, 50.0, {}),  # before --since
+        (30.0, 1, 300.0, {"shared_from": "../../other/run"}),  # trained by another study
+        (30.0, 1, 300.0, {"cpu": {"model": "another CPU"}}),  # at other rates
+        (30.0, 1, None, {"state": "failed"}),
+    ]
+    for seed, (wall, attempts, started, extra) in enumerate(cases):
         run = tmp_path / f"seed={seed}"
         (run / ".hydra").mkdir(parents=True)
         OmegaConf.save(composed([*overrides, f"seed={seed}"]), run / ".hydra/config.yaml")
-        status = {"state": "completed", "attempts": attempts, "wall_time": wall, "started": started}
+        status = {"state": "completed", "attempts": attempts, "wall_time": wall, "started": started, **extra}
         (run / "status.json").write_text(json.dumps(status))
+    bf16 = tmp_path / "seed=9"  # costed at float32 rates it would skew the ratio
+    (bf16 / ".hydra").mkdir(parents=True)
+    OmegaConf.save(
+        composed(["algo=td3", "env=cartpole_swingup", "algo.precision=bfloat16"]), bf16 / ".hydra/config.yaml"
+    )
+    (bf16 / "status.json").write_text(json.dumps({"state": "completed", "attempts": 1, "wall_time": 5, "started": 300}))
     lines = cost.check(tmp_path, rates, since=100.0).splitlines()
     assert lines[2:4] == ["| seed=0 | 36 | 45 | 1.25 |", "| seed=1 | 36 | 27 | 0.75 |"]
-    assert lines[4] == "| **all 2** | 72 | 72 | **1.00** |"  # the resumed run and the early one are left out
-    assert "2 runs compared, 2 left out" in lines[-1]
+    assert lines[4] == "| **all 2** | 72 | 72 | **1.00** |"
+    assert "2 runs compared, 6 left out" in lines[-1]

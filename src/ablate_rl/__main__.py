@@ -53,6 +53,8 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(2)
     if is_plain(argv):
         from ablate_rl.config import ConfigError
+        from ablate_rl.contract import FINAL_STATES
+        from ablate_rl.precision import check_launch
         from ablate_rl.study import plan
 
         overrides = [a for a in argv if a not in MULTIRUN_FLAGS]
@@ -68,7 +70,20 @@ def main(argv: list[str] | None = None) -> None:
         if multirun or dry_run:
             from ablate_rl.share import share
 
-            shared = share(launch.jobs, launch.root.parent, launch.study, dry_run=dry_run)
+            shared = share(launch.jobs, launch.root.parent, launch.study, dry_run=True)
+            to_train = [
+                j.run
+                for j in launch.jobs
+                if j.run is not None and j.state not in FINAL_STATES and j.dir.name not in shared
+            ]
+            try:
+                for warning in check_launch(to_train, launch.launcher, dry_run):
+                    print(f"warning: {warning}", file=sys.stderr)
+            except ConfigError as e:
+                print(f"error: {e}", file=sys.stderr)
+                sys.exit(2)
+            if not dry_run:
+                shared = share(launch.jobs, launch.root.parent, launch.study)
             print(
                 launch.summary()
                 + (

@@ -279,27 +279,35 @@ PAPER_STUDIES = (
 def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> str:
     """The estimate against what the finished runs of ``study_dir`` took: per run, the training
     loop's estimated seconds (``run_seconds`` less the start-up) against its ``wall_time``, for
-    runs completed in one attempt that started after ``since`` (a Unix time). The start-up is not
-    in ``status.json``; it is the calibrated one, measured as a real process by ``--calibrate``."""
+    runs trained here (this CPU model; not shared from another study) in float32, completed in one
+    attempt that started after ``since`` (a Unix time). The start-up is not in ``status.json``; it
+    is the calibrated one, measured as a real process by ``--calibrate``."""
     from ablate_rl.evaluate import EvaluateError, load_config
     from ablate_rl.logger import read_json
+    from ablate_rl.precision import asks_bfloat16
 
-    rates = rates or load_rates()
+    rates, model = rates or load_rates(), cpu_info()["model"]
     rows, left_out = [], 0
     for run_dir in sorted(p.parent for p in Path(study_dir).glob(f"*/{C.STATUS}")):
         status = read_json(run_dir / C.STATUS) or {}
-        one_attempt = status.get("state") == C.COMPLETED and status.get("attempts") == 1
-        if not one_attempt or float(status.get("started", 0)) < since:
-            left_out += 1
-            continue
+        comparable = (
+            status.get("state") == C.COMPLETED
+            and status.get("attempts") == 1
+            and not status.get("shared_from")
+            and (status.get("cpu") or {}).get("model", model) == model
+            and float(status.get("started") or 0) >= since
+            and float(status.get("wall_time") or 0) > 0
+        )
         try:
-            run = load_config(run_dir)
+            run = load_config(run_dir) if comparable else None
         except EvaluateError:
+            run = None
+        if run is None or asks_bfloat16(run.algo):  # bfloat16 rates are not calibrated
             left_out += 1
             continue
         ev = run.eval
         loop = rates.run_seconds(run.algo.name, run.env, run.steps, ev.every, ev.episodes) - rates.startup_s
-        rows.append((run_dir.name, loop, float(status["wall_time"])))
+        rows.append((run_dir.name, max(loop, 1e-9), float(status["wall_time"])))
     if not rows:
         return f"{study_dir}: no run completed in one attempt after the given time ({left_out} left out)"
     est, real = sum(r[1] for r in rows), sum(r[2] for r in rows)
@@ -310,8 +318,9 @@ def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> st
         [
             *lines,
             "",
-            f"{len(rows)} runs compared, {left_out} left out (not completed, resumed, or started before the "
-            f"given time); start-up {rates.startup_s:.1f} s per run, calibrated; rates: {rates.source}",
+            f"{len(rows)} runs compared, {left_out} left out (not completed in one attempt here in float32, "
+            f"shared, or started before the given time); start-up {rates.startup_s:.1f} s per run, "
+            f"calibrated; rates: {rates.source}",
         ]
     )
 

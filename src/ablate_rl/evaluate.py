@@ -102,6 +102,7 @@ def _weights(run_dir: Path) -> tuple[dict, str, int | None]:
 def load_policy(run_dir: Path) -> Policy:
     """The run's config and its agent with the newest intact weights; raises ``EvaluateError``."""
     from ablate_rl.build import build
+    from ablate_rl.config import ConfigError
     from ablate_rl.loop import config_hash
 
     run_dir = Path(run_dir)
@@ -115,7 +116,10 @@ def load_policy(run_dir: Path) -> Policy:
             f"{run_dir / '.hydra/config.yaml'} (config_hash {state.get('config_hash')} "
             f"!= {config_hash(run)})"
         )
-    agent = build(dataclasses.replace(run, eval=dataclasses.replace(run.eval, episodes=1))).agent
+    try:  # a bfloat16 run on a CPU without native bfloat16 is refused in one line (ablate_rl.precision)
+        agent = build(dataclasses.replace(run, eval=dataclasses.replace(run.eval, episodes=1))).agent
+    except ConfigError as e:
+        raise EvaluateError(f"{run_dir}: {_first_line(e)}") from None
     try:
         agent.load_state_dict(state["agent"])
     except (RuntimeError, KeyError) as e:

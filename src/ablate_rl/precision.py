@@ -3,8 +3,10 @@
 ``float32`` (the default) is every algorithm's computation on every CPU. ``bfloat16`` runs the
 *hidden layers* of every network (critics, actors and their target copies, in acting, evaluation
 and the gradient steps) as bfloat16 matmuls with float32 accumulation; the forward and backward
-passes of those layers are where an update's time goes (docs/performance.md). Everything whose
-rounding would reach a target or a loss stays float32 (``nets.MLP.compute_dtype``):
+passes of those layers are where an update's time goes (docs/performance.md). CGP's searches
+(exploration, TD target, policy target: the target critics are used only there) keep their own
+key, ``algo.cem_precision``; there ``precision`` covers the critic's fit and the policy.
+Everything whose rounding would reach a target or a loss stays float32 (``nets.MLP.compute_dtype``):
 
 * the master weights, their gradients and Adam's moments: bfloat16 weights would lose updates
   smaller than 2^-8 of a weight (most of them, at lr 1e-3);
@@ -50,17 +52,21 @@ def asks_bfloat16(algo) -> bool:
     return "bfloat16" in (getattr(algo, "precision", None), getattr(algo, "cem_precision", None))
 
 
-def check_launch(runs: list, launcher: str) -> list[str]:
-    """Before a launch: bfloat16 runs on a local CPU without it fail here, in one line; on SLURM
-    (whose nodes may differ from this machine) they get a warning. Returns the warnings."""
-    n = sum(asks_bfloat16(r.algo) for r in runs)
+def check_launch(to_train: list, launcher: str, dry_run: bool = False) -> list[str]:
+    """Before a launch, over the runs it will train (not the finished or shared ones): bfloat16 runs
+    on a local CPU without it fail here, in one line (a dry run only warns); on SLURM, whose nodes
+    may differ from this machine, they get a warning. Returns the warnings."""
+    n = sum(asks_bfloat16(r.algo) for r in to_train)
     if not n:
         return []
-    where = f"{n} of the {len(runs)} runs ask for bfloat16"
+    where = f"{n} of the {len(to_train)} runs to train ask for bfloat16"
     if launcher != "slurm" and not native_bfloat16():
-        raise ConfigError(
+        lacking = (
             f"{where}, which this CPU ({cpu_info()['model']}) lacks (AVX512-BF16 or AMX): run them on "
             f"nodes that have it (hydra/launcher=slurm), or leave them out (algo.precision=float32)"
         )
+        if not dry_run:
+            raise ConfigError(lacking)
+        return [f"{lacking}; launched here, this would fail before any run starts"]
     nodes = "the nodes they land on need AVX512-BF16 or AMX, or they fail at build; " if launcher == "slurm" else ""
     return [f"{where}: {nodes}the estimate costs them at float32 rates (bfloat16's are not calibrated)"]

@@ -30,7 +30,6 @@ from ablate_rl.algos import registry as algos
 from ablate_rl.config import ConfigError, validate
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
 from ablate_rl.logger import read_json, write_json
-from ablate_rl.precision import check_launch
 from ablate_rl.techniques import registry
 
 if TYPE_CHECKING:
@@ -212,7 +211,6 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
         arms = _check_jobs(job_overrides, base)
         jobs = [Job(job, root / _job_dir(parser, job, exclude, root), run) for job, run in zip(job_overrides, arms)]
         launcher, workers = _launcher(base.hydra.launcher)
-        warnings += check_launch([j.run for j in jobs], launcher)
         info = base.get("sweep_info") or {}
         baseline = cast(dict, OmegaConf.to_container(info.get("baseline", {}))) if info else {}
         check_baseline(baseline, expanded)

@@ -71,7 +71,12 @@ def test_the_critic_and_sac_actor_follow_their_compute_dtype():
     assert 0 < _rel_err(low_q, exact_q) < 8 * BF16_EPS and 0 < _rel_err(low_mean, exact_mean) < 8 * BF16_EPS
     low_q1 = q.q1(obs, act)  # one member's addmm, not the ensemble's baddbmm: the same to bfloat16's rounding
     assert 0 < _rel_err(low_q1, exact_q1) < 8 * BF16_EPS and _rel_err(low_q1, low_q[0]) < 8 * BF16_EPS
-    torch.testing.assert_close(low_log_std, exact_log_std)  # its head starts at zero weights
+    with torch.no_grad():  # a learned log-std head (it starts at zero weights)
+        torch.nn.init.normal_(actor.log_std_head.weight, std=0.1)
+    low_log_std = actor(obs)[1]
+    actor.compute_dtype = None
+    exact_log_std = actor(obs)[1]
+    assert low_log_std.dtype == torch.float32 and 0 < _rel_err(low_log_std, exact_log_std) < 8 * BF16_EPS
 
 
 @pytest.mark.parametrize("algo", OFF_POLICY)
@@ -98,28 +103,135 @@ def test_bfloat16_agents_train_with_float32_weights_and_optimiser_state(algo, na
     assert low.act(obs, explore=False).dtype == np.float32
 
 
+#: the networks whose hidden layers algo.precision sets, per algorithm (CGP's target critic is used
+#: only by its searches, which follow algo.cem_precision)
+NETWORKS = {"td3": ("critic", "critic_target", "actor", "actor_target"), "sac": ("critic", "critic_target", "actor")}
+NETWORKS["cgp"] = ("critic", "policy")
+
+
+@pytest.mark.parametrize("algo", OFF_POLICY)
+def test_every_network_of_a_bfloat16_agent_computes_in_bfloat16(algo, native):
+    """Switching any one network back to float32 changes the update: each one really is bfloat16."""
+
+    def one_round(float32_net=None):
+        agent = make(algo, precision="bfloat16")
+        if float32_net:
+            getattr(agent, float32_net).compute_dtype = None
+        feed(agent, 10, np.random.default_rng(0))
+        out = agent.update(10)
+        return [out[k] for k in agent.METRICS if np.isfinite(out[k])], agent
+
+    reference, agent = one_round()
+    assert set(NETWORKS[algo]) <= {name for name, m in vars(agent)["_modules"].items() if isinstance(m, MLP)}
+    for name in NETWORKS[algo]:
+        assert one_round(name)[0] != reference, f"{name} did not compute in bfloat16"
+
+
+def test_cgp_searches_follow_cem_precision_not_precision(native):
+    agent = make("cgp", precision="bfloat16", cem_precision="float32")
+    obs, act = torch.randn(20, 3), torch.rand(20, 2) * 2 - 1
+    exact = agent.critic_target.evaluator(None, None)(obs, act).min(0).values
+    assert torch.equal(agent.target_q()(obs, act), exact)  # the TD target's search: float32
+
+
 def test_cgp_records_its_search_precision_beside_the_networks(native):
     agent = make("cgp", precision="bfloat16", cem_precision="float32")
     assert agent.precision() == {"networks": "bfloat16", "search": "float32"}
 
 
-def test_precision_float32_keeps_the_identity_of_runs_made_before_the_key_existed():
-    base = ["algo=td3", "env=cheetah_run", "seed=3"]
+@pytest.mark.parametrize("algo", OFF_POLICY)
+def test_precision_float32_keeps_the_identity_of_runs_made_before_the_key_existed(algo):
+    base = [f"algo={algo}", "env=cheetah_run", "seed=3"]
     assert config_hash(compose_run([*base, "algo.precision=float32"])) == config_hash(compose_run(base))
-    assert config_hash(compose_run(base)) == "d439769c6bfc97f8"  # tests/test_config.py's pin
     assert config_hash(compose_run([*base, "algo.precision=bfloat16"])) != config_hash(compose_run(base))
+    if algo == "td3":
+        assert config_hash(compose_run(base)) == "d439769c6bfc97f8"  # tests/test_config.py's pin
 
 
-def test_a_local_launch_with_bfloat16_runs_fails_before_any_run_without_native_support(monkeypatch):
+@pytest.mark.slow
+def test_a_local_launch_with_bfloat16_runs_to_train_fails_before_any_run_without_native_support(
+    monkeypatch, tmp_path, capsys
+):
+    from ablate_rl.__main__ import main
     from ablate_rl.study import plan
 
     monkeypatch.setattr(precision, "native_bfloat16", lambda: False)
-    study = ["sweep=precision_td3_sac", "budget=reduced"]
-    with pytest.raises(ConfigError, match=r"^20 of the 40 runs ask for bfloat16, which this CPU .* lacks"):
-        plan([*study, "hydra/launcher=local"], multirun=True)
-    assert plan([*study, "hydra/launcher=local", "algo.precision=float32"], multirun=True).warnings == []
-    (warning,) = plan([*study, "hydra/launcher=slurm"], multirun=True).warnings  # the nodes may have it
-    assert warning.startswith("20 of the 40 runs ask for bfloat16: the nodes they land on need AVX512-BF16 or AMX")
+    study = ["sweep=precision_td3_sac", "budget=reduced", f"run_root={tmp_path}", "hydra/launcher=local"]
+    (finished,) = [j for j in plan(study, multirun=True).jobs if j.dir.name.startswith("algo.precision=bfloat16")][:1]
+    finished.dir.mkdir(parents=True)
+    (finished.dir / "status.json").write_text('{"state": "completed"}')  # a finished run is not trained again
+    with pytest.raises(SystemExit) as e:
+        main([*study, "-m"])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.startswith("error: 19 of the 39 runs to train ask for bfloat16, which this CPU")
+    assert not list(tmp_path.glob("*/*/.hydra"))  # nothing was launched
+    main([*study, "-m", "--dry-run"])  # a dry run says so, and still shows the plan and its cost
+    out, err = capsys.readouterr()
+    assert "launched here, this would fail before any run starts" in err and "cost: 39 runs to train" in out
+    main([*study, "-m", "--dry-run", "algo.precision=float32"])
+    assert "bfloat16" not in capsys.readouterr().err
+
+
+def test_check_launch_warns_for_slurm_nodes_and_for_float32_rates(monkeypatch):
+    from ablate_rl.study import plan
+
+    runs = [j.run for j in plan(["sweep=precision_td3_sac", "budget=reduced"], multirun=True).jobs]
+    monkeypatch.setattr(precision, "native_bfloat16", lambda: False)
+    (warning,) = precision.check_launch(runs, "slurm")  # the nodes may have it
+    assert warning.startswith("20 of the 40 runs to train ask for bfloat16: the nodes they land on need AVX512-BF16")
+    assert precision.check_launch([r for r in runs if r.algo.precision == "float32"], "local") == []
     monkeypatch.setattr(precision, "native_bfloat16", lambda: True)
-    (warning,) = plan([*study, "hydra/launcher=local"], multirun=True).warnings
+    (warning,) = precision.check_launch(runs, "local")
     assert "costs them at float32 rates" in warning
+
+
+@pytest.mark.slow
+def test_a_bfloat16_run_records_its_precision_and_is_refused_for_evaluation_without_native_support(
+    native, monkeypatch, tmp_path
+):
+    import json
+
+    from omegaconf import OmegaConf
+
+    from ablate_rl import evaluate
+    from ablate_rl.loop import Run
+    from helpers import composed
+
+    overrides = ["algo=td3", "env=cartpole_swingup", "steps=300", "eval.every=300", "eval.episodes=1"]
+    small = ["algo.hidden=[32,32]", "algo.learning_starts=100", "progress=false", "algo.precision=bfloat16"]
+    assert Run(compose_run([*overrides, *small]), tmp_path / "r").execute() == "completed"
+    (tmp_path / "r" / ".hydra").mkdir()  # what Hydra writes beside a run
+    OmegaConf.save(composed([*overrides, *small]), tmp_path / "r" / ".hydra" / "config.yaml")
+    status = json.loads((tmp_path / "r" / "status.json").read_text())
+    assert status["precision"] == {"networks": "bfloat16"}
+    assert evaluate.load_policy(tmp_path / "r").agent.actor.compute_dtype is torch.bfloat16
+    monkeypatch.setattr(precision, "native_bfloat16", lambda: False)
+    with pytest.raises(evaluate.EvaluateError, match=r"r: algo.precision=bfloat16 needs a CPU with native bfloat16"):
+        evaluate.load_policy(tmp_path / "r")
+
+
+def test_the_layer_normalised_critic_computes_in_bfloat16_too(native):
+    from ablate_rl.techniques.critic_layer_norm import LayerNormTwinQ
+
+    overrides = ["algo=td3", "env=cartpole_swingup", "adaptive=[critic_layer_norm]", "algo.hidden=[32,32]"]
+    agent = build(compose_run([*overrides, "algo.precision=bfloat16"])).agent
+    assert isinstance(agent.critic, LayerNormTwinQ) and agent.critic.compute_dtype is torch.bfloat16
+    obs, act = torch.randn(16, agent.obs_dim), torch.rand(16, agent.act_dim) * 2 - 1
+    low = agent.critic(obs, act)
+    agent.critic.compute_dtype = None
+    assert low.dtype == torch.float32 and 0 < _rel_err(low, agent.critic(obs, act)) < 8 * BF16_EPS
+
+
+@pytest.mark.parametrize("algo", OFF_POLICY)
+def test_a_bfloat16_agent_resumes_from_its_checkpoint_bit_for_bit(algo, native):
+    import copy
+
+    first, resumed = make(algo, precision="bfloat16"), make(algo, precision="bfloat16", seed=1)
+    feed(first, 10, np.random.default_rng(0))
+    first.update(10)
+    resumed.load_checkpoint_state(copy.deepcopy(first.checkpoint_state()))
+    outs = []
+    for agent in (first, resumed):
+        feed(agent, 5, np.random.default_rng(1))
+        outs.append(agent.update(15))
+    assert outs[0] == pytest.approx(outs[1], rel=0, abs=0, nan_ok=True)

@@ -241,32 +241,50 @@ def test_runs_made_under_different_library_versions_are_flagged(tmp_path):
         assert (f"in the arm {odd_arm}" in lines[path.parent.as_posix()]) == (arm == odd_arm)
 
 
-def test_an_arm_whose_runs_mix_precisions_is_flagged_and_arms_that_differ_are_not(tmp_path):
+def _set_precision(path, networks):
+    status = json.loads(path.read_text())
+    path.write_text(json.dumps({**status, "precision": {"networks": networks}}))
+
+
+def test_a_study_whose_runs_mix_precisions_without_varying_it_is_flagged_whole(tmp_path):
     root = tmp_path / "runs"
-    study = synthetic.make_study(
-        root,
-        "mix",
-        {"lecun": {"init": "lecun"}, "orthogonal": {"init": "orthogonal"}},
-        {"lecun": 400.0, "orthogonal": 700.0},
-        algo="td3",
-        baseline={"init": "orthogonal"},
-    )
+    arms = {"lecun": {"init": "lecun"}, "orthogonal": {"init": "orthogonal"}}
+    study = synthetic.make_study(root, "mix", arms, {"lecun": 400.0, "orthogonal": 700.0}, algo="td3")
     statuses = sorted(study.glob("*/status.json"))
+    assert not load.load_runs(root, use_cache=False).issues["issue"].str.startswith("mixed precisions").any()
+    lecun = [p for p in statuses if "init=lecun" in p.parent.name]
+    for path in lecun:  # one arm at bfloat16: the init contrast is confounded with precision
+        _set_precision(path, "bfloat16")
+    flagged = load.load_runs(root, use_cache=False).issues
+    flagged = flagged[flagged["issue"].str.startswith("mixed precisions")]
+    assert sorted(flagged["path"]) == sorted(p.parent.as_posix() for p in statuses)
+    line = flagged.set_index("path")["issue"][lecun[0].parent.as_posix()]
+    assert line == (
+        "mixed precisions in the study (precision is not one of its factors) "
+        "(networks=bfloat16; networks=float32); this run: networks=bfloat16"
+    )
 
-    def arm_of(path):
-        return runset.runs.loc[runset.runs["run"] == path.parent.relative_to(root).as_posix(), "arm"].iloc[0]
 
-    runset = load.load_runs(root, use_cache=False)
-    lecun = [p for p in statuses if arm_of(p) == "lecun"]
-    for path in lecun:  # a whole arm at bfloat16: arms differ, none mixes
-        status = json.loads(path.read_text())
-        path.write_text(json.dumps({**status, "precision": {"networks": "bfloat16"}}))
-    runset = load.load_runs(root, use_cache=False)
-    assert not runset.issues["issue"].str.startswith("mixed precisions").any()
-    status = json.loads(lecun[0].read_text())
-    lecun[0].write_text(json.dumps({**status, "precision": {"networks": "float32"}}))
+def test_a_precision_study_flags_only_an_arm_that_mixes_them(tmp_path):
+    root = tmp_path / "runs"
+    arms = {p: {"algo.precision": p} for p in ("float32", "bfloat16")}
+    study = synthetic.make_study(root, "prec", arms, {"float32": 500.0, "bfloat16": 500.0}, algo="td3")
+    statuses = sorted(study.glob("*/status.json"))
+    bf16 = [p for p in statuses if "algo.precision=bfloat16" in p.parent.name]
+    for path in statuses:  # what each run would record
+        _set_precision(path, "bfloat16" if path in bf16 else "float32")
+    assert not load.load_runs(root, use_cache=False).issues["issue"].str.startswith("mixed precisions").any()
+    _set_precision(bf16[0], "float32")  # one run of the bfloat16 arm computed otherwise
     runset = load.load_runs(root, use_cache=False)
     flagged = runset.issues[runset.issues["issue"].str.startswith("mixed precisions")]
-    assert sorted(flagged["path"]) == sorted(p.parent.as_posix() for p in lecun)
-    line = flagged.set_index("path")["issue"][lecun[0].parent.as_posix()]
-    assert line == "mixed precisions in the arm lecun (networks=bfloat16; networks=float32); this run: networks=float32"
+    assert sorted(flagged["path"]) == sorted(p.parent.as_posix() for p in bf16)
+    assert flagged["issue"].str.startswith("mixed precisions in the arm bfloat16 ").all()
+
+
+def test_the_precision_of_a_run_from_before_it_was_recorded_is_read_from_its_config():
+    label = load._precision_label
+    assert label({"networks": "bfloat16", "search": "float32"}, None) == "networks=bfloat16 search=float32"
+    assert label(None, {"algo": {"name": "td3"}}) == "networks=float32"
+    assert label(None, {"algo": {"name": "cgp"}}) == "networks=float32 search=float32"  # before cem_precision
+    assert label(None, {"algo": {"name": "cgp", "cem_precision": "bfloat16"}}) == "networks=float32 search=bfloat16"
+    assert label(None, None) is None

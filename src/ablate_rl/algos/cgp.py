@@ -20,7 +20,8 @@ bfloat16, which is fast only where the CPU multiplies bfloat16 in hardware (AVX5
 AMX; its speed on such a CPU is in docs/performance.md). The scalar head stays float32 and the
 TD target is the float32 value of the action CEM chose, so only the ranking of samples sees
 bfloat16 rounding (~0.4% per activation; its measured cost is in docs/algorithms.md).
-Gradients, targets and the policy are float32 throughout. bfloat16 is a choice of computation,
+Gradients and targets are float32 throughout; ``algo.precision`` (``ablate_rl.precision``) sets
+the critic's fit and the policy, never the searches. bfloat16 is a choice of computation,
 asked for explicitly: on a CPU without native bfloat16 the run fails at build in one line
 (emulated, it is many times slower than float32). The exploration search (one state, 64 rows)
 always runs in float32: there the weight casts would cost more than they save.

@@ -235,31 +235,43 @@ def _flag_mixed_versions(runs: list[dict]) -> None:
 def _precision_label(recorded, cfg) -> str | None:
     """``'networks=bfloat16 search=float32'``: the arithmetic status.json records
     (``ablate_rl.precision``); for a run from before it was recorded, what its config asked for
-    (float32 where the config has no ``algo.precision``); None without either."""
+    (float32 where the config predates the key: ``algo.precision``, and CGP's ``algo.cem_precision``,
+    whose search was float32 before the key existed); None without either."""
     if not isinstance(recorded, dict):
         algo = (cfg or {}).get("algo")
         if not isinstance(algo, dict):
             return None
         recorded = {"networks": algo.get("precision", "float32")}
-        if "cem_precision" in algo:
-            recorded["search"] = algo["cem_precision"]
+        if algo.get("name") == "cgp":
+            recorded["search"] = algo.get("cem_precision", "float32")
     return " ".join(f"{k}={recorded[k]}" for k in sorted(recorded))
 
 
-def _flag_mixed_precision(runs: list[dict]) -> None:
-    """An arm whose runs computed at different precisions: each of its runs says so (arms that
-    differ in precision are a study of it, not a flaw)."""
+PRECISION_KEYS = {"algo.precision", "algo.cem_precision"}
+
+
+def _flag_mixed_precision(runs: list[dict], arm_keys: list[str]) -> None:
+    """Runs of one study computed at different precisions: where precision is a factor of the
+    study (``arm_keys``), only an arm that mixes them is flagged (its arms differ on purpose);
+    where it is not, every run of the study is, since its contrasts would be confounded with it."""
+    labels = {r["precision"] for r in runs if r.get("precision")}
+    if len(labels) < 2:
+        return
     by_arm: dict[str, set[str]] = {}
     for r in runs:
         if r.get("precision"):
             by_arm.setdefault(r["arm"], set()).add(r["precision"])
+    a_factor = bool(PRECISION_KEYS & set(arm_keys))
     for r in runs:
-        labels = by_arm.get(r["arm"], set())
-        if len(labels) > 1:
-            r["issues"].append(
-                f"mixed precisions in the arm {r['arm']} ({'; '.join(sorted(labels))}); "
-                f"this run: {r.get('precision') or 'not recorded'}"
-            )
+        arm_labels = by_arm.get(r["arm"], set())
+        if a_factor and len(arm_labels) < 2:
+            continue
+        where = f"arm {r['arm']}" if len(arm_labels) > 1 else "study (precision is not one of its factors)"
+        shown = arm_labels if len(arm_labels) > 1 else labels
+        r["issues"].append(
+            f"mixed precisions in the {where} ({'; '.join(sorted(shown))}); "
+            f"this run: {r.get('precision') or 'not recorded'}"
+        )
 
 
 def safe_study(name, issues: list[str]) -> str:
@@ -420,7 +432,7 @@ def _resolve_studies(records: list[dict], studies: dict[str, dict]) -> tuple[dic
             for i in sorted(unmatched):
                 runs[i]["issues"].append("not in the grid of study.json")
         _flag_mixed_versions(runs)
-        _flag_mixed_precision(runs)
+        _flag_mixed_precision(runs, arm_keys[name])
         seen: dict[tuple, str] = {}
         for r in runs:
             cell = (r["arm"], r["values"].get("env"), r["seed"])
