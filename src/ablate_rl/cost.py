@@ -26,6 +26,7 @@ from pathlib import Path
 
 from ablate_rl import __version__, slurm
 from ablate_rl import contract as C
+from ablate_rl.status import duration
 from ablate_rl.versions import cpu_info, library_versions
 
 EPISODE_STEPS = slurm.EPISODE_STEPS
@@ -156,8 +157,6 @@ def measure_startup() -> float:
     import sys
     import tempfile
 
-    from ablate_rl import contract as C
-
     with tempfile.TemporaryDirectory() as root:
         t0 = time.perf_counter()
         subprocess.run(
@@ -228,7 +227,7 @@ class Estimate:
         n = len(self.seconds)
         head = (
             f"cost: {n} runs to train ({self.skipped} already done), {self.core_hours:.1f} core-hours, "
-            f"longest run {max(self.seconds, default=0) / 3600:.2f} h; rates: {self.rates.source}"
+            f"longest run {duration(max(self.seconds, default=0))}; rates: {self.rates.source}"
         )
         if self.uncalibrated:
             head += (
@@ -238,13 +237,13 @@ class Estimate:
         if launcher == "slurm":
             walls = ", ".join(
                 f"{k} node{'s' if k > 1 else ''} x {cores_per_node} cores: "
-                f"{makespan(self.seconds, k * cores_per_node) / 3600:.1f} h"
+                f"{duration(makespan(self.seconds, k * cores_per_node))}"
                 for k in NODE_COUNTS
             )
             return f"{head}\n  wall-clock on SLURM (one core per run, queue waits not included): {walls}"
         return (
             f"{head}\n  wall-clock on {workers} local worker{'s' if workers > 1 else ''}: "
-            f"{makespan(self.seconds, workers) / 3600:.1f} h"
+            f"{duration(makespan(self.seconds, workers))}"
         )
 
 
