@@ -210,6 +210,26 @@ def test_one_sample_claim_against_a_threshold(tmp_path):
             assert values[run] == pytest.approx(direct(kl)), (metric, run)
 
 
+def test_kl_claims_read_the_exact_kl_where_the_runs_log_it(tmp_path):
+    """PPO logs both: the exact KL (``kl``) decides, not the in-sample estimate ``approx_kl``."""
+    synthetic.make_study(
+        tmp_path,
+        "ppo_adaptive",
+        {"none": {"adaptive": []}, "lrs+an": {"adaptive": ["lrs", "an"]}},
+        {"none": 100, "lrs+an": 600},
+        envs=ENVS,
+        seeds=range(3),
+        kl={"none": 0.002, "lrs+an": 0.002},
+    )
+    for path in tmp_path.glob("ppo_adaptive/*/train.csv"):
+        train = pd.read_csv(path)
+        train.assign(kl=train["approx_kl"] + 0.02).to_csv(path, index=False)
+    runset = load_runs(tmp_path, use_cache=False)
+    values = cl.metric_values(runset, "ppo_adaptive", "kl_mean", use_cache=False).set_index("run")["value"]
+    for run in values.index:
+        assert values[run] == pytest.approx(pd.read_csv(tmp_path / run / "train.csv")["kl"].mean())
+
+
 def test_missing_study_or_arm_is_not_run(tmp_path):
     root = study(tmp_path, {"lecun": 500, "kaiming": 500, "orthogonal": 500}, seeds=3)
     rows = verdicts(

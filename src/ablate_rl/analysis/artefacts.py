@@ -13,9 +13,9 @@ from . import aggregate, outcomes, plots, scores
 from .effects import effect_table, resolve_baseline
 from .load import RunSet, load_train
 from .recipes import Recipe
+from .scores import KL_COLUMNS
 from .tables import to_markdown, write_table
 
-KL_COLUMNS = ("approx_kl", "kl")
 EFFECT_SHOWN = [
     "env",
     "score",

@@ -23,13 +23,13 @@ from . import contrast as ct
 from .effects import resolve_baseline
 from .load import RunSet, load_train
 from .outcomes import divergence, flags, run_outcomes
+from .scores import KL_COLUMNS
 from .stats import holm
 
 RETURN_METRICS = ("final", "auc", "auc_spread")
 KL_METRICS = ("kl_mean", "kl_above", "kl_peak")
 INITDIST_METRICS = ("action_sd", "mass_at_limits")
 METRICS = (*RETURN_METRICS, *KL_METRICS, *INITDIST_METRICS)
-KL_COLUMNS = ("approx_kl", "kl")
 VERDICTS = ("supported", "contradicted", "not significant", "not run")
 DEFAULT_MIN_EFFECT = {
     "final": 50.0,

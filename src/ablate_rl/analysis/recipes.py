@@ -31,7 +31,7 @@ class Recipe:
     kind: str
     study: str | None = None
     title: str | None = None
-    metric: str | None = None  # default: return_mean; kl: approx_kl, else kl
+    metric: str | None = None  # default: return_mean; kl: scores.KL_COLUMNS
     hue: str = "arm"  # column giving one colour / one arm
     facets: str = "env"  # column giving one panel / one task
     baseline: object = None  # arm label or {factor: value}; default: study.json

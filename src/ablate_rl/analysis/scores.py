@@ -11,6 +11,12 @@ from scipy import stats as sps
 from .load import RunSet
 from .stats import CONFIDENCE
 
+#: The train.csv column a run's KL per update is read from: the first that a study's runs log.
+#: ``kl`` is the exact KL of the policy before and after the update over the batch (PPO and TRPO
+#: log it); PPO's ``approx_kl``, the paper's sample estimate on the same batch, is only the fallback:
+#: measured on the very samples the update fitted, it runs low, below zero at times
+#: (docs/analysis.md, "Metrics").
+KL_COLUMNS = ("kl", "approx_kl")
 RUN_KEYS = ["run", "study", "arm", "algo", "env", "seed"]
 
 
