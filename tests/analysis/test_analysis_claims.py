@@ -181,17 +181,15 @@ def test_holm_family_is_the_claims_of_a_study(tmp_path):
     assert rows.loc["t1", "family"] == 1 and rows.loc["t1", "p_holm"] == rows.loc["t1", "p"]
 
 
+def _ppo_kl_study(root, kl, seeds):
+    """A PPO study of vanilla and LRS+AN whose runs' KL hovers around ``kl[arm]``."""
+    arms = {"none": {"adaptive": []}, "lrs+an": {"adaptive": ["lrs", "an"]}}
+    synthetic.make_study(root, "ppo_adaptive", arms, {"none": 100, "lrs+an": 600}, envs=ENVS, seeds=range(seeds), kl=kl)
+
+
 def test_one_sample_claim_against_a_threshold(tmp_path):
     kl = {"none": 0.05, "lrs+an": 0.012}
-    synthetic.make_study(
-        tmp_path,
-        "ppo_adaptive",
-        {"none": {"adaptive": []}, "lrs+an": {"adaptive": ["lrs", "an"]}},
-        {"none": 100, "lrs+an": 600},
-        envs=ENVS,
-        seeds=range(6),
-        kl=kl,
-    )
+    _ppo_kl_study(tmp_path, kl, seeds=6)
     rows = verdicts(
         tmp_path,
         [
@@ -212,15 +210,7 @@ def test_one_sample_claim_against_a_threshold(tmp_path):
 
 def test_kl_claims_read_the_exact_kl_where_the_runs_log_it(tmp_path):
     """PPO logs both: the exact KL (``kl``) decides, not the in-sample estimate ``approx_kl``."""
-    synthetic.make_study(
-        tmp_path,
-        "ppo_adaptive",
-        {"none": {"adaptive": []}, "lrs+an": {"adaptive": ["lrs", "an"]}},
-        {"none": 100, "lrs+an": 600},
-        envs=ENVS,
-        seeds=range(3),
-        kl={"none": 0.002, "lrs+an": 0.002},
-    )
+    _ppo_kl_study(tmp_path, {"none": 0.002, "lrs+an": 0.002}, seeds=3)
     for path in tmp_path.glob("ppo_adaptive/*/train.csv"):
         train = pd.read_csv(path)
         train.assign(kl=train["approx_kl"] + 0.02).to_csv(path, index=False)
