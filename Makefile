@@ -59,10 +59,10 @@ demo: install            ## a small real study: PPO on cartpole_balance, 2 adapt
 
 RUNS ?= runs
 FIGURES ?= $(if $(filter runs,$(RUNS)),figures,figures/$(RUNS))
-figures: install figures/data/initdist_td3.csv figures/data/initdist_sac.csv figures/data/initdist_trpo.csv
+figures: install $(FIGURES)/data/initdist_td3.csv $(FIGURES)/data/initdist_sac.csv $(FIGURES)/data/initdist_trpo.csv
 	$(PY) -m ablate_rl.analysis report $(RUNS) --out $(FIGURES)   ## every figure, table and claim verdict from whatever runs exist (RUNS=runs_reduced: the reduced budget)
 
-figures/data/initdist_%.csv: | install   ## the paper's initial action distributions (no training needed)
+$(FIGURES)/data/initdist_%.csv: | install   ## the paper's initial action distributions (no training needed)
 	$(PY) -m ablate_rl.initdist --algo $* --schemes $(INITDIST_$*) --out $@
 
 INITDIST_td3  := naive,lecun,kaiming,orthogonal   # naive: the paper's "LeCun" (docs/techniques.md)

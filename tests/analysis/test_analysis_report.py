@@ -41,7 +41,8 @@ def runs(tmp_path_factory) -> Path:
     return root
 
 
-def initdist_csv(base: Path) -> None:
+def initdist_csv(out: Path) -> None:
+    """The initdist data where `make figures` writes it: the output folder's data/."""
     x = np.linspace(-1, 1, 41)
     rows = [
         pd.DataFrame(
@@ -49,8 +50,8 @@ def initdist_csv(base: Path) -> None:
         )
         for scheme, w, mass in (("lecun", 0.2, 0.01), ("kaiming", 0.6, 0.2), ("orthogonal", 0.4, 0.05))
     ]
-    (base / "figures" / "data").mkdir(parents=True, exist_ok=True)
-    pd.concat(rows).to_csv(base / "figures" / "data" / "initdist_td3.csv", index=False)
+    (out / "data").mkdir(parents=True, exist_ok=True)
+    pd.concat(rows).to_csv(out / "data" / "initdist_td3.csv", index=False)
 
 
 def assert_not_blank(png: Path) -> None:
@@ -63,8 +64,8 @@ def assert_not_blank(png: Path) -> None:
 @pytest.mark.slow
 def test_report_writes_every_figure_table_and_report_md(runs, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # data paths are also looked up in the cwd: not the developer's figures/
-    initdist_csv(tmp_path)
     out = tmp_path / "figures_out"
+    initdist_csv(out)
     report = build_all(load.load_runs(runs), load_recipes(RECIPES), out, base_dir=tmp_path, n_resamples=300)
     built = {a.recipe.name: a for a in report.built}
     assert set(built) == {

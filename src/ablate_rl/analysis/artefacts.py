@@ -169,7 +169,9 @@ def build_kl(ctx: Context, recipe: Recipe) -> Artefact:
 
 
 def _data_path(ctx: Context, name: str) -> Path | None:
-    for candidate in (Path(name), ctx.base_dir / name):
+    """A recipe's data file: relative to the output folder (where `make figures` writes it), the
+    working folder, then the recipes' base folder (as the claims' initdist files)."""
+    for candidate in (ctx.out_dir / name, Path(name), ctx.base_dir / name):
         if candidate.is_file():
             return candidate
     return None

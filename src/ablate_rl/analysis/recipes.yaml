@@ -36,7 +36,7 @@ recipes:
   - name: initdist
     kind: initdist
     title: Initial action distribution under each initialisation scheme (Fig. histInit)
-    data: [figures/data/initdist_td3.csv, figures/data/initdist_sac.csv, figures/data/initdist_trpo.csv]
+    data: [data/initdist_td3.csv, data/initdist_sac.csv, data/initdist_trpo.csv]  # in the output folder
 
   # Input normalisation (Section 4.2)
   - name: trpo_norm
