@@ -14,7 +14,7 @@ import pytest
 import yaml
 from scipy import stats
 
-from ablate_rl.analysis import artefacts, outcomes, synthetic
+from ablate_rl.analysis import artefacts, completeness, outcomes, synthetic
 from ablate_rl.analysis import claims as cl
 from ablate_rl.analysis import contrast as ct
 from ablate_rl.analysis import verdicts as verdicts_module
@@ -449,6 +449,22 @@ def test_flags_name_identical_seeds_few_seeds_and_mixed_grids(tmp_path):
     effect = pd.read_csv(table.files[0]).set_index(["env", "score", "arm"])
     assert "lecun: identical across seeds on cheetah_run" in effect.loc[("cheetah_run", "final", "lecun"), "flags"]
     assert "kaiming: 2 seed(s) on cheetah_run" in effect.loc[("cheetah_run", "final", "kaiming"), "flags"]
+
+
+def test_a_score_at_its_ceiling_on_every_seed_is_not_flagged_identical(tmp_path):
+    """Every seed of an arm ending at 1000 (cartpole_balance's ceiling) is no seeding bug: the
+    flag compares whole curves, which still differ before the ceiling."""
+    root = study(tmp_path, {"lecun": 500, "kaiming": 500, "orthogonal": 500}, seeds=4)
+    for run in (root / "s").glob("*init=lecun*"):
+        lines = (run / "eval.csv").read_text().splitlines()
+        last = lines[-1].split(",")
+        lines[-1] = ",".join([last[0], "1000", "0", "1000", "1000", *last[5:]])
+        (run / "eval.csv").write_text("\n".join(lines) + "\n")
+    rows = verdicts(root, [claim(id="a", a="lecun", b="kaiming")])
+    runs = load_runs(root, use_cache=False)
+    assert outcomes.run_outcomes(runs, "s").query("arm == 'lecun'")["final"].eq(1000).all()
+    assert "identical" not in str(rows.loc["a", "flags"])
+    assert "lecun" not in set(completeness.data_flags(runs)["arm"])
 
 
 def _precision_study(root, sac_bf16: float):

@@ -41,3 +41,14 @@ def test_legend_and_caption_fit_inside_the_figure():
     assert box.x0 >= 0 and box.x1 <= 1 and box.y0 >= 0
     assert legend.get_title().get_text().startswith("Lines: mean")
     assert [t.get_text() for t in legend.get_texts()][1] == "init=lecun, warmup_steps=10000"
+
+
+def test_redrawing_the_same_figure_rewrites_the_same_pdf_bytes(tmp_path):
+    import matplotlib.pyplot as plt
+
+    pdfs = []
+    for out in (tmp_path / "a", tmp_path / "b"):
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [0, 1])
+        pdfs.append(plots.save_figure(fig, out, "f")[1].read_bytes())
+    assert b"CreationDate" not in pdfs[0] and pdfs[0] == pdfs[1]

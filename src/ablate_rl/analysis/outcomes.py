@@ -117,18 +117,29 @@ def mixed_grids(evals: pd.DataFrame) -> list[str]:
     return sorted(out)
 
 
+def _curves_identical(runs: pd.Series, evals: pd.DataFrame, metric: str = "return_mean") -> bool:
+    """Whether these runs wrote the same evaluation curve, step for step."""
+    sub = evals[evals["run"].isin(set(runs))].sort_values(["run", "step"], kind="stable")
+    curves = sub.groupby("run", sort=False)[["step", metric]].apply(lambda c: c.to_numpy(dtype=float).tobytes())
+    return len(curves) > 1 and curves.nunique() == 1
+
+
 def flags(
     per_run: pd.DataFrame, value: str, evals: pd.DataFrame | None = None, task: str = "env"
 ) -> dict[str, list[str]]:
     """`{arm: [flag, ...]}`: runs identical across seeds (a seeding bug's signature), fewer
-    than MIN_SEEDS runs on a task, and runs of one arm on different evaluation grids."""
+    than MIN_SEEDS runs on a task, and runs of one arm on different evaluation grids.
+
+    With `evals`, "identical" means the same whole evaluation curve: a score at its ceiling
+    (1000 on cartpole_balance) or a KL never above its threshold is the same for every seed
+    without any bug. Without them it falls back to the value itself."""
     out: dict[str, list[str]] = {}
     for (arm, env), sub in per_run.groupby(["arm", task], sort=True):
         x = sub[value].to_numpy(dtype=float)
         x = x[np.isfinite(x)]
         if len(x) < MIN_SEEDS:
             out.setdefault(str(arm), []).append(f"{len(x)} seed(s) on {env}")
-        elif np.ptp(x) == 0:
+        elif _curves_identical(sub["run"], evals) if evals is not None else np.ptp(x) == 0:
             out.setdefault(str(arm), []).append(f"identical across seeds on {env}")
     for arm in mixed_grids(evals) if evals is not None else []:
         out.setdefault(arm, []).append("mixed eval grids")

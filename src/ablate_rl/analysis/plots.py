@@ -241,11 +241,12 @@ def plot_aggregate(
 
 
 def save_figure(fig, out_dir: Path, name: str) -> list[Path]:
-    """Write `name.png` (150 dpi) and `name.pdf`, close the figure, return the paths."""
+    """Write `name.png` (150 dpi) and `name.pdf`, close the figure, return the paths. The PDF
+    carries no creation date, so redrawing the same data rewrites the same bytes."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [out_dir / f"{name}.png", out_dir / f"{name}.pdf"]
     fig.savefig(paths[0], dpi=150)
-    fig.savefig(paths[1])
+    fig.savefig(paths[1], metadata={"CreationDate": None})
     plt.close(fig)
     return paths
