@@ -115,13 +115,16 @@ def export(rev: str, dest: Path) -> Path:
 
 
 def run(tree: Path, case: str, out: Path, extra: list[str] = (), python: str = sys.executable) -> Path:
-    """One run of ``case`` (plus ``extra`` overrides) with ``tree``'s code; returns its run folder."""
+    """One run of ``case`` with ``tree``'s code, ``extra`` overrides replacing the case's own
+    keys; returns its run folder."""
+    keys = {o.partition("=")[0] for o in extra}
+    base = [o for o in RUNS[case] if o.partition("=")[0] not in keys]
     env = dict(os.environ, PYTHONPATH=str(tree / "src"), MUJOCO_GL="disable", OMP_NUM_THREADS="1")
     code = (
         "import sys, ablate_rl; assert ablate_rl.__file__.startswith(sys.argv[1]), ablate_rl.__file__;"
         "sys.argv = ['ablate_rl'] + sys.argv[2:]; from ablate_rl.__main__ import main; main()"
     )
-    cmd = [python, "-c", code, str(tree / "src"), *RUNS[case], *COMMON, *extra, f"run_root={out}", "study=same_results"]
+    cmd = [python, "-c", code, str(tree / "src"), *base, *COMMON, *extra, f"run_root={out}", "study=same_results"]
     subprocess.run(cmd, cwd=tree, env=env, check=True, stdout=subprocess.DEVNULL)
     (folder,) = [p.parent for p in (out / "same_results").glob("*/status.json")]
     return folder
