@@ -369,6 +369,8 @@ claims:
     b: 0.01
     metric: kl_mean
     expect: greater
+    tasks: [cartpole_balance]
+    note: 'It follows "0.01 ... seems reasonable for most environments except for cartpole-balance": cartpole-balance only (over every task it would contradict "low KL-Divergence in all environments").'
 
   # --- §5.3 LRS+AN plus one technique (Figs. adaptive2, adaptive2KL) --------------------------
   - id: ppo_adaptive_extra.kl_cutoff_not_worse.final
