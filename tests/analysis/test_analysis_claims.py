@@ -351,6 +351,14 @@ def test_report_opens_with_the_claims_table(tmp_path):
         for c, x_ in zip(x, x)
     ]
     (data / "initdist_td3.csv").write_text("algo,scheme,bin_center,density,mass_at_limits\n" + "\n".join(rows) + "\n")
+    # TRPO: the histograms alike, the means' spread and the edge mass ordered naive < orthogonal < xavier
+    rows = [
+        f"trpo,{s},{c:.4f},1.0,{m},{sd}"
+        for s, m, sd in (("naive", 0.5, 0.1), ("orthogonal", 0.6, 0.3), ("xavier", 0.7, 0.6))
+        for c in x
+    ]
+    header = "algo,scheme,bin_center,density,mass_at_limits,mean_action_std\n"
+    (data / "initdist_trpo.csv").write_text(header + "\n".join(rows) + "\n")
     assert main(["report", str(runs), "--out", str(tmp_path / "out"), "--quiet", "--resamples", "200"]) == 0
     report = (tmp_path / "out" / "report.md").read_text()
     assert report.index("## The paper's claims") < report.index("## Completeness")
@@ -363,6 +371,10 @@ def test_report_opens_with_the_claims_table(tmp_path):
     assert frame.loc["initdist.td3.kaiming_spreads_more_than_orthogonal", "verdict"] == "supported"
     assert frame.loc["initdist.td3.orthogonal_spreads_more_than_lecun", "verdict"] == "supported"
     assert frame.loc["initdist.sac.kaiming_spreads_more_than_orthogonal", "verdict"] == "not run"
+    for claim in ("lecun_spreads_least", "lecun_spreads_means_less_than_xavier", "lecun_less_mass_at_edges_than_xavier"):
+        assert frame.loc[f"initdist.trpo.{claim}", "verdict"] == "supported"
+    assert frame.loc["initdist.trpo.lecun_spreads_least", "diff"] == pytest.approx(0.1 - 0.3)
+    assert frame.loc["initdist.trpo.xavier_spreads_more_than_orthogonal", "verdict"] == "contradicted"  # equal SDs
     assert frame.loc["sac_init.kaiming_below_orthogonal.final", "verdict"] == "not run"
 
 

@@ -28,7 +28,7 @@ from .stats import holm
 
 RETURN_METRICS = ("final", "auc", "auc_spread")
 KL_METRICS = ("kl_mean", "kl_above", "kl_peak")
-INITDIST_METRICS = ("action_sd", "mass_at_limits")
+INITDIST_METRICS = ("action_sd", "mass_at_limits", "mean_action_sd")
 METRICS = (*RETURN_METRICS, *KL_METRICS, *INITDIST_METRICS)
 VERDICTS = ("supported", "contradicted", "not significant", "not run")
 DEFAULT_MIN_EFFECT = {
@@ -250,6 +250,7 @@ def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
         value[scheme] = {
             "action_sd": float(np.sqrt(max(np.sum(p * x**2) - mean**2, 0.0))),
             "mass_at_limits": float(sub["mass_at_limits"].iloc[0]) if "mass_at_limits" in sub else np.nan,
+            "mean_action_sd": float(sub["mean_action_std"].iloc[0]) if "mean_action_std" in sub else np.nan,
         }
     a, b = str(claim.a), str(claim.b)
     if a not in value or b not in value:

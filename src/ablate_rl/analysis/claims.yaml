@@ -62,11 +62,35 @@ claims:
     expect: greater
   - id: initdist.trpo.lecun_spreads_least
     section: §5.1 (Fig. histInit)
-    quote: "The initialization scheme that provides the least amount of spread to the means is LeCun."
+    quote: &trpomeans "The initialization scheme that provides the least amount of spread to the means is LeCun."
     algo: trpo
-    metric: action_sd
+    metric: mean_action_sd
     a: naive
     b: orthogonal
+    expect: less
+  - id: initdist.trpo.lecun_spreads_means_less_than_xavier
+    section: §5.1, App. A
+    quote: *trpomeans
+    algo: trpo
+    metric: mean_action_sd
+    a: naive
+    b: xavier
+    expect: less
+  - id: initdist.trpo.lecun_less_mass_at_edges_than_orthogonal
+    section: §5.1, App. A
+    quote: &trpomass "Due to the high standard deviation at the start of training and the unbounded policy, most of the probability density is focused on the edges. The smaller the estimated means' variation, the smaller the overall variance of the initial action distribution will be. This, in turn, leads to more probability density for the actions in the center of the distribution."
+    algo: trpo
+    metric: mass_at_limits
+    a: naive
+    b: orthogonal
+    expect: less
+  - id: initdist.trpo.lecun_less_mass_at_edges_than_xavier
+    section: §5.1, App. A
+    quote: *trpomass
+    algo: trpo
+    metric: mass_at_limits
+    a: naive
+    b: xavier
     expect: less
   - id: initdist.sac.kaiming_more_mass_at_edges_than_lecun
     section: §5.1
@@ -145,6 +169,16 @@ claims:
     metric: final
     expect: less
     tasks: [cartpole_balance, cartpole_swingup]
+  - id: td3_init.kaiming_unreliable_on_cartpole.auc_spread
+    section: §5.1 (Fig. TD3Init)
+    quote: "This drop in performance is due to some of the runs using the Kaiming method, not resulting in any learning."
+    study: td3_init
+    a: kaiming
+    b: orthogonal
+    metric: auc_spread
+    expect: greater
+    tasks: [cartpole_balance, cartpole_swingup]
+    note: Some runs learning and some not shows as a wider across-seed spread of the AUC (Brown-Forsythe).
 
   # --- §5.1 TD3 warm start (Fig. TD3LateStart) ------------------------------------------------
   - id: td3_warmstart.warmstart_improves_lecun.final
@@ -197,6 +231,14 @@ claims:
     b: orthogonal
     metric: auc
     expect: less
+  - id: sac_init.kaiming_below_lecun.auc
+    section: §5.1 (Fig. SACInit)
+    quote: *sackaiming
+    study: sac_init
+    a: kaiming
+    b: naive
+    metric: auc
+    expect: less
   - id: sac_init.lecun_like_orthogonal.final
     section: §5.1 (Fig. SACInit)
     quote: &saclike "The similar action distributions under LeCun and Orthogonal initialization result in almost identical learning behavior for all environments."
@@ -222,8 +264,8 @@ claims:
     a: naive
     b: orthogonal
     metric: final
-    expect: greater
-    note: The paper itself reports this contrast as not significant.
+    expect: not_less
+    note: '"slightly better [...] not statistically significant": LeCun at least as good (non-inferiority), not a significant gain.'
   - id: trpo_init.lecun_slightly_above_xavier.final
     section: §5.1, App. A (Fig. TRPOInit)
     quote: *trpolecun
@@ -231,16 +273,27 @@ claims:
     a: naive
     b: xavier
     metric: final
-    expect: greater
-  - id: trpo_init.xavier_below_lecun_on_swingup_and_cheetah.final
+    expect: not_less
+    note: As for orthogonal; the significant Xavier gap is the per-task claims below.
+  - id: trpo_init.xavier_below_lecun_on_swingup.final
     section: §5.1, App. A (Fig. TRPOInit)
-    quote: "The difference in performance for the Xavier scheme is statistically significant, at least in cartpole-swingup and cheetah-run."
+    quote: &trpoxavier "The difference in performance for the Xavier scheme is statistically significant, at least in cartpole-swingup and cheetah-run."
     study: trpo_init
     a: xavier
     b: naive
     metric: final
     expect: less
-    tasks: [cartpole_swingup, cheetah_run]
+    tasks: [cartpole_swingup]
+    note: A claim about each of the two tasks, so one claim per task.
+  - id: trpo_init.xavier_below_lecun_on_cheetah.final
+    section: §5.1, App. A (Fig. TRPOInit)
+    quote: *trpoxavier
+    study: trpo_init
+    a: xavier
+    b: naive
+    metric: final
+    expect: less
+    tasks: [cheetah_run]
 
   # --- §5.2 input normalisation (Figs. TRPONorm, TD3Norm) -------------------------------------
   - id: trpo_norm.normalisation_helps_complex_tasks.final
@@ -510,10 +563,27 @@ claims:
     b: none
     metric: final
     expect: greater
+  - id: td3_norm.normalisation_no_gain.final
+    section: §6
+    quote: *normconc
+    study: td3_norm
+    a: none
+    b: obs
+    metric: final
+    expect: not_less
+    note: '"could not do so": no gain (non-inferiority of the plain inputs), weaker than §5.2''s "decreases".'
+  - id: sac_norm.normalisation_no_gain.final
+    section: §6
+    quote: *normconc
+    study: sac_norm
+    a: none
+    b: obs
+    metric: final
+    expect: not_less
   - id: conclusion.normalisation_helps_trpo_not_q_learning
     section: §6
     quote: *normconc
-    all_of: [trpo_norm.normalisation_helps.final, td3_norm.normalisation_hurts.final, sac_norm.normalisation_hurts.final]
+    all_of: [trpo_norm.normalisation_helps.final, td3_norm.normalisation_no_gain.final, sac_norm.normalisation_no_gain.final]
   - id: conclusion.ppo_needs_adaptive_techniques
     section: §5.3, §6
     quote: "In general, it can be seen that without these techniques, PPO is unable to solve the benchmark tasks. [...] Our experiments show that the algorithm could not achieve state-of-the-art performance without such methods."
