@@ -371,8 +371,8 @@ def test_report_opens_with_the_claims_table(tmp_path):
     assert frame.loc["initdist.td3.kaiming_spreads_more_than_orthogonal", "verdict"] == "supported"
     assert frame.loc["initdist.td3.orthogonal_spreads_more_than_lecun", "verdict"] == "supported"
     assert frame.loc["initdist.sac.kaiming_spreads_more_than_orthogonal", "verdict"] == "not run"
-    for claim in ("lecun_spreads_least", "lecun_spreads_means_less_than_xavier", "lecun_less_mass_at_edges_than_xavier"):
-        assert frame.loc[f"initdist.trpo.{claim}", "verdict"] == "supported"
+    for claim in ("spreads_least", "spreads_means_less_than_xavier", "less_mass_at_edges_than_xavier"):
+        assert frame.loc[f"initdist.trpo.lecun_{claim}", "verdict"] == "supported"
     assert frame.loc["initdist.trpo.lecun_spreads_least", "diff"] == pytest.approx(0.1 - 0.3)
     assert frame.loc["initdist.trpo.xavier_spreads_more_than_orthogonal", "verdict"] == "contradicted"  # equal SDs
     assert frame.loc["sac_init.kaiming_below_orthogonal.final", "verdict"] == "not run"
