@@ -18,9 +18,9 @@ from ablate_rl.analysis import artefacts, completeness, outcomes, synthetic
 from ablate_rl.analysis import claims as cl
 from ablate_rl.analysis import contrast as ct
 from ablate_rl.analysis import verdicts as verdicts_module
-from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS, main
+from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS, DEFAULT_RECIPES, main
 from ablate_rl.analysis.load import load_runs
-from ablate_rl.analysis.recipes import make_recipe
+from ablate_rl.analysis.recipes import load_recipes, make_recipe
 from ablate_rl.study import CONF_DIR
 
 REPO = Path(__file__).resolve().parents[2]
@@ -284,6 +284,27 @@ def _split(text: str) -> list[str]:
 
 def _labels(values: list[str]) -> set[str]:
     return {"none" if v == "[]" else v.strip("[]").replace(",", "+") for v in values}
+
+
+def test_the_recipes_name_real_studies_arms():
+    """A recipe arm that is no arm of its study would silently drop out of the figure."""
+    sweeps = dict(_sweep_arms(p) for p in (CONF_DIR / "sweep").glob("*.yaml"))
+    checked = 0
+    for r in load_recipes(DEFAULT_RECIPES):
+        if not r.arms or r.study not in sweeps or len(sweeps[r.study]) != 1:
+            continue
+        (values,) = sweeps[r.study].values()
+        assert {str(a) for a in r.arms} <= _labels(values), (r.name, r.arms, values)
+        checked += 1
+    assert checked >= 9  # the init, norm and adaptive figures
+
+
+def test_a_recipe_arm_the_study_lacks_is_not_drawn_silently(tmp_path):
+    root = study(tmp_path, {"lecun": 400, "kaiming": 500, "orthogonal": 600}, seeds=3)
+    ctx = artefacts.Context(load_runs(root, use_cache=False), tmp_path / "out")
+    recipe = make_recipe({"name": "c", "kind": "curves", "study": "s", "arms": ["naive", "kaiming", "orthogonal"]})[0]
+    built = artefacts.build(ctx, recipe)
+    assert built.files == [] and "['naive'] are not arms of the study" in built.notes[0]
 
 
 def test_the_claims_file_names_real_studies_arms_and_every_required_claim():

@@ -33,8 +33,8 @@ def runs(tmp_path_factory) -> Path:
     synthetic.make_study(
         root,
         "td3_init",
-        {a: {"init": a} for a in ("lecun", "kaiming", "orthogonal")},
-        {"lecun": 500.0, "kaiming": 350.0, "orthogonal": 750.0},
+        {a: {"init": a} for a in ("naive", "kaiming", "orthogonal")},
+        {"naive": 500.0, "kaiming": 350.0, "orthogonal": 750.0},
         algo="td3",
         seed=1,
     )
@@ -48,7 +48,7 @@ def initdist_csv(out: Path) -> None:
         pd.DataFrame(
             {"scheme": scheme, "bin_center": x, "density": np.exp(-(x**2) / (2 * w**2)) / w, "mass_at_limits": mass}
         )
-        for scheme, w, mass in (("lecun", 0.2, 0.01), ("kaiming", 0.6, 0.2), ("orthogonal", 0.4, 0.05))
+        for scheme, w, mass in (("naive", 0.2, 0.01), ("kaiming", 0.6, 0.2), ("orthogonal", 0.4, 0.05))
     ]
     (out / "data").mkdir(parents=True, exist_ok=True)
     pd.concat(rows).to_csv(out / "data" / "initdist_td3.csv", index=False)

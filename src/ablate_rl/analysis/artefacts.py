@@ -78,6 +78,15 @@ def study_rows(ctx: Context, recipe: Recipe, frame: pd.DataFrame | None = None) 
     if recipe.study not in set(runs["study"]) and recipe.study not in ctx.runset.studies:
         raise MissingData(f"study `{recipe.study}`: no runs found")
     rows = scores.select(ctx.runset, frame, ctx.states, recipe.study)
+    if recipe.arms and recipe.hue == "arm":
+        expected = ctx.runset.expected
+        known = {*expected.loc[expected["study"] == recipe.study, "arm"].astype(str), *rows[recipe.hue].astype(str)}
+        unknown = [str(a) for a in recipe.arms if str(a) not in known]
+        if unknown and known:
+            raise MissingData(
+                f"study `{recipe.study}`: the recipe's arm(s) {unknown} are not arms of the study "
+                f"(its arms: {sorted(known)}); name them in the recipe's `arms` as the study does"
+            )
     if recipe.arms and not rows.empty:
         present = sorted(rows[recipe.hue].astype(str).unique())
         rows = rows[rows[recipe.hue].astype(str).isin([str(a) for a in recipe.arms])]

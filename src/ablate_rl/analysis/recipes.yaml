@@ -1,7 +1,7 @@
 # Figure and table recipes: one entry per figure/table of the paper (Rao et al., "How to make
 # Deep RL work in Practice"), built by `python -m ablate_rl.analysis report runs --out figures`.
 # Format: docs/analysis.md. An entry with a list of kinds expands to `<name>_<kind>` recipes.
-# Arm labels: the value of the study's varying factor (`lecun`, `obs`, `lrs+an`), or
+# Arm labels: the value of the study's varying factor (`naive`, `obs`, `lrs+an`), or
 # `key=value, key=value` when several factors vary (see docs/analysis.md).
 defaults:
   facets: env
@@ -14,19 +14,22 @@ recipes:
     kind: [curves, effects, aggregate]
     study: td3_init
     title: TD3 under LeCun, Kaiming and Orthogonal initialisation (Fig. TD3Init)
-    arms: [lecun, kaiming, orthogonal]
+    arms: [naive, kaiming, orthogonal]
+    labels: {naive: LeCun (naive)}
     baseline: {init: orthogonal}
   - name: sac_init
     kind: [curves, effects, aggregate]
     study: sac_init
     title: SAC under LeCun, Kaiming and Orthogonal initialisation (Fig. SACInit)
-    arms: [lecun, kaiming, orthogonal]
+    arms: [naive, kaiming, orthogonal]
+    labels: {naive: LeCun (naive)}
     baseline: {init: orthogonal}
   - name: trpo_init
     kind: [curves, effects, aggregate]
     study: trpo_init
     title: TRPO under LeCun, Xavier and Orthogonal initialisation (Fig. TRPOInit)
-    arms: [lecun, xavier, orthogonal]
+    arms: [naive, xavier, orthogonal]
+    labels: {naive: LeCun (naive)}
     baseline: {init: orthogonal}
   - name: td3_warmstart
     kind: [curves, effects, aggregate]
