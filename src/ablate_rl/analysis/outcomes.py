@@ -139,7 +139,9 @@ def flags(
         x = x[np.isfinite(x)]
         if len(x) < MIN_SEEDS:
             out.setdefault(str(arm), []).append(f"{len(x)} seed(s) on {env}")
-        elif _curves_identical(sub["run"], evals) if evals is not None else np.ptp(x) == 0:
+            continue
+        identical = _curves_identical(sub["run"], evals) if evals is not None else np.ptp(x) == 0
+        if identical:
             out.setdefault(str(arm), []).append(f"identical across seeds on {env}")
     for arm in mixed_grids(evals) if evals is not None else []:
         out.setdefault(arm, []).append("mixed eval grids")
