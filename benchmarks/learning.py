@@ -45,19 +45,47 @@ OFF_POLICY = set(registry.names("off-policy"))
 #: each family's tasks (--envs overrides them)
 FAMILY_TASKS = {"on-policy": ("cartpole_balance", "cartpole_swingup"), "off-policy": ("cartpole_swingup",)}
 PAPER_TASKS = ("cartpole_balance", "cartpole_swingup", "acrobot_swingup", "cheetah_run", "hopper_hop", "walker_run")
-#: Published final returns: (task, algo) -> (value, source). CleanRL: ppo_continuous_action.py
-#: (v1.0.0-13-gcbd83f6) on dm_control through shimmy, 1M steps, 3 seeds, mean ± std of the
-#: episodic training return (stochastic policy), table in docs/learning.md's sources.
-REFERENCES = {
-    ("cartpole_swingup", "sac"): ("≈ 835 at 500k steps", "Spinning Up"),
-    ("cartpole_swingup", "td3"): ("≈ 854 at 500k steps", "Spinning Up"),
-    ("cartpole_balance", "ppo"): ("855 ± 22 at 1M steps", "CleanRL"),
-    ("cartpole_swingup", "ppo"): ("641 ± 11 at 1M steps", "CleanRL"),
-    ("acrobot_swingup", "ppo"): ("28 ± 9 at 1M steps", "CleanRL"),
-    ("cheetah_run", "ppo"): ("433 ± 83 at 1M steps", "CleanRL"),
-    ("hopper_hop", "ppo"): ("0.5 ± 0.5 at 1M steps", "CleanRL"),
-    ("walker_run", "ppo"): ("126 ± 10 at 1M steps", "CleanRL"),
+#: Published returns: (task, algo) -> (source, {env steps: "mean ± std over seeds"}). The
+#: sources, their commits and their protocols: docs/learning.md, "Public references".
+CLEANRL, LI = "CleanRL", "Spinning Up, Li 2021"
+REFERENCES: dict[tuple[str, str], tuple[str, dict[int, str]]] = {
+    ("cartpole_balance", "ppo"): (CLEANRL, {1_000_000: "855 ± 22"}),
+    ("cartpole_swingup", "ppo"): (CLEANRL, {1_000_000: "641 ± 11"}),
+    ("acrobot_swingup", "ppo"): (CLEANRL, {1_000_000: "28 ± 9"}),
+    ("cheetah_run", "ppo"): (CLEANRL, {1_000_000: "433 ± 83"}),
+    ("hopper_hop", "ppo"): (CLEANRL, {1_000_000: "0.5 ± 0.5"}),
+    ("walker_run", "ppo"): (CLEANRL, {1_000_000: "126 ± 10"}),
+    ("cartpole_swingup", "td3"): (
+        LI,
+        {20_000: "171 ± 36", 52_000: "519 ± 221", 100_000: "783 ± 99", 500_000: "854 ± 16", 1_000_000: "832 ± 50"},
+    ),
+    ("acrobot_swingup", "td3"): (LI, {100_000: "4 ± 5", 1_000_000: "3 ± 3"}),
+    ("cheetah_run", "td3"): (
+        LI,
+        {20_000: "27 ± 24", 52_000: "106 ± 101", 100_000: "191 ± 158", 500_000: "542 ± 352", 1_000_000: "596 ± 388"},
+    ),
+    ("hopper_hop", "td3"): (LI, {100_000: "0.8 ± 1.7", 1_000_000: "17 ± 47"}),
+    ("walker_run", "td3"): (
+        LI,
+        {20_000: "42 ± 16", 52_000: "93 ± 57", 100_000: "204 ± 134", 500_000: "486 ± 273", 1_000_000: "531 ± 280"},
+    ),
+    ("cartpole_swingup", "sac"): (
+        LI,
+        {20_000: "250 ± 68", 52_000: "761 ± 43", 100_000: "814 ± 22", 500_000: "815 ± 25", 1_000_000: "807 ± 23"},
+    ),
 }
+
+
+def reference(task: str, algo: str, steps: int) -> tuple[str, str]:
+    """The published return at the budget nearest ``steps`` (as "value at N steps"), and its source."""
+    source, values = REFERENCES.get((task, algo), ("—", {}))
+    if not values:
+        return "—", "—"
+    at = min(values, key=lambda s: (abs(s - steps), s))
+    budget = f"{at // 1_000_000}M" if at % 1_000_000 == 0 else f"{at // 1000}k"
+    return f"{values[at]} at {budget} steps", source
+
+
 BEGIN, END = "<!-- learning:begin -->", "<!-- learning:end -->"
 
 
@@ -178,7 +206,7 @@ def table(df: pd.DataFrame, curve: pd.DataFrame, steps: int) -> str:
     ]
     for (task, algo), g in df.groupby(["task", "algo"]):
         last = g[g["step"] == steps]
-        ref, src = REFERENCES.get((task, algo), ("—", "—"))
+        ref, src = reference(task, algo, steps)
         if last.empty:
             lines.append(f"| {task} | {algo} | 0 | (not finished) | | {ref} | {src} |")
             continue
