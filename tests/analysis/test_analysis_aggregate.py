@@ -89,3 +89,11 @@ def test_improvement_interval_is_wilson_at_the_delong_effective_n():
     assert (point, low, high) == pytest.approx((p, centre - half, centre + half))
     _, low, high = aggregate.improvement_interval([x + 10], [y])  # p = 1: no variance, still an interval
     assert 0.5 < low < 1 and high == 1
+
+
+@pytest.mark.parametrize("n, m, tasks", [(2, 5, 1), (3, 4, 3), (5, 5, 2), (10, 11, 3)])
+def test_improvement_interval_contains_its_point_at_0_and_1(n, m, tasks):
+    x, y = [np.arange(n) + 100.0] * tasks, [np.arange(m, dtype=float)] * tasks
+    for a, b, p in ((x, y, 1.0), (y, x, 0.0)):  # rounding once put a bound 1e-17 past p
+        point, low, high = aggregate.improvement_interval(a, b)
+        assert point == p and low <= point <= high

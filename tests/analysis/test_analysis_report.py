@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ablate_rl.analysis import load, synthetic
+from ablate_rl.analysis import artefacts, load, synthetic
 from ablate_rl.analysis.__main__ import DEFAULT_RECIPES, main
 from ablate_rl.analysis.recipes import RecipeError, load_recipes, parse_recipes
 from ablate_rl.analysis.report import build_all
@@ -125,6 +125,21 @@ def test_cli_exit_codes_and_outputs(runs, tmp_path, capsys):
     with pytest.raises(SystemExit) as bad_recipes:
         main(["report", str(runs), "--recipes", str(bad), "--quiet"])
     assert bad_dir.value.code == bad_recipes.value.code == 2
+
+
+def test_a_failing_recipe_is_recorded_and_the_rest_still_built(runs, tmp_path, monkeypatch, capsys):
+    def broken(ctx, recipe):
+        raise ValueError("'xerr' must not contain negative values")
+
+    monkeypatch.setitem(artefacts.BUILDERS, "aggregate", broken)
+    out = tmp_path / "out"
+    argv = ["report", str(runs), "--out", str(out), "--study", "demo", "--resamples", "200", "--quiet"]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert "recipe demo_aggregate failed" in err and "Traceback" in err and "1 recipe(s) failed (demo_aggregate)" in err
+    assert (out / "demo_curves.png").exists() and (out / "demo_effects.csv").exists()
+    text = (out / "report.md").read_text()
+    assert "failed: ValueError: 'xerr' must not contain negative values: `demo_aggregate`" in text
 
 
 def test_recipe_validation_and_expansion():

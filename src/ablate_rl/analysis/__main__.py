@@ -169,7 +169,10 @@ def main(argv=None) -> int:
         )
         + (f"; report: {report.path}" if report.path else "")
     )
-    return 1 if unusable_studies(runset, args.study or [], states) else 0
+    if report.failed:
+        names = ", ".join(a.recipe.name for a in report.failed)
+        print(f"error: {len(report.failed)} recipe(s) failed ({names}); tracebacks above", file=sys.stderr)
+    return 1 if unusable_studies(runset, args.study or [], states) or report.failed else 0
 
 
 def unusable_studies(runset, studies: list[str], states) -> list[str]:

@@ -143,7 +143,8 @@ def improvement_interval(x_columns, y_columns, confidence=CONFIDENCE) -> tuple[f
     z = sps.norm.ppf(0.5 + confidence / 2)
     centre = (p + z**2 / (2 * n_eff)) / (1 + z**2 / n_eff)
     half = z / (1 + z**2 / n_eff) * np.sqrt(p * (1 - p) / n_eff + z**2 / (4 * n_eff**2))
-    return p, np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
+    # The Wilson interval contains p; at p = 0 or 1 rounding can put a bound ~1e-17 past it.
+    return p, np.clip(np.minimum(centre - half, p), 0, 1), np.clip(np.maximum(centre + half, p), 0, 1)
 
 
 def improvement_estimates(

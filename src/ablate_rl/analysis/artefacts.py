@@ -56,6 +56,7 @@ class Artefact:
     files: list[Path] = field(default_factory=list)
     markdown: str = ""  # table shown in report.md
     notes: list[str] = field(default_factory=list)
+    failed: bool = False  # its builder raised (the notes say what); the CLI exits non-zero
 
 
 def arm_order(ctx: Context, recipe: Recipe, present) -> list[str]:

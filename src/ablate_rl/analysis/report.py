@@ -5,6 +5,7 @@ from __future__ import annotations
 import datetime as _dt
 import os
 import sys
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,6 +54,10 @@ class Report:
     @property
     def not_built(self) -> list[Artefact]:
         return [a for a in self.artefacts if not a.files]
+
+    @property
+    def failed(self) -> list[Artefact]:
+        return [a for a in self.artefacts if a.failed]
 
 
 def _link(path: Path, out_dir: Path) -> str:
@@ -150,7 +155,12 @@ def build_all(
     for recipe in select_recipes(recipes, kinds, studies):
         if studies and recipe.kind in FIGURE_KINDS and recipe.study is None:
             continue
-        artefact = build(ctx, recipe)
+        try:
+            artefact = build(ctx, recipe)
+        except Exception as error:  # one broken figure must not cost the others and the claims
+            print(f"error: recipe {recipe.name} failed:", file=sys.stderr)
+            traceback.print_exc()
+            artefact = Artefact(recipe, notes=[f"failed: {type(error).__name__}: {error}"], failed=True)
         if verbose:
             status = f"{len(artefact.files)} file(s)" if artefact.files else "not built: " + "; ".join(artefact.notes)
             print(f"  {recipe.name}: {status}", file=sys.stderr)
