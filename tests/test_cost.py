@@ -27,6 +27,17 @@ def test_run_seconds_follows_the_stated_model():
     )
 
 
+def test_an_off_policy_run_pays_the_agent_rate_only_from_its_first_update():
+    rates = cost.Rates({"td3": 0.004, "ppo": 0.001}, {"cheetah_run": 0.001}, {"cheetah_run": 0.002}, 30, "x")
+    evals = 11 * 10 * 1000 * 0.002  # 20k steps, evaluated every 2k
+    warm = compose_run(["algo=td3", "env=cheetah_run", "steps=20000", "eval.every=2000", "algo.warmup_steps=10000"])
+    assert cost.run_seconds(rates, warm) == pytest.approx(30 + 10_000 * 0.004 + 20_000 * 0.001 + evals)
+    plain = compose_run(["algo=td3", "env=cheetah_run", "steps=20000", "eval.every=2000"])  # learning_starts 1000
+    assert cost.run_seconds(rates, plain) == pytest.approx(30 + 19_000 * 0.004 + 20_000 * 0.001 + evals)
+    ppo = compose_run(["algo=ppo", "env=cheetah_run", "steps=20000", "eval.every=2000"])  # updates from the start
+    assert cost.run_seconds(rates, ppo) == pytest.approx(30 + 20_000 * 0.002 + evals)
+
+
 def test_eval_count_against_hand_counted_schedules():
     assert slurm.eval_count(100_000, 10_000) == 11  # 0, 10k, ..., 100k
     assert slurm.eval_count(20_000, 3_000) == 8  # 0, 3k, ..., 18k, and the end

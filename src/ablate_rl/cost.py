@@ -1,9 +1,11 @@
 """What a launch will cost, said before it starts: core-hours and wall-clock.
 
-A run's time is modelled as ``startup + steps * (agent_s[algo] + env_s[env]) + evals * episodes
-* 1000 * eval_s[env]``: the agent's per-env-step cost (acting and updates, in a trained-shape
-state: off-policy algorithms are timed after ``learning_starts``) plus the simulator's own step
-cost, which differs several-fold between tasks and is most of an on-policy run; ``startup`` is
+A run's time is modelled as ``startup + (steps - idle) * agent_s[algo] + steps * env_s[env] +
+evals * episodes * 1000 * eval_s[env]``: the agent's per-env-step cost (acting and updates, in a
+trained-shape state: off-policy algorithms are timed after ``learning_starts``), paid from the
+first update on (``idle``: an off-policy run's ``max(learning_starts, warmup_steps)``, 0 on-policy),
+plus the simulator's own step cost, which differs several-fold between tasks and is most of an
+on-policy run; ``startup`` is
 what a run costs besides its loop, and ``evals`` is ``slurm.eval_count``. All are
 measured on the machine at hand by ``python -m ablate_rl.cost --calibrate`` (about a minute
 per algorithm at most; CGP's float32 search is the slowest) and cached per CPU model and
@@ -57,14 +59,28 @@ class Rates:
     def uncalibrated(self, env: str) -> bool:
         return bool(self.env_s) and env not in self.env_s
 
-    def run_seconds(self, algo: str, env: str, steps: int, eval_every: int, episodes: int) -> float:
-        """An env without a calibrated rate (any task but the study's) costs as the slowest one."""
+    def run_seconds(
+        self, algo: str, env: str, steps: int, eval_every: int, episodes: int, idle_steps: int = 0
+    ) -> float:
+        """An env without a calibrated rate (any task but the study's) costs as the slowest one.
+        ``idle_steps``: env steps before the first update (an off-policy warm start), which cost the
+        simulator's step only (acting is well under a millisecond)."""
         if algo in self.agent_s:
-            train = steps * (self.agent_s[algo] + self.env_s.get(env, max(self.env_s.values(), default=0.0)))
+            busy = max(steps - idle_steps, 0)
+            train = busy * self.agent_s[algo] + steps * self.env_s.get(env, max(self.env_s.values(), default=0.0))
         else:
             train = steps / slurm.train_steps_per_s(algo)
         eval_step = self.eval_env_s.get(env, max(self.eval_env_s.values(), default=1.0 / slurm.EVAL_STEPS_PER_S))
         return self.startup_s + train + slurm.eval_count(steps, eval_every) * episodes * EPISODE_STEPS * eval_step
+
+
+def run_seconds(rates: Rates, run) -> float:
+    """``Rates.run_seconds`` of one composed run config. Off-policy runs update only once
+    ``max(learning_starts, warmup_steps)`` steps are stored (``OffPolicy``); the agent's rate is
+    timed with updates running (``measure_agent``), so only the steps after that pay it."""
+    algo = run.algo
+    idle = max(getattr(algo, "learning_starts", 0) or 0, getattr(algo, "warmup_steps", 0) or 0)
+    return rates.run_seconds(algo.name, run.env, run.steps, run.eval.every, run.eval.episodes, idle)
 
 
 def load_rates() -> Rates:
@@ -255,7 +271,7 @@ def estimate(jobs, rates: Rates | None = None) -> Estimate:
         if state in ("completed", "diverged"):
             skipped += 1
             continue
-        full = rates.run_seconds(run.algo.name, run.env, run.steps, run.eval.every, run.eval.episodes)
+        full = run_seconds(rates, run)
         seconds.append(full * max(0.0, 1 - (done or 0) / max(run.steps, 1)))
     uncalibrated = sorted({str(run.env) for run, _, _ in jobs if rates.uncalibrated(str(run.env))})
     return Estimate(seconds, skipped, rates, uncalibrated)
@@ -304,8 +320,7 @@ def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> st
         if run is None or asks_bfloat16(run.algo):  # bfloat16 rates are not calibrated
             left_out += 1
             continue
-        ev = run.eval
-        loop = rates.run_seconds(run.algo.name, run.env, run.steps, ev.every, ev.episodes) - rates.startup_s
+        loop = run_seconds(rates, run) - rates.startup_s
         rows.append((run_dir.name, max(loop, 1e-9), float(status["wall_time"])))
     if not rows:
         return f"{study_dir}: no run completed in one attempt after the given time ({left_out} left out)"
@@ -347,7 +362,7 @@ def grid_table(
         for job in launch.jobs:
             r = job.run
             assert r is not None, "a planned job has its config"
-            secs = rates.run_seconds(r.algo.name, r.env, r.steps, r.eval.every, r.eval.episodes)
+            secs = run_seconds(rates, r)
             all_s.append(secs)
             if job.identity not in seen:
                 seen.add(job.identity)

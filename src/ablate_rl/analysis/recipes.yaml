@@ -36,6 +36,11 @@ recipes:
     study: td3_warmstart
     title: TD3 with a uniform-action warm start vs LeCun and Orthogonal (Fig. TD3LateStart)
     baseline: {init: orthogonal, algo.warmup_steps: "0"}
+    labels:
+      "algo.warmup_steps=0, init=naive": LeCun (naive)
+      "algo.warmup_steps=10000, init=naive": LeCun + 10k warm start
+      "algo.warmup_steps=0, init=orthogonal": orthogonal
+      "algo.warmup_steps=10000, init=orthogonal": orthogonal + 10k warm start
   - name: initdist
     kind: initdist
     title: Initial action distribution under each initialisation scheme (Fig. histInit)
