@@ -299,6 +299,25 @@ def test_the_recipes_name_real_studies_arms():
     assert checked >= 9  # the init, norm and adaptive figures
 
 
+def test_the_recipes_label_real_arms():
+    """A label for no arm of the study would leave the arm under its raw name (`k=v, k=v`)."""
+    sweeps = dict(_sweep_arms(p) for p in (CONF_DIR / "sweep").glob("*.yaml"))
+    checked = 0
+    for r in load_recipes(DEFAULT_RECIPES):
+        if not r.labels or r.study not in sweeps:
+            continue
+        factors = sweeps[r.study]
+        if len(factors) == 1:
+            (values,) = factors.values()
+            arms = _labels(values)
+        else:  # several factors: `key=value, key=value`, keys sorted (docs/analysis.md)
+            combos = itertools.product(*(_labels(v) for _, v in sorted(factors.items())))
+            arms = {", ".join(f"{k}={v}" for k, v in zip(sorted(factors), c)) for c in combos}
+        assert set(r.labels) <= arms, (r.name, sorted(set(r.labels) - arms), sorted(arms))
+        checked += 1
+    assert checked >= 10  # the init, norm, adaptive and warm-start figures
+
+
 def test_a_recipe_arm_the_study_lacks_is_not_drawn_silently(tmp_path):
     root = study(tmp_path, {"lecun": 400, "kaiming": 500, "orthogonal": 600}, seeds=3)
     ctx = artefacts.Context(load_runs(root, use_cache=False), tmp_path / "out")
