@@ -5,10 +5,10 @@ evals * episodes * 1000 * eval_s[env]``: the agent's per-env-step cost (acting a
 trained-shape state: off-policy algorithms are timed after ``learning_starts``), paid from the
 first update on (``idle``: an off-policy run's ``max(learning_starts, warmup_steps)``, 0 on-policy),
 plus the simulator's own step cost, which differs several-fold between tasks and is most of an
-on-policy run; ``startup`` is
-what a run costs besides its loop, and ``evals`` is ``slurm.eval_count``. All are
-measured on the machine at hand by ``python -m ablate_rl.cost --calibrate`` (about a minute
-per algorithm at most; CGP's float32 search is the slowest) and cached per CPU model and
+on-policy run; ``startup`` is what a run costs besides its loop, and ``evals`` is
+``slurm.eval_count``. All are measured on the machine at hand by ``python -m ablate_rl.cost
+--calibrate`` (about a minute per algorithm at most; CGP's float32 search is the slowest) and
+cached per CPU model and
 library versions. Without a calibration the built-in table (the rates the algorithms register,
 ``slurm.train_steps_per_s``) is used, and the estimate says so.
 
