@@ -8,9 +8,8 @@ plus the simulator's own step cost, which differs several-fold between tasks and
 on-policy run; ``startup`` is what a run costs besides its loop, and ``evals`` is
 ``slurm.eval_count``. All are measured on the machine at hand by ``python -m ablate_rl.cost
 --calibrate`` (about a minute per algorithm at most; CGP's float32 search is the slowest) and
-cached per CPU model and
-library versions. Without a calibration the built-in table (the rates the algorithms register,
-``slurm.train_steps_per_s``) is used, and the estimate says so.
+cached per CPU model and library versions. Without a calibration the built-in table (the rates
+the algorithms register, ``slurm.train_steps_per_s``) is used, and the estimate says so.
 
 ``python -m ablate_rl ... -m --dry-run`` prints the plan and this estimate and stops;
 every multirun prints it before its first job.
