@@ -37,6 +37,27 @@ def test_steady_state_trains_saves_and_times_both_denormal_modes(tmp_path, capsy
     assert "| td3 | ours ieee |" in out and "| td3 | ours ftz |" in out
     assert (tmp_path / "td3_cartpole_swingup_1050.pt.json").exists()  # a second call only times
 
+    import precision_profile  # splits the saved state's update into matmuls, casts and the rest
+
+    precision_profile.main(
+        ["--keep", str(tmp_path), "--algos", "td3", "--train-steps", "1050", "--updates", "1"]
+        + ["--precisions", "float32", "--matmul-ratio", "2"]
+    )
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("| td3 | float32 |"))
+    total, matmul = (float(cell.split()[0]) for cell in row.split("|")[3:5])
+    assert 0 < matmul < total and row.split("|")[7].strip() == "1.00x"
+
+
+def test_precision_profile_bounds_the_speed_up_by_amdahl():
+    import precision_profile
+
+    fp32 = {"total": 10.0, "matmul": 4.0, "cast": 0.5, "other": 5.5}
+    b = precision_profile.bounds(fp32, matmul_ratio=2.0)
+    assert b == {"at ratio": 10.0 / (6.0 + 2.0), "free": 10.0 / 6.0}
+    out = precision_profile.table({"td3": {"float32": fp32, "bfloat16": dict(fp32, total=8.0)}}, 2.0)
+    assert "| td3 | float32 | 10.000 | 4.000 (40%) | 0.500 (5%) | 5.500 (55%) | 1.00x | 1.25x | 1.67x |" in out
+    assert "| td3 | bfloat16 | 8.000 |" in out and "| 1.25x |  |  |" in out
+
 
 def test_steady_state_refuses_the_bfloat16_side_without_native_support(monkeypatch, capsys):
     import steady_state
