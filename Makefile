@@ -14,7 +14,7 @@ S      ?= td3_init
 SMOKE  ?= 0
 LAUNCHER ?= local
 
-.PHONY: install lock lint test test-slow test-all test-latest reproduce demo figures sweep bench bench-steady same-results learning clean-runs
+.PHONY: install lock lint test test-slow test-all test-latest reproduce demo figures archive sweep bench bench-steady same-results learning clean-runs
 
 install: $(VENV)/.installed
 
@@ -80,6 +80,10 @@ reproduce: install       ## make reproduce [REPRODUCE="<studies>"]: a failed stu
 	@failed=""; for s in $(REPRODUCE); do $(MAKE) --no-print-directory sweep S=$$s BUDGET=reduced || failed="$$failed $$s"; done; \
 	$(MAKE) --no-print-directory figures RUNS=runs_reduced || failed="$$failed figures"; \
 	if [ -n "$$failed" ]; then echo "error: failed:$$failed (relaunch to retry)"; exit 1; fi
+
+ARCHIVE ?= results/$(notdir $(abspath $(RUNS)))
+archive: install         ## make archive RUNS=<runs folder>: its logs without weights into results/<its name>/, to commit
+	$(PY) -m ablate_rl.archive $(RUNS) $(ARCHIVE)
 
 bench: install
 	$(PY) benchmarks/bench_speed.py
