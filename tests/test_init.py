@@ -48,7 +48,7 @@ def test_weight_std_matches_the_scheme(scheme, activation, members):
         if scheme == "default":
             assert float(layer.bias.detach().abs().max()) <= 1 / math.sqrt(layer.weight.shape[-2 if members > 1 else 1])
         else:
-            assert float(layer.bias.abs().max()) == 0.0
+            assert float(layer.bias.detach().abs().max()) == 0.0
 
 
 @pytest.mark.parametrize("activation", ["relu", "tanh"])
@@ -63,7 +63,7 @@ def test_orthogonal_rows_are_orthogonal_with_the_activation_gain(activation):
             w = w.detach().double()
             gram = w @ w.T if w.shape[0] <= w.shape[1] else w.T @ w  # the smaller side is orthonormal
             np.testing.assert_allclose(gram.numpy(), gain**2 * np.eye(gram.shape[0]), atol=1e-6 * max(1, gain**2))
-        assert float(layer.bias.abs().max()) == 0.0
+        assert float(layer.bias.detach().abs().max()) == 0.0
 
 
 def test_ensemble_members_are_independent_draws():
@@ -89,4 +89,4 @@ def test_naive_is_defaults_weights_with_zero_biases():
         nets[scheme] = initialize(MLP(6, [32, 16], 2, "relu"), InitScheme(scheme), role="policy")
     for d, n in zip(nets["default"].linear_layers(), nets["naive"].linear_layers()):
         assert torch.equal(d.weight, n.weight)
-        assert float(d.bias.abs().min()) > 0 and float(n.bias.abs().max()) == 0.0
+        assert float(d.bias.detach().abs().min()) > 0 and float(n.bias.detach().abs().max()) == 0.0
