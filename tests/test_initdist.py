@@ -1,4 +1,4 @@
-"""The paper's initial action distribution (§5.1): TD3 Kaiming puts more mass at the limits;
+"""The paper's initial action distribution (§4.1): TD3 Kaiming puts more mass at the limits;
 SAC starts at tanh(N(mean, 1)) whatever the scheme."""
 
 import numpy as np

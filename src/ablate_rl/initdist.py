@@ -1,6 +1,6 @@
 """The initial action distribution of an algorithm under each initialisation scheme.
 
-Paper §5.1 (Fig. "probability density of actions under the initial policy"): 5000 states
+Paper §4.1 (Fig. "probability density of actions under the initial policy"): 5000 states
 drawn from a standard normal, 100 freshly initialised policies, the exploration actions
 each policy takes (clipped to the action limits, as the environment does), histogrammed
 and averaged over the policies. The mass at the limits is the fraction of actions the

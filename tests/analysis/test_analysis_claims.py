@@ -32,7 +32,7 @@ def claim(**kw) -> dict:
     return {
         "id": "c",
         "quote": "q",
-        "section": "§5.1",
+        "section": "§4.1",
         "study": "s",
         "a": "orthogonal",
         "b": "lecun",
@@ -227,7 +227,7 @@ def test_missing_study_or_arm_is_not_run(tmp_path):
         [
             claim(id="nostudy", study="nope"),
             claim(id="noarm", b="xavier"),
-            {"id": "both", "quote": "q", "section": "§6", "all_of": ["nostudy", "noarm"]},
+            {"id": "both", "quote": "q", "section": "§5", "all_of": ["nostudy", "noarm"]},
         ],
     )
     assert (rows["verdict"] == "not run").all()
@@ -242,8 +242,8 @@ def test_composite_claims_need_every_part(tmp_path):
             claim(id="p1"),
             claim(id="p2", b="kaiming"),
             claim(id="p3", expect="less"),
-            {"id": "yes", "quote": "q", "section": "§6", "all_of": ["p1", "p2"]},
-            {"id": "no", "quote": "q", "section": "§6", "all_of": ["p1", "p3"]},
+            {"id": "yes", "quote": "q", "section": "§5", "all_of": ["p1", "p2"]},
+            {"id": "no", "quote": "q", "section": "§5", "all_of": ["p1", "p3"]},
         ],
     )
     assert rows.loc["yes", "verdict"] == "supported"

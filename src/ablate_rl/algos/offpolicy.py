@@ -6,7 +6,7 @@ transitions only), twin critics evaluated as one ensemble (``TwinQ``) with a tar
 and the update cadence:
 
 * the first ``warmup_steps`` env steps act uniformly at random in [-1, 1]^A (Fujimoto
-  et al.'s replay warm start, paper §5; default 0, the paper's baseline has none);
+  et al.'s replay warm start, paper §4; default 0, the paper's baseline has none);
 * updates begin once ``max(learning_starts, warmup_steps)`` env steps are stored, so a
   warm start really fills the buffer before the first gradient step;
 * then every ``update_every`` env steps the loop calls ``update``, which performs

@@ -1,7 +1,7 @@
-# Every claim of the paper's §5 (Experimental Analysis), §6 (Discussion and Conclusion) and
+# Every claim of the paper's §4 (Experimental Analysis), §5 (Discussion and Conclusion) and
 # appendix as a testable contrast, evaluated by `python -m ablate_rl.analysis report` into
 # claims.md / claims.csv. Format and verdict rules: docs/analysis.md ("Claims and verdicts").
-# Sections are numbered as the sweeps are (§5 = Experimental Analysis, §6 = Discussion).
+# Sections are numbered as the sweeps are (§4 = Experimental Analysis, §5 = Discussion).
 # Arms are the labels of sweeps/*.yaml (`naive`, `obs`, `lrs+an`) or {factor: value} mappings;
 # the paper's "LeCun" is the authors' `naive` scheme (docs/techniques.md), so claims about LeCun
 # keep the paper's name in their ids and quotes and contrast the `naive` arm;
@@ -19,9 +19,9 @@ defaults:
     kl_peak: 0.05             # the run's largest KL per update
 
 claims:
-  # --- §5.1 the initial action distribution (Fig. histInit; initdist CSVs, no training) ------
+  # --- §4.1 the initial action distribution (Fig. histInit; initdist CSVs, no training) ------
   - id: initdist.td3.kaiming_spreads_more_than_orthogonal
-    section: §5.1 (Fig. histInit)
+    section: §4.1 (Fig. histInit)
     quote: &spread "It shows that the mean spread increases with the different initializations, starting with the LeCun and reaching its maximum with Xavier/Kaiming initialization."
     algo: td3
     metric: action_sd
@@ -29,7 +29,7 @@ claims:
     b: orthogonal
     expect: greater
   - id: initdist.td3.orthogonal_spreads_more_than_lecun
-    section: §5.1 (Fig. histInit)
+    section: §4.1 (Fig. histInit)
     quote: *spread
     algo: td3
     metric: action_sd
@@ -37,7 +37,7 @@ claims:
     b: naive
     expect: greater
   - id: initdist.sac.kaiming_spreads_more_than_orthogonal
-    section: §5.1 (Fig. histInit)
+    section: §4.1 (Fig. histInit)
     quote: *spread
     algo: sac
     metric: action_sd
@@ -45,7 +45,7 @@ claims:
     b: orthogonal
     expect: greater
   - id: initdist.sac.orthogonal_spreads_more_than_lecun
-    section: §5.1 (Fig. histInit)
+    section: §4.1 (Fig. histInit)
     quote: *spread
     algo: sac
     metric: action_sd
@@ -53,7 +53,7 @@ claims:
     b: naive
     expect: greater
   - id: initdist.trpo.xavier_spreads_more_than_orthogonal
-    section: §5.1 (Fig. histInit)
+    section: §4.1 (Fig. histInit)
     quote: *spread
     algo: trpo
     metric: action_sd
@@ -61,7 +61,7 @@ claims:
     b: orthogonal
     expect: greater
   - id: initdist.trpo.lecun_spreads_least
-    section: §5.1 (Fig. histInit)
+    section: §4.1 (Fig. histInit)
     quote: &trpomeans "The initialization scheme that provides the least amount of spread to the means is LeCun."
     algo: trpo
     metric: mean_action_sd
@@ -69,7 +69,7 @@ claims:
     b: orthogonal
     expect: less
   - id: initdist.trpo.lecun_spreads_means_less_than_xavier
-    section: §5.1, App. A
+    section: §4.1, App. A
     quote: *trpomeans
     algo: trpo
     metric: mean_action_sd
@@ -77,7 +77,7 @@ claims:
     b: xavier
     expect: less
   - id: initdist.trpo.lecun_less_mass_at_edges_than_orthogonal
-    section: §5.1, App. A
+    section: §4.1, App. A
     quote: &trpomass "Due to the high standard deviation at the start of training and the unbounded policy, most of the probability density is focused on the edges. The smaller the estimated means' variation, the smaller the overall variance of the initial action distribution will be. This, in turn, leads to more probability density for the actions in the center of the distribution."
     algo: trpo
     metric: mass_at_limits
@@ -85,7 +85,7 @@ claims:
     b: orthogonal
     expect: less
   - id: initdist.trpo.lecun_less_mass_at_edges_than_xavier
-    section: §5.1, App. A
+    section: §4.1, App. A
     quote: *trpomass
     algo: trpo
     metric: mass_at_limits
@@ -93,7 +93,7 @@ claims:
     b: xavier
     expect: less
   - id: initdist.sac.kaiming_more_mass_at_edges_than_lecun
-    section: §5.1
+    section: §4.1
     quote: &sacmass "The initial action distribution of SAC's stochastic policy is close to uniform. Only the Kaiming initialized version has more probability mass at the edges."
     algo: sac
     metric: mass_at_limits
@@ -101,7 +101,7 @@ claims:
     b: naive
     expect: greater
   - id: initdist.sac.kaiming_more_mass_at_edges_than_orthogonal
-    section: §5.1
+    section: §4.1
     quote: *sacmass
     algo: sac
     metric: mass_at_limits
@@ -109,9 +109,9 @@ claims:
     b: orthogonal
     expect: greater
 
-  # --- §5.1 TD3 initialisation (Fig. TD3Init) -------------------------------------------------
+  # --- §4.1 TD3 initialisation (Fig. TD3Init) -------------------------------------------------
   - id: td3_init.orthogonal_beats_lecun.final
-    section: §5.1 (Fig. TD3Init)
+    section: §4.1 (Fig. TD3Init)
     quote: &td3orth "Orthogonal initialization outperforms all other schemes in terms of learning speed and final performance."
     study: td3_init
     a: orthogonal
@@ -119,7 +119,7 @@ claims:
     metric: final
     expect: greater
   - id: td3_init.orthogonal_beats_kaiming.final
-    section: §5.1 (Fig. TD3Init)
+    section: §4.1 (Fig. TD3Init)
     quote: *td3orth
     study: td3_init
     a: orthogonal
@@ -127,7 +127,7 @@ claims:
     metric: final
     expect: greater
   - id: td3_init.orthogonal_beats_lecun.auc
-    section: §5.1 (Fig. TD3Init)
+    section: §4.1 (Fig. TD3Init)
     quote: *td3orth
     study: td3_init
     a: orthogonal
@@ -135,7 +135,7 @@ claims:
     metric: auc
     expect: greater
   - id: td3_init.orthogonal_beats_kaiming.auc
-    section: §5.1 (Fig. TD3Init)
+    section: §4.1 (Fig. TD3Init)
     quote: *td3orth
     study: td3_init
     a: orthogonal
@@ -143,7 +143,7 @@ claims:
     metric: auc
     expect: greater
   - id: td3_init.kaiming_as_good_in_complex_tasks.final
-    section: §5.1 (Fig. TD3Init)
+    section: §4.1 (Fig. TD3Init)
     quote: &kaiming "In more complex environments, Kaiming initialization only slows down the convergence, but the final performance is almost as good as with Orthogonal initialization."
     study: td3_init
     a: kaiming
@@ -152,7 +152,7 @@ claims:
     expect: equivalent
     tasks: [acrobot_swingup, cheetah_run, hopper_hop, walker_run]
   - id: td3_init.kaiming_slower_in_complex_tasks.auc
-    section: §5.1 (Fig. TD3Init)
+    section: §4.1 (Fig. TD3Init)
     quote: *kaiming
     study: td3_init
     a: kaiming
@@ -161,7 +161,7 @@ claims:
     expect: less
     tasks: [acrobot_swingup, cheetah_run, hopper_hop, walker_run]
   - id: td3_init.kaiming_worse_on_cartpole.final
-    section: §5.1 (Fig. TD3Init)
+    section: §4.1 (Fig. TD3Init)
     quote: "In the cartpole environment, the final performance is significantly worse. This drop in performance is due to some of the runs using the Kaiming method, not resulting in any learning."
     study: td3_init
     a: kaiming
@@ -170,7 +170,7 @@ claims:
     expect: less
     tasks: [cartpole_balance, cartpole_swingup]
   - id: td3_init.kaiming_unreliable_on_cartpole.auc_spread
-    section: §5.1 (Fig. TD3Init)
+    section: §4.1 (Fig. TD3Init)
     quote: "This drop in performance is due to some of the runs using the Kaiming method, not resulting in any learning."
     study: td3_init
     a: kaiming
@@ -180,9 +180,9 @@ claims:
     tasks: [cartpole_balance, cartpole_swingup]
     note: Some runs learning and some not shows as a wider across-seed spread of the AUC (Brown-Forsythe).
 
-  # --- §5.1 TD3 warm start (Fig. TD3LateStart) ------------------------------------------------
+  # --- §4.1 TD3 warm start (Fig. TD3LateStart) ------------------------------------------------
   - id: td3_warmstart.warmstart_improves_lecun.final
-    section: §5.1 (Fig. TD3LateStart)
+    section: §4.1 (Fig. TD3LateStart)
     quote: &warm "This increases the performance and learning speed in our experiments but does not achieve similar performance levels as TD3 with orthogonal initialization."
     study: td3_warmstart
     a: {init: naive, algo.warmup_steps: 10000}
@@ -190,7 +190,7 @@ claims:
     metric: final
     expect: greater
   - id: td3_warmstart.warmstart_improves_lecun.auc
-    section: §5.1 (Fig. TD3LateStart)
+    section: §4.1 (Fig. TD3LateStart)
     quote: *warm
     study: td3_warmstart
     a: {init: naive, algo.warmup_steps: 10000}
@@ -198,7 +198,7 @@ claims:
     metric: auc
     expect: greater
   - id: td3_warmstart.warmstart_below_orthogonal.final
-    section: §5.1 (Fig. TD3LateStart)
+    section: §4.1 (Fig. TD3LateStart)
     quote: "The proposed technique claims to remove the dependency on the initial policy parameters. If this was the case, it should perform at least as good as the best initialization scheme. [...] does not achieve similar performance levels as TD3 with orthogonal initialization."
     study: td3_warmstart
     a: {init: naive, algo.warmup_steps: 10000}
@@ -206,9 +206,9 @@ claims:
     metric: final
     expect: less
 
-  # --- §5.1 SAC initialisation (Fig. SACInit) -------------------------------------------------
+  # --- §4.1 SAC initialisation (Fig. SACInit) -------------------------------------------------
   - id: sac_init.kaiming_below_orthogonal.final
-    section: §5.1 (Fig. SACInit)
+    section: §4.1 (Fig. SACInit)
     quote: &sackaiming "This concentration of probability mass results in a downgrade of learning speed and the final performance shown in figure SACInit."
     study: sac_init
     a: kaiming
@@ -216,7 +216,7 @@ claims:
     metric: final
     expect: less
   - id: sac_init.kaiming_below_lecun.final
-    section: §5.1 (Fig. SACInit)
+    section: §4.1 (Fig. SACInit)
     quote: *sackaiming
     study: sac_init
     a: kaiming
@@ -224,7 +224,7 @@ claims:
     metric: final
     expect: less
   - id: sac_init.kaiming_below_orthogonal.auc
-    section: §5.1 (Fig. SACInit)
+    section: §4.1 (Fig. SACInit)
     quote: *sackaiming
     study: sac_init
     a: kaiming
@@ -232,7 +232,7 @@ claims:
     metric: auc
     expect: less
   - id: sac_init.kaiming_below_lecun.auc
-    section: §5.1 (Fig. SACInit)
+    section: §4.1 (Fig. SACInit)
     quote: *sackaiming
     study: sac_init
     a: kaiming
@@ -240,7 +240,7 @@ claims:
     metric: auc
     expect: less
   - id: sac_init.lecun_like_orthogonal.final
-    section: §5.1 (Fig. SACInit)
+    section: §4.1 (Fig. SACInit)
     quote: &saclike "The similar action distributions under LeCun and Orthogonal initialization result in almost identical learning behavior for all environments."
     study: sac_init
     a: naive
@@ -248,7 +248,7 @@ claims:
     metric: final
     expect: equivalent
   - id: sac_init.lecun_like_orthogonal.auc
-    section: §5.1 (Fig. SACInit)
+    section: §4.1 (Fig. SACInit)
     quote: *saclike
     study: sac_init
     a: naive
@@ -256,9 +256,9 @@ claims:
     metric: auc
     expect: equivalent
 
-  # --- §5.1 / App. A TRPO initialisation (Fig. TRPOInit) --------------------------------------
+  # --- §4.1 / App. A TRPO initialisation (Fig. TRPOInit) --------------------------------------
   - id: trpo_init.lecun_slightly_above_orthogonal.final
-    section: §5.1, App. A (Fig. TRPOInit)
+    section: §4.1, App. A (Fig. TRPOInit)
     quote: &trpolecun "The performance of this initialization scheme is slightly better than that of Xavier and Orthogonal initialization. However, we do not observe a statistically significant effect, and experiments with more samples need to be conducted for confirmation."
     study: trpo_init
     a: naive
@@ -267,7 +267,7 @@ claims:
     expect: not_less
     note: '"slightly better [...] not statistically significant": LeCun at least as good (non-inferiority), not a significant gain.'
   - id: trpo_init.lecun_slightly_above_xavier.final
-    section: §5.1, App. A (Fig. TRPOInit)
+    section: §4.1, App. A (Fig. TRPOInit)
     quote: *trpolecun
     study: trpo_init
     a: naive
@@ -276,7 +276,7 @@ claims:
     expect: not_less
     note: As for orthogonal; the significant Xavier gap is the per-task claims below.
   - id: trpo_init.xavier_below_lecun_on_swingup.final
-    section: §5.1, App. A (Fig. TRPOInit)
+    section: §4.1, App. A (Fig. TRPOInit)
     quote: &trpoxavier "The difference in performance for the Xavier scheme is statistically significant, at least in cartpole-swingup and cheetah-run."
     study: trpo_init
     a: xavier
@@ -286,7 +286,7 @@ claims:
     tasks: [cartpole_swingup]
     note: A claim about each of the two tasks, so one claim per task.
   - id: trpo_init.xavier_below_lecun_on_cheetah.final
-    section: §5.1, App. A (Fig. TRPOInit)
+    section: §4.1, App. A (Fig. TRPOInit)
     quote: *trpoxavier
     study: trpo_init
     a: xavier
@@ -295,9 +295,9 @@ claims:
     expect: less
     tasks: [cheetah_run]
 
-  # --- §5.2 input normalisation (Figs. TRPONorm, TD3Norm) -------------------------------------
+  # --- §4.2 input normalisation (Figs. TRPONorm, TD3Norm) -------------------------------------
   - id: trpo_norm.normalisation_helps_complex_tasks.final
-    section: §5.2 (Fig. TRPONorm)
+    section: §4.2 (Fig. TRPONorm)
     quote: "With input normalization, the algorithm achieves significantly better performance in those tasks, as shown in figure TRPONorm."
     study: trpo_norm
     a: obs
@@ -307,7 +307,7 @@ claims:
     tasks: [acrobot_swingup, cheetah_run, hopper_hop, walker_run]
     note: '"those tasks" are "the more complex tasks, where the algorithm fails to converge".'
   - id: trpo_norm.normalisation_reduces_curve_variance
-    section: §5.2 (Fig. TRPONorm)
+    section: §4.2 (Fig. TRPONorm)
     quote: "Furthermore, the confidence bounds indicate that the variance of the learning curve is reduced when normalization is employed."
     study: trpo_norm
     a: obs
@@ -316,7 +316,7 @@ claims:
     expect: less
     note: Brown-Forsythe contrast of the across-seed spread of the AUC (absolute deviation from the arm's median).
   - id: td3_norm.normalisation_hurts.final
-    section: §5.2 (Fig. TD3Norm)
+    section: §4.2 (Fig. TD3Norm)
     quote: "This effect is not observable for TD3, where input normalization decreases the overall performance, as shown in figure TD3Norm."
     study: td3_norm
     a: obs
@@ -324,7 +324,7 @@ claims:
     metric: final
     expect: less
   - id: sac_norm.normalisation_hurts.final
-    section: §5.2 (text)
+    section: §4.2 (text)
     quote: "Similar results were observed with SAC, which might indicate an incompatibility of input normalization with a replay buffer."
     study: sac_norm
     a: obs
@@ -332,9 +332,9 @@ claims:
     metric: final
     expect: less
 
-  # --- §5.3 adaptive learning: PPO vanilla, LRS, AN (Figs. adaptive0, adaptive1KL) ------------
+  # --- §4.3 adaptive learning: PPO vanilla, LRS, AN (Figs. adaptive0, adaptive1KL) ------------
   - id: ppo_adaptive.lrs_an_beats_vanilla.final
-    section: §5.3 (Fig. adaptive0)
+    section: §4.3 (Fig. adaptive0)
     quote: &lrsan "The combination of LRS and AN are necessary to exhibit any learning progress for some environments."
     study: ppo_adaptive
     a: lrs+an
@@ -342,7 +342,7 @@ claims:
     metric: final
     expect: greater
   - id: ppo_adaptive.lrs_an_beats_lrs.final
-    section: §5.3 (Fig. adaptive0)
+    section: §4.3 (Fig. adaptive0)
     quote: *lrsan
     study: ppo_adaptive
     a: lrs+an
@@ -350,7 +350,7 @@ claims:
     metric: final
     expect: greater
   - id: ppo_adaptive.lrs_an_beats_an.final
-    section: §5.3 (Fig. adaptive0)
+    section: §4.3 (Fig. adaptive0)
     quote: *lrsan
     study: ppo_adaptive
     a: lrs+an
@@ -358,7 +358,7 @@ claims:
     metric: final
     expect: greater
   - id: ppo_adaptive.vanilla_violates_trust_region.kl_mean
-    section: §5.3 (Fig. adaptive1KL)
+    section: §4.3 (Fig. adaptive1KL)
     quote: "Figure adaptive1KL shows how the KL-Divergence of the vanilla implementation violates the desired trust region."
     study: ppo_adaptive
     a: none
@@ -366,7 +366,7 @@ claims:
     metric: kl_mean
     expect: greater
   - id: ppo_adaptive.vanilla_spikes_on_cartpole.kl_peak
-    section: §5.3 (Fig. adaptive1KL)
+    section: §4.3 (Fig. adaptive1KL)
     quote: "Especially in the cartpole environment, large spikes are observable."
     study: ppo_adaptive
     a: none
@@ -375,7 +375,7 @@ claims:
     expect: greater
     tasks: [cartpole_balance, cartpole_swingup]
   - id: ppo_adaptive.lrs_lowers_mean_kl.kl_mean
-    section: §5.3 (Fig. adaptive1KL)
+    section: §4.3 (Fig. adaptive1KL)
     quote: &lrskl "LRS seems to reduce the average KL-Divergence but still allows for occasional spikes. Contrarily, AN does not reduce the average but filters the spikes."
     study: ppo_adaptive
     a: lrs
@@ -383,7 +383,7 @@ claims:
     metric: kl_mean
     expect: less
   - id: ppo_adaptive.lrs_spikes_more_than_an.kl_peak
-    section: §5.3 (Fig. adaptive1KL)
+    section: §4.3 (Fig. adaptive1KL)
     quote: *lrskl
     study: ppo_adaptive
     a: lrs
@@ -391,7 +391,7 @@ claims:
     metric: kl_peak
     expect: greater
   - id: ppo_adaptive.an_keeps_mean_kl.kl_mean
-    section: §5.3 (Fig. adaptive1KL)
+    section: §4.3 (Fig. adaptive1KL)
     quote: *lrskl
     study: ppo_adaptive
     a: an
@@ -399,7 +399,7 @@ claims:
     metric: kl_mean
     expect: equivalent
   - id: ppo_adaptive.an_filters_spikes.kl_peak
-    section: §5.3 (Fig. adaptive1KL)
+    section: §4.3 (Fig. adaptive1KL)
     quote: *lrskl
     study: ppo_adaptive
     a: an
@@ -407,7 +407,7 @@ claims:
     metric: kl_peak
     expect: less
   - id: ppo_adaptive.lrs_an_low_kl.kl_mean
-    section: §5.3 (Fig. adaptive1KL)
+    section: §4.3 (Fig. adaptive1KL)
     quote: "Using both techniques together achieves low KL-Divergence in all environments."
     study: ppo_adaptive
     a: lrs+an
@@ -415,7 +415,7 @@ claims:
     metric: kl_mean
     expect: less
   - id: ppo_adaptive.lrs_an_above_threshold.kl_mean
-    section: §5.3 (Fig. adaptive1KL)
+    section: §4.3 (Fig. adaptive1KL)
     quote: "Even with both adaptation techniques, the KL-Divergence is much higher than the desired value, and performance is very good."
     study: ppo_adaptive
     a: lrs+an
@@ -425,9 +425,9 @@ claims:
     tasks: [cartpole_balance]
     note: 'It follows "0.01 ... seems reasonable for most environments except for cartpole-balance": cartpole-balance only (over every task it would contradict "low KL-Divergence in all environments").'
 
-  # --- §5.3 LRS+AN plus one technique (Figs. adaptive2, adaptive2KL) --------------------------
+  # --- §4.3 LRS+AN plus one technique (Figs. adaptive2, adaptive2KL) --------------------------
   - id: ppo_adaptive_extra.kl_cutoff_not_worse.final
-    section: §5.3 (Fig. adaptive2)
+    section: §4.3 (Fig. adaptive2)
     quote: &cutoff "The figure shows that KL-Cutoff generally achieves performance as good as or better than the adapted baseline. However, it does reduce the learning speed slightly."
     study: ppo_adaptive_extra
     a: lrs+an+kl_cutoff
@@ -435,7 +435,7 @@ claims:
     metric: final
     expect: not_less
   - id: ppo_adaptive_extra.kl_cutoff_slower.auc
-    section: §5.3 (Fig. adaptive2)
+    section: §4.3 (Fig. adaptive2)
     quote: *cutoff
     study: ppo_adaptive_extra
     a: lrs+an+kl_cutoff
@@ -443,7 +443,7 @@ claims:
     metric: auc
     expect: less
   - id: ppo_adaptive_extra.kl_stop_slower.auc
-    section: §5.3 (Fig. adaptive2)
+    section: §4.3 (Fig. adaptive2)
     quote: "KL-Stopping significantly reduces the learning speed and does not always provide better performance."
     study: ppo_adaptive_extra
     a: lrs+an+kl_stop
@@ -451,7 +451,7 @@ claims:
     metric: auc
     expect: less
   - id: ppo_adaptive_extra.grad_clip_no_benefit.final
-    section: §5.3 (Fig. adaptive2)
+    section: §4.3 (Fig. adaptive2)
     quote: "Gradient Clipping does not seem to offer a significant benefit towards the adapted baseline."
     study: ppo_adaptive_extra
     a: lrs+an
@@ -460,7 +460,7 @@ claims:
     expect: not_less
     note: '"no benefit" as non-inferiority of the adapted baseline against gradient clipping.'
   - id: ppo_adaptive_extra.kl_cutoff_beats_kl_stop.final
-    section: §5.3, §6
+    section: §4.3, §5
     quote: &best "We observe the best performance when using a combination of Learning Rate Scheduling, Advantage Normalization, and KL-Cutoff."
     study: ppo_adaptive_extra
     a: lrs+an+kl_cutoff
@@ -468,7 +468,7 @@ claims:
     metric: final
     expect: greater
   - id: ppo_adaptive_extra.kl_cutoff_beats_grad_clip.final
-    section: §5.3, §6
+    section: §4.3, §5
     quote: *best
     study: ppo_adaptive_extra
     a: lrs+an+kl_cutoff
@@ -476,7 +476,7 @@ claims:
     metric: final
     expect: greater
   - id: ppo_adaptive_extra.kl_cutoff_holds_threshold.kl_mean
-    section: §5.3 (Fig. adaptive2KL)
+    section: §4.3 (Fig. adaptive2KL)
     quote: &holds "The only technique, which manages to uphold the desired threshold is KL-Cutoff."
     study: ppo_adaptive_extra
     a: lrs+an+kl_cutoff
@@ -484,7 +484,7 @@ claims:
     metric: kl_mean
     expect: less
   - id: ppo_adaptive_extra.kl_stop_misses_threshold.kl_mean
-    section: §5.3 (Fig. adaptive2KL)
+    section: §4.3 (Fig. adaptive2KL)
     quote: *holds
     study: ppo_adaptive_extra
     a: lrs+an+kl_stop
@@ -492,7 +492,7 @@ claims:
     metric: kl_mean
     expect: greater
   - id: ppo_adaptive_extra.grad_clip_misses_threshold.kl_mean
-    section: §5.3 (Fig. adaptive2KL)
+    section: §4.3 (Fig. adaptive2KL)
     quote: *holds
     study: ppo_adaptive_extra
     a: lrs+an+grad_clip
@@ -500,7 +500,7 @@ claims:
     metric: kl_mean
     expect: greater
   - id: ppo_adaptive_extra.kl_cutoff_fewer_violations_than_kl_stop.kl_above
-    section: §5.3 (Fig. adaptive2KL)
+    section: §4.3 (Fig. adaptive2KL)
     quote: *holds
     study: ppo_adaptive_extra
     a: lrs+an+kl_cutoff
@@ -508,7 +508,7 @@ claims:
     metric: kl_above
     expect: less
   - id: ppo_adaptive_extra.kl_cutoff_fewer_violations_than_grad_clip.kl_above
-    section: §5.3 (Fig. adaptive2KL)
+    section: §4.3 (Fig. adaptive2KL)
     quote: *holds
     study: ppo_adaptive_extra
     a: lrs+an+kl_cutoff
@@ -516,7 +516,7 @@ claims:
     metric: kl_above
     expect: less
   - id: ppo_adaptive_extra.kl_stop_raises_mean_kl.kl_mean
-    section: §5.3 (Fig. adaptive2KL)
+    section: §4.3 (Fig. adaptive2KL)
     quote: "KL-Stopping even increases the average KL-Divergence by not allowing the clipped objective to optimize over enough epochs."
     study: ppo_adaptive_extra
     a: lrs+an+kl_stop
@@ -524,9 +524,9 @@ claims:
     metric: kl_mean
     expect: greater
 
-  # --- §6 conclusions (composites of the contrasts above, plus what they need) ----------------
+  # --- §5 conclusions (composites of the contrasts above, plus what they need) ----------------
   - id: sac_init.orthogonal_not_worse_than_lecun.final
-    section: §6
+    section: §5
     quote: &orthbest "Currently, Orthogonal initialization provides the best results and can be used for any architecture."
     study: sac_init
     a: orthogonal
@@ -534,7 +534,7 @@ claims:
     metric: final
     expect: not_less
   - id: trpo_init.orthogonal_not_worse_than_lecun.final
-    section: §6
+    section: §5
     quote: *orthbest
     study: trpo_init
     a: orthogonal
@@ -542,7 +542,7 @@ claims:
     metric: final
     expect: not_less
   - id: trpo_init.orthogonal_not_worse_than_xavier.final
-    section: §6
+    section: §5
     quote: *orthbest
     study: trpo_init
     a: orthogonal
@@ -550,13 +550,13 @@ claims:
     metric: final
     expect: not_less
   - id: conclusion.orthogonal_best_overall
-    section: §6
+    section: §5
     quote: *orthbest
     all_of: [td3_init.orthogonal_beats_lecun.final, td3_init.orthogonal_beats_kaiming.final,
              sac_init.kaiming_below_orthogonal.final, sac_init.orthogonal_not_worse_than_lecun.final,
              trpo_init.orthogonal_not_worse_than_lecun.final, trpo_init.orthogonal_not_worse_than_xavier.final]
   - id: trpo_norm.normalisation_helps.final
-    section: §6
+    section: §5
     quote: &normconc "Input normalization improved the performance of TRPO, but could not do so for TD3 and SAC."
     study: trpo_norm
     a: obs
@@ -564,16 +564,16 @@ claims:
     metric: final
     expect: greater
   - id: td3_norm.normalisation_no_gain.final
-    section: §6
+    section: §5
     quote: *normconc
     study: td3_norm
     a: none
     b: obs
     metric: final
     expect: not_less
-    note: '"could not do so": no gain (non-inferiority of the plain inputs), weaker than §5.2''s "decreases".'
+    note: '"could not do so": no gain (non-inferiority of the plain inputs), weaker than §4.2''s "decreases".'
   - id: sac_norm.normalisation_no_gain.final
-    section: §6
+    section: §5
     quote: *normconc
     study: sac_norm
     a: none
@@ -581,15 +581,15 @@ claims:
     metric: final
     expect: not_less
   - id: conclusion.normalisation_helps_trpo_not_q_learning
-    section: §6
+    section: §5
     quote: *normconc
     all_of: [trpo_norm.normalisation_helps.final, td3_norm.normalisation_no_gain.final, sac_norm.normalisation_no_gain.final]
   - id: conclusion.ppo_needs_adaptive_techniques
-    section: §5.3, §6
+    section: §4.3, §5
     quote: "In general, it can be seen that without these techniques, PPO is unable to solve the benchmark tasks. [...] Our experiments show that the algorithm could not achieve state-of-the-art performance without such methods."
     all_of: [ppo_adaptive.lrs_an_beats_vanilla.final]
   - id: conclusion.best_ppo_combination
-    section: §6
+    section: §5
     quote: *best
     all_of: [ppo_adaptive_extra.kl_cutoff_not_worse.final, ppo_adaptive_extra.kl_cutoff_beats_kl_stop.final,
              ppo_adaptive_extra.kl_cutoff_beats_grad_clip.final]

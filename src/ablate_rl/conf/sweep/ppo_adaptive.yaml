@@ -1,5 +1,5 @@
 # @package _global_
-# Paper §5.3, Figs. adaptive0/adaptive1KL: vanilla PPO, +LRS, +AN, +LRS+AN.
+# Paper §4.3, Figs. adaptive0/adaptive1KL: vanilla PPO, +LRS, +AN, +LRS+AN.
 defaults:
   - override /algo: ppo
 
@@ -9,7 +9,7 @@ eval:
   every: 10000
   episodes: 10
 sweep_info:
-  description: "Paper §5.3, Figs. adaptive0/adaptive1KL: vanilla PPO, +LRS, +AN, +LRS+AN."
+  description: "Paper §4.3, Figs. adaptive0/adaptive1KL: vanilla PPO, +LRS, +AN, +LRS+AN."
   baseline: {adaptive: none}
 hydra:
   sweeper:

@@ -1,5 +1,5 @@
 # @package _global_
-# Paper §5.3, Figs. adaptive2/adaptive2KL: PPO with LRS+AN and one of KL-cutoff, KL-stopping, gradient clipping.
+# Paper §4.3, Figs. adaptive2/adaptive2KL: PPO with LRS+AN and one of KL-cutoff, KL-stopping, gradient clipping.
 defaults:
   - override /algo: ppo
 
@@ -9,7 +9,7 @@ eval:
   every: 10000
   episodes: 10
 sweep_info:
-  description: "Paper §5.3, Figs. adaptive2/adaptive2KL: PPO with LRS+AN and one of KL-cutoff, KL-stopping, gradient clipping."
+  description: "Paper §4.3, Figs. adaptive2/adaptive2KL: PPO with LRS+AN and one of KL-cutoff, KL-stopping, gradient clipping."
   baseline: {adaptive: lrs+an}
 hydra:
   sweeper:

@@ -1,5 +1,5 @@
 # @package _global_
-# Paper §5.1, Fig. SACInit: SAC under LeCun, Kaiming and orthogonal initialisation.
+# Paper §4.1, Fig. SACInit: SAC under LeCun, Kaiming and orthogonal initialisation.
 defaults:
   - override /algo: sac
 
@@ -9,7 +9,7 @@ eval:
   every: 10000
   episodes: 10
 sweep_info:
-  description: "Paper §5.1, Fig. SACInit: SAC under LeCun, Kaiming and orthogonal initialisation."
+  description: "Paper §4.1, Fig. SACInit: SAC under LeCun, Kaiming and orthogonal initialisation."
   baseline: {init: orthogonal}
 hydra:
   sweeper:

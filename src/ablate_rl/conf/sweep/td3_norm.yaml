@@ -1,5 +1,5 @@
 # @package _global_
-# Paper §5.2, Fig. TD3Norm: TD3 with and without input normalisation.
+# Paper §4.2, Fig. TD3Norm: TD3 with and without input normalisation.
 defaults:
   - override /algo: td3
 
@@ -9,7 +9,7 @@ eval:
   every: 10000
   episodes: 10
 sweep_info:
-  description: "Paper §5.2, Fig. TD3Norm: TD3 with and without input normalisation."
+  description: "Paper §4.2, Fig. TD3Norm: TD3 with and without input normalisation."
   baseline: {normalization: none}
 hydra:
   sweeper:

@@ -1,5 +1,5 @@
 # @package _global_
-# Paper §5.1, Fig. TD3LateStart: a 10 000-transition uniform-action replay warm start, with LeCun and with orthogonal initialisation (the paper ran LeCun+warm start, LeCun and orthogonal; the fourth arm, orthogonal+warm start, goes beyond it).
+# Paper §4.1, Fig. TD3LateStart: a 10 000-transition uniform-action replay warm start, with LeCun and with orthogonal initialisation (the paper ran LeCun+warm start, LeCun and orthogonal; the fourth arm, orthogonal+warm start, goes beyond it).
 defaults:
   - override /algo: td3
 
@@ -9,7 +9,7 @@ eval:
   every: 10000
   episodes: 10
 sweep_info:
-  description: "Paper §5.1, Fig. TD3LateStart: a 10 000-transition uniform-action replay warm start, with LeCun and with orthogonal initialisation (the paper ran LeCun+warm start, LeCun and orthogonal; the fourth arm, orthogonal+warm start, goes beyond it)."
+  description: "Paper §4.1, Fig. TD3LateStart: a 10 000-transition uniform-action replay warm start, with LeCun and with orthogonal initialisation (the paper ran LeCun+warm start, LeCun and orthogonal; the fourth arm, orthogonal+warm start, goes beyond it)."
   baseline: {init: orthogonal, algo.warmup_steps: 0}
 hydra:
   sweeper:
