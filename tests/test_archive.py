@@ -66,6 +66,19 @@ def test_a_second_call_copies_only_what_changed(runs, tmp_path, capsys):
     assert not list(dest.rglob(".*.tmp"))
 
 
+def test_a_run_shared_from_another_study_is_archived_as_a_copy_of_its_logs(runs, tmp_path):
+    from ablate_rl.share import materialize
+
+    source = next(p.parent for p in (runs / "demo").rglob("status.json"))
+    materialize(runs / "other" / source.name, source)  # as a study reusing a finished run does
+    dest = tmp_path / "archive"
+    archive(runs, dest)
+    copy = dest / "other" / source.name
+    assert not (copy / "eval.csv").is_symlink()
+    assert (copy / "eval.csv").read_bytes() == (source / "eval.csv").read_bytes()
+    assert "shared_from" in (copy / "status.json").read_text()
+
+
 def test_refuses_a_destination_inside_the_source(runs):
     with pytest.raises(SystemExit, match="lies inside"):
         archive(runs, runs / "copy")
