@@ -7,7 +7,7 @@ import pytest
 from ablate_rl.analysis import synthetic
 from ablate_rl.analysis.__main__ import DEFAULT_RECIPES
 from ablate_rl.analysis.__main__ import main as analysis
-from ablate_rl.archive import archive, main
+from ablate_rl.archive import _logs, archive, main
 
 ARMS = {"lrs+an": {"adaptive": ["lrs", "an"]}, "lrs+an+kl_cutoff": {"adaptive": ["lrs", "an", "kl_cutoff"]}}
 
@@ -51,6 +51,10 @@ def test_the_archive_keeps_every_log_drops_the_weights_and_analyses_the_same(run
     assert all((runs / p).read_bytes() == (dest / p).read_bytes() for p in kept)
     assert copied.runs == 6 and copied.files == len(kept) and copied.unchanged == 0
     assert effects(dest, tmp_path / "a") == effects(runs, tmp_path / "b")
+    order = [str(rel) for rel in _logs(runs)[1]]  # a run's status before its logs: never "completed" on torn logs
+    for rel in order:
+        if rel.endswith("eval.csv"):
+            assert order.index(rel.replace("eval.csv", "status.json")) < order.index(rel)
 
 
 def test_a_second_call_copies_only_what_changed(runs, tmp_path, capsys):
@@ -77,6 +81,26 @@ def test_a_run_shared_from_another_study_is_archived_as_a_copy_of_its_logs(runs,
     assert not (copy / "eval.csv").is_symlink()
     assert (copy / "eval.csv").read_bytes() == (source / "eval.csv").read_bytes()
     assert "shared_from" in (copy / "status.json").read_text()
+
+
+def test_linked_folders_and_runs_without_a_status_are_archived_as_the_analysis_finds_them(runs, tmp_path):
+    from ablate_rl.analysis.load import discover
+
+    (runs / "linked").symlink_to("demo")  # a study folder linked in from elsewhere in the tree
+    bare = runs / "bare" / "run0"
+    bare.mkdir(parents=True)
+    (bare / "eval.csv").write_text("step,return_mean\n0,1.0\n")  # killed before its first status
+    dest = tmp_path / "archive"
+    copied = archive(runs, dest)
+    found = sorted(p.relative_to(runs) for p in discover(runs)[0])
+    assert copied.runs == len(found) == 7
+    assert sorted(p.relative_to(dest) for p in discover(dest)[0]) == found
+    assert (dest / "bare" / "run0" / "eval.csv").exists() and not any(p.is_symlink() for p in dest.rglob("*"))
+    run = next(p for p in (runs / "demo").iterdir() if p.is_dir())
+    main([str(run), str(tmp_path / "one_run")])  # a single run folder
+    assert (tmp_path / "one_run" / "status.json").exists() and (
+        tmp_path / "one_run" / ".hydra" / "config.yaml"
+    ).exists()
 
 
 def test_refuses_a_destination_inside_the_source(runs):

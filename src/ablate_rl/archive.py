@@ -2,12 +2,15 @@
 
 Run folders live on the machine that trained them, beside checkpoints of up to tens of MB. A
 reproduction's results outlive that machine only if their logs are committed. This copies, in
-the same layout, every file the analysis and ``benchmarks/learning.py`` read: per study
-``study.json`` and ``multirun.yaml``, per run ``eval.csv``, ``train.csv``, ``status.json``,
-``run.log`` and ``.hydra/*.yaml``; weights, checkpoints and locks stay behind. So
-``make figures RUNS=DEST`` computes what ``RUNS=SRC`` does. A run still training is copied as it
-stands (the analysis reports it as partial); a later call brings it up to date. Each file is
-written to a temporary name and renamed, so an interrupted copy leaves no torn file.
+the same layout, every file the analysis and ``benchmarks/learning.py`` read, of every run the
+analysis finds (``analysis.load.discover``: symbolic links followed inside ``SRC``): per study
+``study.json`` and ``multirun.yaml``, per run ``status.json``, ``eval.csv``, ``train.csv``,
+``run.log`` and ``.hydra/*.yaml``. Weights, checkpoints and locks stay behind; linked logs (a
+run shared from another study) become copies. So ``make figures RUNS=DEST`` computes what
+``RUNS=SRC`` does. A run still training is copied as it stands, its ``status.json`` first (so a
+run that finishes during the copy is archived as running, and reported as partial); a later
+call brings it up to date. Nothing in ``DEST`` is deleted. Each file is written to a temporary
+name and renamed, so an interrupted copy leaves no torn file.
 """
 
 from __future__ import annotations
@@ -19,8 +22,10 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from .analysis.load import discover
+
 STUDY_FILES = ("study.json", "multirun.yaml")
-RUN_FILES = ("eval.csv", "train.csv", "status.json", "run.log")
+RUN_FILES = ("status.json", "eval.csv", "train.csv", "run.log")  # status first: see above
 
 
 @dataclass
@@ -31,14 +36,19 @@ class Copied:
     bytes: int = 0
 
 
-def _logs(src: Path):
-    """(path relative to ``src``) of every log under it: studies hold run folders with a status.json."""
-    for status in sorted(src.rglob("status.json")):
-        run = status.parent
-        yield from (f.relative_to(src) for f in (run / name for name in RUN_FILES) if f.is_file())
-        yield from (f.relative_to(src) for f in sorted((run / ".hydra").glob("*.yaml")))
-    for study in sorted({status.parent.parent for status in src.rglob("status.json")}):
-        yield from (f.relative_to(src) for f in (study / name for name in STUDY_FILES) if f.is_file())
+def _logs(src: Path) -> tuple[int, list[Path]]:
+    """The number of runs the analysis finds under ``src``, and the paths relative to ``src`` of
+    their logs and their studies' files."""
+    runs, _ = discover(src)
+    files = [
+        f
+        for study in sorted({run.parent for run in runs} | {src})
+        if study.is_relative_to(src)
+        for f in (study / name for name in STUDY_FILES)
+    ]
+    for run in runs:
+        files += [run / name for name in RUN_FILES] + sorted((run / ".hydra").glob("*.yaml"))
+    return len(runs), [f.relative_to(src) for f in files if f.is_file()]
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -51,10 +61,10 @@ def archive(src: Path, dest: Path) -> Copied:
         raise SystemExit(f"archive: {src} is not a folder")
     if dest.resolve().is_relative_to(src.resolve()):
         raise SystemExit(f"archive: {dest} lies inside {src}")
-    out = Copied()
-    for rel in _logs(src):
+    runs, logs = _logs(src)
+    out = Copied(runs=runs)
+    for rel in logs:
         a, b = src / rel, dest / rel
-        out.runs += rel.name == "status.json"
         if _same(a, b):
             out.unchanged += 1
             continue
