@@ -11,16 +11,18 @@ and sums the ops' self time by class:
 
 * ``matmul``: ``aten::mm``, ``addmm``, ``bmm``, ``baddbmm`` (forward and backward, the kernels);
 * ``cast``: ``aten::copy_`` and ``aten::_to_copy`` (bfloat16 copies of weights and activations,
-  and their gradients back to float32; in float32 only the few copies the update always makes);
+  and their gradients back to float32; also copies float32 makes too, such as ``addmm``'s copy
+  of the bias: compare the bfloat16 row with the float32 one);
 * ``other``: the unprofiled time minus those two (elementwise ops, Adam, reductions, autograd,
-  Python and dispatch).
+  Python and dispatch). The profiler's own overhead inside the ops lands in the two classes, so
+  ``other`` is, if anything, low.
 
 Printed per algorithm, as a Markdown table: each class in ms per gradient step and as a share
 of the float32 step, and Amdahl's bound on ``float32 / bfloat16``: the float32 step over its
-``other`` plus casts plus the matmuls at ``--matmul-ratio`` times their float32 speed (default:
-the ratio this core measures on a 100x400x300 matmul, ``bench_flops.matmul_gflops``), and with
-the matmuls free. Shares of one process's time, seconds apart: they move less with the load
-than the timings do; quiet-machine timings are ``steady_state.py``'s.
+``other`` and its own casts plus the matmuls at ``--matmul-ratio`` times their float32 speed
+(default: the ratio this core measures on a 100x400x300 matmul, ``bench_flops.matmul_gflops``),
+and with the matmuls free; neither adds bfloat16's casts. float32 is measured first, then
+bfloat16, in one process: on a loaded machine time both on a quiet one (``steady_state.py``).
 """
 
 from __future__ import annotations
@@ -69,7 +71,7 @@ def split(algo: str, state: Path, precision: str, updates: int, task: str) -> di
 
 
 def bounds(fp32: dict[str, float], matmul_ratio: float) -> dict[str, float]:
-    """Amdahl on the float32 step: its matmuls ``matmul_ratio`` times faster, or free (casts kept at zero)."""
+    """Amdahl on the float32 step: its matmuls ``matmul_ratio`` times faster, or free; no casts added."""
     rest = fp32["total"] - fp32["matmul"]
     return {"at ratio": fp32["total"] / (rest + fp32["matmul"] / matmul_ratio), "free": fp32["total"] / rest}
 
