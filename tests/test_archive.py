@@ -9,21 +9,11 @@ from ablate_rl.analysis.__main__ import DEFAULT_RECIPES
 from ablate_rl.analysis.__main__ import main as analysis
 from ablate_rl.archive import _logs, archive, main
 
-ARMS = {"lrs+an": {"adaptive": ["lrs", "an"]}, "lrs+an+kl_cutoff": {"adaptive": ["lrs", "an", "kl_cutoff"]}}
-
 
 @pytest.fixture
 def runs(tmp_path):
     root = tmp_path / "runs"
-    study = synthetic.make_study(
-        root,
-        "demo",
-        ARMS,
-        {"lrs+an": 600.0, "lrs+an+kl_cutoff": 800.0},
-        envs=("cartpole_balance",),
-        kl={"lrs+an": 0.03, "lrs+an+kl_cutoff": 0.01},
-        baseline={"adaptive": "lrs+an"},
-    )
+    study = synthetic.make_demo(root)
     for run in study.iterdir():
         if (run / "status.json").exists():  # what a real run holds besides its logs
             (run / "model.pt").write_bytes(b"\0" * 4096)

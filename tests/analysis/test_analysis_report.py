@@ -15,21 +15,12 @@ from ablate_rl.analysis.recipes import RecipeError, load_recipes, parse_recipes
 from ablate_rl.analysis.report import build_all
 
 RECIPES = DEFAULT_RECIPES
-DEMO_ARMS = {"lrs+an": {"adaptive": ["lrs", "an"]}, "lrs+an+kl_cutoff": {"adaptive": ["lrs", "an", "kl_cutoff"]}}
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("report") / "runs"
-    synthetic.make_study(
-        root,
-        "demo",
-        DEMO_ARMS,
-        {"lrs+an": 600.0, "lrs+an+kl_cutoff": 800.0},
-        envs=("cartpole_balance",),
-        kl={"lrs+an": 0.03, "lrs+an+kl_cutoff": 0.01},
-        baseline={"adaptive": "lrs+an"},
-    )
+    synthetic.make_demo(root)
     synthetic.make_study(
         root,
         "td3_init",

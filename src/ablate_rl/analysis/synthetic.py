@@ -228,3 +228,20 @@ def make_study(
             )
         )
     return study_dir
+
+
+DEMO_ARMS = {"lrs+an": {"adaptive": ["lrs", "an"]}, "lrs+an+kl_cutoff": {"adaptive": ["lrs", "an", "kl_cutoff"]}}
+
+
+def make_demo(root: Path) -> Path:
+    """The `demo` study's two arms (conf/sweep/demo.yaml) on cartpole_balance, 3 seeds, with a
+    train.csv KL per run: final returns 600 (`lrs+an`, the baseline) and 800 planted."""
+    return make_study(
+        root,
+        "demo",
+        DEMO_ARMS,
+        {"lrs+an": 600.0, "lrs+an+kl_cutoff": 800.0},
+        envs=("cartpole_balance",),
+        kl={"lrs+an": 0.03, "lrs+an+kl_cutoff": 0.01},
+        baseline={"adaptive": "lrs+an"},
+    )
