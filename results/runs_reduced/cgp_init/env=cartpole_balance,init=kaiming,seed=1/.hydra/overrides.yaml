@@ -1,0 +1,5 @@
+- init=kaiming
+- env=cartpole_balance
+- seed=1
+- sweep=cgp_init
+- budget=reduced

@@ -1,0 +1,5 @@
+- init=naive
+- env=cartpole_balance
+- seed=3
+- sweep=cgp_init
+- budget=reduced

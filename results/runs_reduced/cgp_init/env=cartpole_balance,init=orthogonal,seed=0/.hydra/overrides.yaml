@@ -1,0 +1,5 @@
+- init=orthogonal
+- env=cartpole_balance
+- seed=0
+- sweep=cgp_init
+- budget=reduced

@@ -1,0 +1,5 @@
+- init=kaiming
+- env=cartpole_swingup
+- seed=2
+- sweep=cgp_init
+- budget=reduced

@@ -1,0 +1,5 @@
+- init=kaiming
+- env=cartpole_swingup
+- seed=3
+- sweep=cgp_init
+- budget=reduced

@@ -1,0 +1,5 @@
+- init=orthogonal
+- env=cartpole_swingup
+- seed=1
+- sweep=cgp_init
+- budget=reduced
