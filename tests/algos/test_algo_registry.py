@@ -38,8 +38,11 @@ def typed_json(d: dict) -> str:
 @pytest.mark.parametrize("overrides", list(PINNED), ids=lambda k: k or "(defaults)")
 def test_every_algorithm_composes_what_its_yaml_file_composed(overrides):
     got = without_new_keys(composed(overrides.split()))  # keys added since, at the value that computes as then
-    assert typed_json(got) == typed_json(PINNED[overrides])
-    assert list(got) == list(PINNED[overrides])  # the top-level order too (the algo keys' order may differ)
+    pinned = json.loads(json.dumps(PINNED[overrides]))
+    for d in (got, pinned):  # prose, not composition: the paper's section numbers were corrected since
+        d.get("sweep_info", {}).pop("description", None)
+    assert typed_json(got) == typed_json(pinned)
+    assert list(got) == list(pinned)  # the top-level order too (the algo keys' order may differ)
 
 
 def test_every_pinned_algorithm_is_still_registered():
