@@ -134,7 +134,7 @@ hydra:
     - hydra.mode=MULTIRUN
     task:
     - study=learning
-    - algo=ppo
+    - algo=trpo
     - env=cartpole_balance,cartpole_swingup,acrobot_swingup,cheetah_run,hopper_hop,walker_run
     - seed=range(3)
     - steps=1000000
@@ -142,7 +142,7 @@ hydra:
   job:
     name: app
     chdir: false
-    override_dirname: algo=ppo,env=cartpole_balance,cartpole_swingup,acrobot_swingup,cheetah_run,hopper_hop,walker_run,eval.every=50000,seed=range(3),steps=1000000
+    override_dirname: algo=trpo,env=cartpole_balance,cartpole_swingup,acrobot_swingup,cheetah_run,hopper_hop,walker_run,eval.every=50000,seed=range(3),steps=1000000
     id: ???
     num: ???
     config_name: config
@@ -193,10 +193,10 @@ hydra:
       budget: paper
       sweep: null
       env: cartpole_balance
-      algo: ppo
+      algo: trpo
       normalization: none
       init: default
-      smoke: None_ppo
+      smoke: None_trpo
       budget_study: paper_None
       hydra/env: default
       hydra/callbacks: null
@@ -232,29 +232,25 @@ normalization:
   clip: 10.0
   eps: 1.0e-08
 adaptive:
-  lrs:
-    final_fraction: 0.0
   an:
     eps: 1.0e-08
-  kl_cutoff:
-    threshold: 0.01
-    coef: 100.0
 algo:
-  name: ppo
+  name: trpo
   hidden:
   - 64
   - 64
   activation: tanh
   gamma: 0.99
   lam: 0.95
-  batch_size: 2048
+  batch_size: 5000
   init_std: 1.0
-  num_envs: 8
-  lr: 0.0003
-  minibatch_size: 64
-  epochs: 10
-  clip: 0.2
-  ent_coef: 0.0
-  weight_decay: 0.0
+  num_envs: 5
+  value_lr: 0.001
+  value_epochs: 80
+  max_kl: 0.01
+  cg_iters: 10
+  cg_damping: 0.1
+  backtrack_coef: 0.8
+  backtrack_iters: 10
 env:
   name: cartpole_balance
