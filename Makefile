@@ -82,7 +82,7 @@ reproduce: install       ## make reproduce [REPRODUCE="<studies>"]: a failed stu
 	if [ -n "$$failed" ]; then echo "error: failed:$$failed (relaunch to retry)"; exit 1; fi
 
 ARCHIVE ?= results/$(notdir $(abspath $(RUNS)))
-archive: install         ## make archive RUNS=<runs folder>: its logs without weights into results/<its name>/, to commit
+archive: install         ## make archive RUNS=<runs folder>: its logs without weights into results/<its name>/ (git-ignored), to keep off the machine
 	$(PY) -m ablate_rl.archive $(RUNS) $(ARCHIVE)
 
 bench: install

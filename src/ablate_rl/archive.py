@@ -1,7 +1,8 @@
 """A runs folder's logs without its weights: ``python -m ablate_rl.archive SRC DEST`` (``make archive``).
 
 Run folders live on the machine that trained them, beside checkpoints of up to tens of MB. A
-reproduction's results outlive that machine only if their logs are committed. This copies, in
+reproduction's results outlive that machine only if their logs are kept elsewhere (generated
+files stay out of git: ``results/`` is ignored). This copies, a few MB per study, in
 the same layout, every file the analysis and ``benchmarks/learning.py`` read, of every run the
 analysis finds (``analysis.load.discover``: symbolic links followed inside ``SRC``): per study
 ``study.json`` and ``multirun.yaml``, per run ``status.json``, ``eval.csv``, ``train.csv``,

@@ -1,6 +1,0 @@
-- study=learning
-- algo=ppo
-- env=cartpole_swingup
-- seed=1
-- steps=1000000
-- eval.every=50000

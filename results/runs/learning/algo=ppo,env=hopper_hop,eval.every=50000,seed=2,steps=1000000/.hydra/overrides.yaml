@@ -1,6 +1,0 @@
-- study=learning
-- algo=ppo
-- env=hopper_hop
-- seed=2
-- steps=1000000
-- eval.every=50000

@@ -1,6 +1,0 @@
-- study=learning
-- algo=ppo
-- env=walker_run
-- seed=1
-- steps=1000000
-- eval.every=50000

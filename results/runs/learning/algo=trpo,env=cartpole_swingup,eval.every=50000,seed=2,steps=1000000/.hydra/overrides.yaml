@@ -1,6 +1,0 @@
-- study=learning
-- algo=trpo
-- env=cartpole_swingup
-- seed=2
-- steps=1000000
-- eval.every=50000

@@ -1,6 +1,0 @@
-- study=learning
-- algo=trpo
-- env=cheetah_run
-- seed=0
-- steps=1000000
-- eval.every=50000

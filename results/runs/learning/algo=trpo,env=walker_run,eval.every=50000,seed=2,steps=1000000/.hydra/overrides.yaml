@@ -1,6 +1,0 @@
-- study=learning
-- algo=trpo
-- env=walker_run
-- seed=2
-- steps=1000000
-- eval.every=50000

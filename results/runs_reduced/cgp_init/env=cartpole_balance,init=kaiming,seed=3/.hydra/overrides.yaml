@@ -1,5 +1,0 @@
-- init=kaiming
-- env=cartpole_balance
-- seed=3
-- sweep=cgp_init
-- budget=reduced

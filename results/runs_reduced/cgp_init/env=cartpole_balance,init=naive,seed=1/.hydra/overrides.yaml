@@ -1,5 +1,0 @@
-- init=naive
-- env=cartpole_balance
-- seed=1
-- sweep=cgp_init
-- budget=reduced

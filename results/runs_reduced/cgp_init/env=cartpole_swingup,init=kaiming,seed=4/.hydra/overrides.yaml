@@ -1,5 +1,0 @@
-- init=kaiming
-- env=cartpole_swingup
-- seed=4
-- sweep=cgp_init
-- budget=reduced

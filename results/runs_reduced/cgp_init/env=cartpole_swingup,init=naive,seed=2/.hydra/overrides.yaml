@@ -1,5 +1,0 @@
-- init=naive
-- env=cartpole_swingup
-- seed=2
-- sweep=cgp_init
-- budget=reduced

@@ -1,5 +1,0 @@
-- init=orthogonal
-- env=cartpole_swingup
-- seed=3
-- sweep=cgp_init
-- budget=reduced
