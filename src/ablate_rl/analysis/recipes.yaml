@@ -81,8 +81,8 @@ recipes:
     kind: [curves, kl, effects, aggregate]
     study: ppo_adaptive_extra
     title: PPO with LRS+AN and one more technique (Figs. adaptive2 and adaptive2KL)
-    arms: [lrs+an, lrs+an+kl_cutoff, lrs+an+kl_stop, lrs+an+grad_clip]
-    labels: {lrs+an: LRS+AN, lrs+an+kl_cutoff: + KL-cutoff, lrs+an+kl_stop: + KL-stopping, lrs+an+grad_clip: + grad clipping}
+    arms: [none, lrs+an, lrs+an+kl_cutoff, lrs+an+kl_stop, lrs+an+grad_clip]
+    labels: {none: vanilla, lrs+an: LRS+AN, lrs+an+kl_cutoff: + KL-cutoff, lrs+an+kl_stop: + KL-stopping, lrs+an+grad_clip: + grad clipping}
     baseline: {adaptive: lrs+an}
 
   # Beyond the paper: details added through the technique registry (docs/extending.md)

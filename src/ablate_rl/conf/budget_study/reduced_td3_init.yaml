@@ -1,5 +1,9 @@
 # @package _global_
-# budget=reduced for conf/sweep/td3_init.yaml: why this budget is in docs/reproduction.md.
+# budget=reduced for conf/sweep/td3_init.yaml.
+# Keeps: every technique as in the paper (initialisation and normalisation act from the first
+#   step; no schedule depends on the run's length); the algorithm's defaults.
+# Changes: 20k training steps (not 1M: the early phase, where the paper's differences appear),
+#   5 seeds (not 10), two tasks (not 6), an evaluation every 2k steps (11 per run).
 steps: 20000
 eval:
   every: 2000

@@ -1,5 +1,5 @@
 # @package _global_
-# Paper §4.3, Figs. adaptive2/adaptive2KL: PPO with LRS+AN and one of KL-cutoff, KL-stopping, gradient clipping.
+# Paper §4.3, Figs. adaptive2/adaptive2KL: PPO with LRS+AN and one of KL-cutoff, KL-stopping, gradient clipping; vanilla PPO beside them (its runs are ppo_adaptive's, shared).
 defaults:
   - override /algo: ppo
 
@@ -9,11 +9,11 @@ eval:
   every: 10000
   episodes: 10
 sweep_info:
-  description: "Paper §4.3, Figs. adaptive2/adaptive2KL: PPO with LRS+AN and one of KL-cutoff, KL-stopping, gradient clipping."
+  description: "Paper §4.3, Figs. adaptive2/adaptive2KL: PPO with LRS+AN and one of KL-cutoff, KL-stopping, gradient clipping; vanilla PPO beside them (its runs are ppo_adaptive's, shared)."
   baseline: {adaptive: lrs+an}
 hydra:
   sweeper:
     params:
-      adaptive: "[lrs,an],[lrs,an,kl_cutoff],[lrs,an,kl_stop],[lrs,an,grad_clip]"
+      adaptive: "[],[lrs,an],[lrs,an,kl_cutoff],[lrs,an,kl_stop],[lrs,an,grad_clip]"
       env: cartpole_balance,cartpole_swingup,acrobot_swingup,cheetah_run,hopper_hop,walker_run
       seed: range(10)
