@@ -24,14 +24,14 @@ $(UV):
 
 # Exactly the lock (uv pip sync removes anything else), then this package itself, editable.
 # --compile-bytecode: uv writes no .pyc by default, and where PYTHONDONTWRITEBYTECODE is set
-# (CI) every process would compile torch from source (the cost: docs/development.md).
+# (CI) every process would compile torch from source (the cost: CONTRIBUTING.md).
 $(VENV)/.installed: requirements.lock pyproject.toml | $(UV)
 	$(UV) pip sync -q --compile-bytecode --python $(PY) --find-links $(FIND_LINKS) requirements.lock
 	$(UV) pip install -q --python $(PY) --no-deps -e .
 	$(PY) -m ablate_rl.versions --check
 	touch $@
 
-lock: | $(UV)            ## regenerate requirements.lock from pyproject.toml's ranges + constraints.txt (docs/development.md)
+lock: | $(UV)            ## regenerate requirements.lock from pyproject.toml's ranges + constraints.txt (CONTRIBUTING.md)
 	$(UV) pip compile -q pyproject.toml $(addprefix --extra ,$(LOCK_EXTRAS)) -c constraints.txt --find-links $(FIND_LINKS) \
 	  --python-version 3.11 --python-platform x86_64-manylinux_2_28 -o requirements.lock
 
@@ -43,7 +43,7 @@ lint: install            ## ruff (lint + format check) and mypy, configured in p
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 
-test: install            ## the default suite: everything but the slow real runs and SLURM (durations: docs/development.md)
+test: install            ## the default suite: everything but the slow real runs and SLURM (durations: CONTRIBUTING.md)
 	$(PY) -m pytest -q -m "not slow and not slurm"
 
 test-slow: install       ## the rest: real multi-process runs, kills, full disks, tuning; SLURM (skips unless a cluster is up: ci/slurm/start.sh)
@@ -58,7 +58,8 @@ demo: install            ## a small real study: PPO on cartpole_balance, 2 adapt
 	@echo "logs: runs/demo/<job>/{eval.csv,train.csv,status.json}; figures: figures/demo/report.md"
 
 RUNS ?= runs
-FIGURES ?= $(if $(filter runs,$(RUNS)),figures,figures/$(RUNS))
+# The committed reproduction: `make figures RUNS=results/reduced` rebuilds docs/figures/reproduction/.
+FIGURES ?= $(if $(filter runs,$(RUNS)),figures,$(if $(filter results/reduced results/reduced/,$(RUNS)),docs/figures/reproduction,figures/$(RUNS)))
 figures: install $(FIGURES)/data/initdist_td3.csv $(FIGURES)/data/initdist_sac.csv $(FIGURES)/data/initdist_trpo.csv
 	$(PY) -m ablate_rl.analysis report $(RUNS) --out $(FIGURES)   ## every figure, table and claim verdict from whatever runs exist (RUNS=runs_reduced: the reduced budget)
 

@@ -23,4 +23,4 @@ python3 -m venv "$tmp/venv"
 "$uv" pip install -q --python "$tmp/venv/bin/python" --no-deps -e .
 "$tmp/venv/bin/python" -m ablate_rl.versions --lock "$tmp/latest.txt" --check
 ABLATE_RL_LOCK="$tmp/latest.txt" MUJOCO_GL=disable "$tmp/venv/bin/python" -m pytest -q -x -m "not slurm" -p no:cacheprovider
-echo "test-latest: passed with the newest allowed releases; to adopt them: make lock, then the steps in docs/development.md"
+echo "test-latest: passed with the newest allowed releases; to adopt them: make lock, then the steps in CONTRIBUTING.md"
