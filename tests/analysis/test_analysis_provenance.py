@@ -33,6 +33,8 @@ def test_provenance_counts_commits_cpus_and_dates(tmp_path):
     assert row.commits == f"abc1234 ({n - 1}), def5678 (1)"
     assert row.cpus == f"AMD EPYC ({n})"
     assert (row.first_start, row.last_update) == ("2026-12-19", "2026-12-21")
+    assert (row.arms, row.tasks, row.seeds) == (2, "cartpole_balance, cartpole_swingup", "3 (0-2)")
+    assert row.steps == str(json.loads((runs[0] / "status.json").read_text())["steps"])
 
 
 def test_malformed_status_is_counted_not_fatal(tmp_path):

@@ -1,6 +1,7 @@
-"""Where each study's numbers come from: the code revisions, CPUs, dates and library versions that
-its runs record in ``status.json``, one row per study (``provenance.csv`` and ``provenance.md`` of a
-report). A run whose ``status.json`` is missing or malformed counts under ``unrecorded``.
+"""Where each study's numbers come from and at what budget: its arms, tasks, seeds and training
+steps, and the code revisions, CPUs, dates and library versions that its runs record in
+``status.json``, one row per study (``provenance.csv`` and ``provenance.md`` of a report). A run
+whose ``status.json`` is missing or malformed counts under ``unrecorded``.
 """
 
 from __future__ import annotations
@@ -12,7 +13,21 @@ from pathlib import Path
 
 import pandas as pd
 
-COLUMNS = ("study", "runs", "finished", "commits", "cpus", "first_start", "last_update", "versions", "unrecorded")
+COLUMNS = (
+    "study",
+    "runs",
+    "finished",
+    "arms",
+    "tasks",
+    "seeds",
+    "steps",
+    "commits",
+    "cpus",
+    "first_start",
+    "last_update",
+    "versions",
+    "unrecorded",
+)
 FINISHED = ("completed", "diverged")
 
 
@@ -55,6 +70,19 @@ def _versions(versions) -> str | None:
     return " ".join(f"{k}={versions[k]}" for k in sorted(versions))
 
 
+def _distinct(values) -> str:
+    """``'a, b'``: the distinct values, sorted, missing ones left out."""
+    return ", ".join(sorted({str(v) for v in values if pd.notna(v)}))
+
+
+def _budget(runs: pd.DataFrame) -> dict:
+    """A study's arms, tasks, seeds and steps, as its runs record them."""
+    seeds = sorted({int(s) for s in runs["seed"] if pd.notna(s)})
+    seed_label = f"{len(seeds)} ({seeds[0]}-{seeds[-1]})" if seeds else ""
+    steps = _distinct(int(s) for s in runs["steps"] if pd.notna(s))
+    return {"arms": runs["arm"].nunique(), "tasks": _distinct(runs["env"]), "seeds": seed_label, "steps": steps}
+
+
 def study_provenance(runset) -> pd.DataFrame:
     """One row per study of ``runset`` (an ``analysis.load.RunSet``), in ``COLUMNS``."""
     per_study: dict[str, dict[str, Counter]] = {}
@@ -83,6 +111,7 @@ def study_provenance(runset) -> pd.DataFrame:
                 "study": study,
                 "runs": acc["runs"]["all"],
                 "finished": acc["runs"]["finished"],
+                **_budget(runset.runs[runset.runs["study"].astype(str) == study]),
                 "commits": _counted(acc["commits"]),
                 "cpus": _counted(acc["cpus"]),
                 "first_start": seen[0] if seen else None,
@@ -101,11 +130,15 @@ def write_provenance(runset, out: Path) -> list[Path]:
     csv, md = out / "provenance.csv", out / "provenance.md"
     frame.to_csv(csv, index=False)
     lines = [
-        "| study | runs (finished) | commits (runs) | CPUs (runs) | dates | library versions (runs) |",
-        "|---|---|---|---|---|---|",
+        "| study | runs (finished) | arms | tasks | seeds | steps | commits (runs) | CPUs (runs) | dates "
+        "| library versions (runs) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in frame.itertuples(index=False):
         span = r.first_start if r.first_start == r.last_update else f"{r.first_start} to {r.last_update}"
-        lines.append(f"| {r.study} | {r.runs} ({r.finished}) | {r.commits} | {r.cpus} | {span} | {r.versions} |")
+        lines.append(
+            f"| {r.study} | {r.runs} ({r.finished}) | {r.arms} | {r.tasks} | {r.seeds} | {r.steps} | {r.commits} "
+            f"| {r.cpus} | {span} | {r.versions} |"
+        )
     md.write_text("\n".join(lines) + "\n")
     return [csv, md]
