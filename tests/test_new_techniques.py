@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 import torch
@@ -28,11 +30,13 @@ def reference_scaled(rewards: np.ndarray, dones: np.ndarray, gamma: float, eps: 
     return out
 
 
-def test_reward_scale_divides_by_the_running_std_of_the_discounted_return():
+def test_reward_scale_without_prior_or_clip_divides_by_the_population_std_of_every_return():
+    """Its reference is SB3's VecNormalize (tests/test_reward_scale.py); with no prior and no
+    effective clip, what is left is this plain definition."""
     rng = np.random.default_rng(0)
     rewards = rng.normal(3.0, 2.0, (50, 4)).astype(np.float32)
     dones = rng.random((50, 4)) < 0.1
-    scale = RewardScale(gamma=0.9, eps=1e-8)
+    scale = RewardScale(gamma=0.9, eps=1e-8, clip=1e30, prior_count=0.0)
     got = np.stack([scale.rewards(r, d, np.zeros_like(d)) for r, d in zip(rewards, dones)])
     np.testing.assert_allclose(got, reference_scaled(rewards.astype(np.float64), dones, 0.9, 1e-8), rtol=1e-5)
     assert got.dtype == np.float32
@@ -41,10 +45,10 @@ def test_reward_scale_divides_by_the_running_std_of_the_discounted_return():
 def test_reward_scale_resumes_from_its_state_exactly():
     rng = np.random.default_rng(1)
     rewards, done = rng.normal(size=(20, 2)).astype(np.float32), np.zeros(2, bool)
-    a = RewardScale()
+    a = RewardScale(0.99)
     for r in rewards[:10]:
         a.rewards(r, done, done)
-    b = RewardScale()
+    b = RewardScale(0.99)
     b.load_state_dict(a.state_dict())
     for r in rewards[10:]:
         assert np.array_equal(a.rewards(r, done, done), b.rewards(r, done, done))
@@ -60,14 +64,15 @@ def test_reward_scale_state_is_in_the_agent_checkpoint():
     no = np.zeros(1, bool)
     for r in (1.0, 2.0, -1.0):
         agent.observe(obs, act, np.array([r], np.float32), obs, no, no)
-    state = agent.checkpoint_state()
-    assert state["techniques"]["reward_scale"]["count"] == 3
+    buffer = io.BytesIO()
+    torch.save(agent.checkpoint_state(), buffer)  # as checkpoint.save and load do
+    buffer.seek(0)
+    state = torch.load(buffer, weights_only=True)
+    assert state["techniques"]["reward_scale"]["count"] == 1e-4 + 1 + 1 + 1  # SB3's prior weight, three steps
     fresh = agent_class("td3")(5, 1, run.algo, make_techniques(run), 1000, 1, 0)
     fresh.load_checkpoint_state(state)
-    assert fresh.tech.reward_scale.state_dict()["var"] == agent.tech.reward_scale.state_dict()["var"]
-    assert float(agent.buffer.state_dict()["rewards"][2]) == pytest.approx(
-        -1.0 / np.sqrt(np.var([1.0, 0.99 * 1 + 2, 0.99 * (0.99 + 2) - 1]) + 1e-8), rel=1e-5
-    )
+    assert fresh.tech.reward_scale.state_dict() == agent.tech.reward_scale.state_dict()
+    assert agent.buffer.state_dict()["rewards"].tolist() == [1.0, 2.0, -1.0]  # off-policy: raw
 
 
 def test_an_absent_technique_leaves_no_trace():

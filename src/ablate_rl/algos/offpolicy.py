@@ -1,9 +1,10 @@
 """Shared mechanics of the replay-buffer methods (TD3, SAC, CGP).
 
-The agent owns a ``ReplayBuffer`` of *raw* observations (normalised at sampling time
-with the current statistics; the normaliser is updated in ``observe`` from training
-transitions only), twin critics evaluated as one ensemble (``TwinQ``) with a target copy,
-and the update cadence:
+The agent owns a ``ReplayBuffer`` of *raw* observations and rewards (normalised and scaled
+at sampling time with the current statistics; the observation normaliser and the ``rewards``
+techniques' statistics are updated in ``observe`` from training transitions only, as SB3's
+``ReplayBuffer`` under ``VecNormalize``), twin critics evaluated as one ensemble (``TwinQ``)
+with a target copy, and the update cadence:
 
 * the first ``warmup_steps`` env steps act uniformly at random in [-1, 1]^A (Fujimoto
   et al.'s replay warm start, paper §4; default 0, the paper's baseline has none);
@@ -147,6 +148,8 @@ class OffPolicyAgent(Agent):
         self.critic_target_params = list(self.critic_target.parameters())
         self.critic_opt = adam(self.critic_params, cfg.lr)
         self.lr_schedule = techniques.lrs(cfg.lr)
+        for technique in self.reward_pipeline:
+            technique.discount(cfg.gamma)
         self.env_steps = 0
         self.first_update = max(cfg.learning_starts, cfg.warmup_steps)
 
@@ -158,8 +161,8 @@ class OffPolicyAgent(Agent):
         return self.policy_action(self.normalizer(torch.from_numpy(obs)), explore).numpy()
 
     def observe(self, obs, actions, rewards, next_obs, terminated, truncated) -> None:
-        if self.reward_pipeline:
-            rewards = self.train_rewards(rewards, terminated, truncated)
+        if self.reward_pipeline:  # updates its statistics; the buffer keeps the raw rewards
+            self.train_rewards(rewards, terminated, truncated)
         self.buffer.add(obs, actions, rewards, next_obs, terminated, truncated)
         self.normalizer.update(torch.from_numpy(obs))
         self.env_steps += len(rewards)
@@ -176,6 +179,8 @@ class OffPolicyAgent(Agent):
         data = self.buffer.sample(g * b)
         data["obs"] = self.normalizer(data["obs"])
         data["next_obs"] = self.normalizer(data["next_obs"])
+        if self.reward_pipeline:
+            data["rewards"] = self.scaled_rewards(data["rewards"])
         sums: dict[str, torch.Tensor | float] = dict.fromkeys(self.METRICS, 0.0)
         counts = dict.fromkeys(self.METRICS, 0)
         for i in range(g):
@@ -188,6 +193,13 @@ class OffPolicyAgent(Agent):
 
     def precision(self) -> dict[str, str]:
         return {"networks": self.cfg.precision}
+
+    def scaled_rewards(self, rewards: torch.Tensor) -> torch.Tensor:
+        """Sampled raw rewards through each ``rewards`` technique's ``scale`` (current statistics)."""
+        r = rewards.numpy()
+        for technique in self.reward_pipeline:
+            r = technique.scale(r)
+        return torch.from_numpy(r)
 
     # -- for subclasses -------------------------------------------------------------------
     def at_precision(self, net: MLP) -> MLP:

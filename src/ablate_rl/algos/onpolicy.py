@@ -69,6 +69,8 @@ class OnPolicyAgent(Agent):
         initialize(self.policy.mean, techniques.init, "policy")
         initialize(self.value, techniques.init, "value")
         self.buffer = RolloutBuffer(cfg.batch_size // num_envs, num_envs, obs_dim, act_dim)
+        for technique in self.reward_pipeline:
+            technique.discount(cfg.gamma)
         self._pending: tuple[np.ndarray, np.ndarray] | None = None  # act's inputs and actions, for observe
 
     @torch.inference_mode()

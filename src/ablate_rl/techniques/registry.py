@@ -8,8 +8,11 @@ Hooks (what an agent that exposes one calls, and when):
 * ``advantages``: the ``an`` slot, applied to the batch's advantages;
 * ``gradients``: the ``grad_clip`` slot, applied to each network's gradients before a step;
 * ``policy_kl_stop``, ``policy_kl_penalty``: the ``kl_stop`` and ``kl_cutoff`` slots (PPO);
-* ``rewards``: a pipeline, ``rewards = t.rewards(rewards, terminated, truncated)`` on every
-  training transition, before it is stored (evaluation returns stay raw);
+* ``rewards``: a pipeline; the agent gives each its discount once, ``t.discount(gamma)``, then
+  calls ``rewards = t.rewards(rewards, terminated, truncated)`` on every training transition
+  (it updates the technique's statistics and returns the rewards scaled by them). On-policy
+  agents store what it returns; off-policy agents store raw rewards and pass each sampled batch
+  through ``t.scale(rewards)`` (the current statistics, no update). Evaluation returns stay raw;
 * ``value_loss``: at most one technique, ``t.value_loss(pred, old_pred, target)`` replaces the
   value regression loss (old_pred: the values the batch was collected with);
 * ``critic_net``: a pipeline, ``critic = t.critic_net(critic)`` when the critic is built, before
