@@ -8,6 +8,11 @@ environment clips; ``mean_action_std`` is the spread of the evaluation actions (
 Gaussian's mean, squashed for TD3 and SAC) over all states and policies, the "spread of
 the means" the paper's text compares across schemes.
 
+Each policy is also one sample of the statistics the claims test (``policy_statistics``,
+written beside the histogram as ``<out>_policies.csv``): its action SD, its mass in the edge
+band |a| > EDGE_BAND (a band a tanh-squashed action reaches; "at the edges" in the paper), its
+mass at the clipped limits, and the SD of its mean actions over the states.
+
     python -m ablate_rl.initdist --algo td3 --schemes lecun,kaiming,orthogonal \\
         --out figures/data/initdist_td3.csv
 """
@@ -24,7 +29,9 @@ import torch
 from ablate_rl.algos import registry
 from ablate_rl.build import make_techniques
 
-LIMIT_TOL = 1e-6
+LIMIT_TOL = 1e-6  # an action this close to ±1 was clipped (reachable only by clipping)
+EDGE_BAND = 0.9  # "at the edges": the outer 5% of the action range on each side
+POLICY_STATISTICS = ("action_sd", "edge_mass", "mass_at_limits", "mean_action_sd")
 
 
 def initial_actions(run, states: np.ndarray, act_dim: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -38,7 +45,7 @@ def initial_actions(run, states: np.ndarray, act_dim: int, seed: int) -> tuple[n
     return np.clip(agent.act(x, explore=True), -1.0, 1.0), agent.act(x, explore=False)
 
 
-def initial_action_distribution(
+def sample_policies(
     algo: str,
     scheme: str,
     obs_dim: int = 5,
@@ -48,9 +55,10 @@ def initial_action_distribution(
     bins: int = 50,
     seed: int = 0,
     overrides: tuple[str, ...] = (),
-) -> pd.DataFrame:
-    """Averaged action histogram; columns ``algo, scheme, bin_center, density,
-    mass_at_limits, mean_action_std``.
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The averaged action histogram (columns ``algo, scheme, bin_center, density,
+    mass_at_limits, edge_mass, mean_action_std``) and one row per policy (``algo, scheme,
+    policy, action_sd, edge_mass, mass_at_limits, mean_action_sd``).
 
     Defaults are cartpole-swingup's shapes (5-D observations, 1-D actions), as in the paper.
     """
@@ -61,24 +69,43 @@ def initial_action_distribution(
     states = rng.standard_normal((n_states, obs_dim))
     edges = np.linspace(-1.0, 1.0, bins + 1)
     density = np.zeros(bins)
-    at_limits = 0.0
-    means = []
+    rows, means = [], []
     for i in range(n_policies):
         a, mean = initial_actions(run, states, act_dim, seed=seed * 1000 + i)
         density += np.histogram(a.ravel(), bins=edges, density=True)[0]
-        at_limits += float(np.mean(np.abs(a) >= 1.0 - LIMIT_TOL))
         means.append(mean.ravel())
-    centers = 0.5 * (edges[:-1] + edges[1:])
-    return pd.DataFrame(
+        rows.append(
+            {
+                "policy": i,
+                "action_sd": float(np.std(a)),
+                "edge_mass": float(np.mean(np.abs(a) > EDGE_BAND)),
+                "mass_at_limits": float(np.mean(np.abs(a) >= 1.0 - LIMIT_TOL)),
+                "mean_action_sd": float(np.std(mean)),
+            }
+        )
+    policies = pd.DataFrame(rows).assign(algo=algo, scheme=scheme)
+    histogram = pd.DataFrame(
         {
             "algo": algo,
             "scheme": scheme,
-            "bin_center": centers,
+            "bin_center": 0.5 * (edges[:-1] + edges[1:]),
             "density": density / n_policies,
-            "mass_at_limits": at_limits / n_policies,
+            "mass_at_limits": float(policies["mass_at_limits"].mean()),
+            "edge_mass": float(policies["edge_mass"].mean()),
             "mean_action_std": float(np.std(np.concatenate(means))),
         }
     )
+    return histogram, policies[["algo", "scheme", "policy", *POLICY_STATISTICS]]
+
+
+def initial_action_distribution(algo: str, scheme: str, **kw) -> pd.DataFrame:
+    """The averaged action histogram of `sample_policies`."""
+    return sample_policies(algo, scheme, **kw)[0]
+
+
+def policies_path(out: Path) -> Path:
+    """Where the per-policy statistics go beside the histogram CSV `out`."""
+    return out.with_name(f"{out.stem}_policies.csv")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -90,14 +117,15 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
     torch.set_num_threads(1)
-    frames = [
-        initial_action_distribution(args.algo, s, n_states=args.states, n_policies=args.policies)
-        for s in args.schemes.split(",")
+    pairs = [
+        sample_policies(args.algo, s, n_states=args.states, n_policies=args.policies) for s in args.schemes.split(",")
     ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    out = pd.concat(frames, ignore_index=True)
+    out = pd.concat([h for h, _ in pairs], ignore_index=True)
     out.to_csv(args.out, index=False)
-    print(out.groupby("scheme", sort=False)[["mass_at_limits", "mean_action_std"]].first().to_string())
+    policies = pd.concat([p for _, p in pairs], ignore_index=True)
+    policies.to_csv(policies_path(args.out), index=False)
+    print(policies.groupby("scheme", sort=False)[["action_sd", "edge_mass", "mass_at_limits"]].mean().to_string())
 
 
 if __name__ == "__main__":

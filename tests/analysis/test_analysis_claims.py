@@ -330,7 +330,7 @@ def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
     parsed, _ = cl.load_claims(DEFAULT_CLAIMS)
     sweeps = dict(_sweep_arms(p) for p in (CONF_DIR / "sweep").glob("*.yaml"))
     for c in parsed:
-        if c.all_of or c.metric in cl.INITDIST_METRICS:
+        if c.all_of or c.two_sd_of or c.metric in cl.INITDIST_METRICS:
             continue
         factors = sweeps[c.study]
         for spec in (c.a, c.b):
@@ -370,7 +370,8 @@ def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
     schemes = {m[0]: set(m[1].split(",")) for m in re.findall(r"^INITDIST_(\w+)\s*:=\s*(\S+)", makefile, re.M)}
     for c in parsed:
         if c.metric in cl.INITDIST_METRICS:
-            assert {c.a, c.b} <= schemes[c.algo], (c.id, schemes.get(c.algo))
+            arms = {x for x in (c.a, c.b) if not isinstance(x, (int, float))}
+            assert arms <= schemes[c.algo], (c.id, schemes.get(c.algo))
 
 
 def test_report_opens_with_the_claims_table(tmp_path):
@@ -384,21 +385,18 @@ def test_report_opens_with_the_claims_table(tmp_path):
     )
     data = tmp_path / "out" / "data"
     data.mkdir(parents=True)
-    x = np.linspace(-0.98, 0.98, 50)
-    rows = [
-        f"td3,{s},{c:.4f},{np.exp(-(x_**2) / (2 * w**2)):.6f},{m}"
-        for s, w, m in (("naive", 0.2, 0.0), ("kaiming", 0.9, 0.3), ("orthogonal", 0.5, 0.05))
-        for c, x_ in zip(x, x)
-    ]
-    (data / "initdist_td3.csv").write_text("algo,scheme,bin_center,density,mass_at_limits\n" + "\n".join(rows) + "\n")
-    # TRPO: the histograms alike, the means' spread and the edge mass ordered naive < orthogonal < xavier
-    rows = [
-        f"trpo,{s},{c:.4f},1.0,{m},{sd}"
-        for s, m, sd in (("naive", 0.5, 0.1), ("orthogonal", 0.6, 0.3), ("xavier", 0.7, 0.6))
-        for c in x
-    ]
-    header = "algo,scheme,bin_center,density,mass_at_limits,mean_action_std\n"
-    (data / "initdist_trpo.csv").write_text(header + "\n".join(rows) + "\n")
+    rng = np.random.default_rng(0)
+    # TD3: per-policy action SDs ordered naive < orthogonal < kaiming, far beyond the minimum effect
+    _policies(data / "initdist_td3_policies.csv", "td3", {"naive": 0.2, "kaiming": 0.6, "orthogonal": 0.4}, rng)
+    # TRPO: the same action SD everywhere; the means' spread and the edge mass ordered naive < orthogonal < xavier
+    _policies(
+        data / "initdist_trpo_policies.csv",
+        "trpo",
+        {"naive": 0.5, "orthogonal": 0.5, "xavier": 0.5},
+        rng,
+        mean_sd={"naive": 0.1, "orthogonal": 0.3, "xavier": 0.6},
+        edge={"naive": 0.5, "orthogonal": 0.6, "xavier": 0.7},
+    )
     assert main(["report", str(runs), "--out", str(tmp_path / "out"), "--quiet", "--resamples", "200"]) == 0
     report = (tmp_path / "out" / "report.md").read_text()
     assert report.index("## The paper's claims") < report.index("## Completeness")
@@ -413,9 +411,30 @@ def test_report_opens_with_the_claims_table(tmp_path):
     assert frame.loc["initdist.sac.kaiming_spreads_more_than_orthogonal", "verdict"] == "not run"
     for claim in ("spreads_least", "spreads_means_less_than_xavier", "less_mass_at_edges_than_xavier"):
         assert frame.loc[f"initdist.trpo.lecun_{claim}", "verdict"] == "supported"
-    assert frame.loc["initdist.trpo.lecun_spreads_least", "diff"] == pytest.approx(0.1 - 0.3)
-    assert frame.loc["initdist.trpo.xavier_spreads_more_than_orthogonal", "verdict"] == "contradicted"  # equal SDs
+    assert frame.loc["initdist.trpo.lecun_spreads_least", "diff"] == pytest.approx(0.1 - 0.3, abs=0.01)
+    # equal SDs in truth: at most a difference below the minimum effect
+    assert frame.loc["initdist.trpo.xavier_spreads_more_than_orthogonal", "verdict"] in ("not significant", "too small")
     assert frame.loc["sac_init.kaiming_below_orthogonal.final", "verdict"] == "not run"
+
+
+def _policies(path, algo, sd, rng, mean_sd=None, edge=None, n=100):
+    """A per-policy initdist CSV (python -m ablate_rl.initdist's `_policies.csv`) with planted means."""
+    rows = []
+    for scheme, s in sd.items():
+        rows.append(
+            pd.DataFrame(
+                {
+                    "algo": algo,
+                    "scheme": scheme,
+                    "policy": np.arange(n),
+                    "action_sd": s + rng.normal(0, 0.02, n),
+                    "edge_mass": (edge or {}).get(scheme, 0.1) + rng.normal(0, 0.02, n),
+                    "mass_at_limits": 0.0,
+                    "mean_action_sd": (mean_sd or {}).get(scheme, 0.1) + rng.normal(0, 0.02, n),
+                }
+            )
+        )
+    pd.concat(rows).to_csv(path, index=False)
 
 
 def test_cli_contrast_of_any_pair(tmp_path, capsys):
@@ -509,8 +528,9 @@ def test_a_score_at_its_ceiling_on_every_seed_is_not_flagged_identical(tmp_path)
     root = study(tmp_path, {"lecun": 500, "kaiming": 500, "orthogonal": 500}, seeds=4)
     for run in (root / "s").glob("*init=lecun*"):
         lines = (run / "eval.csv").read_text().splitlines()
-        last = lines[-1].split(",")
-        lines[-1] = ",".join([last[0], "1000", "0", "1000", "1000", *last[5:]])
+        for i in (-3, -2, -1):  # "final" averages the last 3 evaluations
+            last = lines[i].split(",")
+            lines[i] = ",".join([last[0], "1000", "0", "1000", "1000", *last[5:]])
         (run / "eval.csv").write_text("\n".join(lines) + "\n")
     rows = verdicts(root, [claim(id="a", a="lecun", b="kaiming")])
     runs = load_runs(root, use_cache=False)

@@ -142,12 +142,13 @@ def test_run_scores_final_and_auc():
             "return_mean": [*np.arange(11.0), 2.0, 2.0, 4.0],
         }
     )
-    out = scores.run_scores(frame).set_index("run")
+    out = scores.run_scores(frame, last_frac=0.1).set_index("run")
     assert out.loc["a", "final"] == 10.0  # last 10% of 11 evaluations = 1
     assert out.loc["a", "auc"] == pytest.approx(5.0)  # time-average of a line from 0 to 10
     assert out.loc["b", "final"] == 4.0
     assert out.loc["b", "auc"] == pytest.approx((2 * 10 + 3 * 20) / 30)
     assert scores.run_scores(frame, k=3).set_index("run").loc["a", "final"] == 9.0
+    assert scores.run_scores(frame).set_index("run").loc["a", "final"] == 9.0  # the default: the last 3
 
 
 def test_override_parsing_and_arm_labels():

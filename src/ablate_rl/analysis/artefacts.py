@@ -265,9 +265,9 @@ def build_effects(ctx: Context, recipe: Recipe) -> Artefact:
     shown = [c if c != "env" else recipe.facets for c in EFFECT_SHOWN]
     caption = f"{recipe.display_title}: each arm against {baseline}"
     files = write_table(table, ctx.out_dir, recipe.name, caption=caption, columns=shown)
+    last = recipe.last_k or (f"{recipe.last_frac:.0%} of" if recipe.last_frac else scores.FINAL_LAST_K)
     notes.append(
-        f"baseline `{baseline}`; final = mean of the last "
-        f"{recipe.last_k or f'{recipe.last_frac:.0%} of'} evaluations; diverged and failed runs score the "
+        f"baseline `{baseline}`; final = mean of the last {last} evaluations; diverged and failed runs score the "
         "floor after their last evaluation; CI: Welch t, unadjusted; p_*_holm: Holm over the rows of one "
         "score (final, auc); seeds_needed: a priori for a 50-point difference"
     )

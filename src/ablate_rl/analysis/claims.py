@@ -18,29 +18,31 @@ from typing import cast
 import numpy as np
 import pandas as pd
 import yaml
+from scipy import stats as sps
 
 from . import contrast as ct
 from .effects import resolve_baseline
 from .load import RunSet, load_train
-from .outcomes import divergence, flags, run_outcomes
+from .outcomes import ENDED_BADLY, divergence, flags, run_outcomes
 from .scores import KL_COLUMNS
-from .stats import holm
+from .stats import benjamini_hochberg, finite, holm
 
 RETURN_METRICS = ("final", "auc", "auc_spread")
 KL_METRICS = ("kl_mean", "kl_above", "kl_peak")
-INITDIST_METRICS = ("action_sd", "mass_at_limits", "mean_action_sd")
+INITDIST_METRICS = ("action_sd", "edge_mass", "mass_at_limits", "mean_action_sd")
 METRICS = (*RETURN_METRICS, *KL_METRICS, *INITDIST_METRICS)
-VERDICTS = ("supported", "contradicted", "not significant", "not run")
-DEFAULT_MIN_EFFECT = {
-    "final": 50.0,
-    "auc": 50.0,
-    "auc_spread": 25.0,
-    "kl_mean": 0.005,
-    "kl_above": 0.1,
-    "kl_peak": 0.05,
-    "action_sd": 0.0,
-    "mass_at_limits": 0.0,
+VERDICTS = ("supported", "contradicted", "too small", "not significant", "not informative", "not run")
+ORIGINS = ("paper", "project")
+#: Minimum effects of the metrics whose unit is not derived from the score range or the KL target
+#: (docs/analysis.md, "Minimum effects and margins").
+FIXED_MIN_EFFECT = {
+    "kl_above": 0.1,  # share of updates above the threshold: 10 percentage points
+    "action_sd": 0.04,  # one histogram bin (50 bins over [-1, 1]): a smaller gap is not visible
+    "mean_action_sd": 0.04,
+    "edge_mass": 0.05,  # half what a uniform distribution puts in the edge band |a| > 0.9
+    "mass_at_limits": 0.05,
 }
+DERIVED = {"final", "auc", "auc_spread", "kl_mean", "kl_peak"}
 
 
 class ClaimError(ValueError):
@@ -58,9 +60,14 @@ class Claim:
     metric: str = "final"
     expect: str = "greater"
     tasks: tuple | None = None  # None: every task both arms have
+    scope: str = "mean"  # each | some | mean (claims files must state it)
+    scope_words: str | None = None  # the words of the quote that decide the scope
     min_effect: float | None = None  # minimum effect of interest; equivalence margin
     algo: str | None = None  # initdist metrics: which algorithm's CSV
     all_of: tuple = ()  # composite claim: every listed claim holds
+    two_sd_of: str | None = None  # `paper`: the paper's "all effects > 2 SD" over its supported claims
+    origin: str = "paper"  # paper | project (the project's own claims are counted apart)
+    revised_after_results: str | None = None  # "<date>: what changed, why" (pre-registration)
     figure: str | None = None  # recipe name of the figure (default <study>_curves / _kl)
     note: str | None = None
 
@@ -70,11 +77,33 @@ class Settings:
     alpha: float = ct.ALPHA
     power: float = ct.POWER
     kl_threshold: float = 0.01
-    min_effect: dict = field(default_factory=lambda: dict(DEFAULT_MIN_EFFECT))
-    initdist: str = "data/initdist_{algo}.csv"  # relative to the output folder, then the repository
+    score_range: tuple = (0.0, 1000.0)  # dm_control's returns
+    return_fraction: float = 0.05  # final, auc: this share of the score range (auc_spread: half)
+    kl_fraction: dict = field(default_factory=lambda: {"kl_mean": 0.25, "kl_peak": 1.0})  # of kl_threshold
+    min_effect: dict = field(default_factory=lambda: dict(FIXED_MIN_EFFECT))
+    initdist: str = "data/initdist_{algo}_policies.csv"  # relative to the output folder, then the repository
+    resamples: int = 10_000  # initdist bootstrap
+
+    def effect(self, metric: str) -> float:
+        """The metric's minimum effect of interest (and equivalence margin), fixed before data."""
+        span = float(self.score_range[1]) - float(self.score_range[0])
+        if metric in ("final", "auc"):
+            return self.return_fraction * span
+        if metric == "auc_spread":  # a deviation: runs split Δ apart deviate Δ/2 from their median
+            return self.return_fraction * span / 2
+        if metric in self.kl_fraction:
+            return self.kl_fraction[metric] * self.kl_threshold
+        return float(self.min_effect.get(metric, 0.0))
+
+    def margin(self, claim: Claim) -> float:
+        return float(claim.min_effect) if claim.min_effect is not None else self.effect(claim.metric)
 
 
 _CLAIM_FIELDS = {f.name for f in fields(Claim)}
+
+
+def _words(text: str) -> str:
+    return " ".join(text.replace("[...]", " ").lower().split())
 
 
 def _claim(entry, where: str) -> Claim:
@@ -91,7 +120,15 @@ def _claim(entry, where: str) -> Claim:
     values["all_of"] = tuple(values.get("all_of") or ())
     claim = Claim(**values)
     name = f"{where} ({claim.id})"
-    if not claim.all_of:
+    if claim.origin not in ORIGINS:
+        raise ClaimError(f"{name}: origin={claim.origin!r}; allowed: {list(ORIGINS)}")
+    if claim.scope not in ct.SCOPES:
+        raise ClaimError(f"{name}: scope={claim.scope!r}; allowed: {list(ct.SCOPES)}")
+    if claim.scope_words and _words(claim.scope_words) not in _words(claim.quote):
+        raise ClaimError(f"{name}: scope_words={claim.scope_words!r} are not words of its quote")
+    if claim.two_sd_of not in (None, "paper"):
+        raise ClaimError(f"{name}: two_sd_of={claim.two_sd_of!r}; allowed: ['paper']")
+    if not claim.all_of and not claim.two_sd_of:
         if claim.metric not in METRICS:
             raise ClaimError(f"{name}: metric={claim.metric!r}; allowed: {list(METRICS)}")
         if claim.expect not in ct.EXPECTATIONS:
@@ -105,6 +142,26 @@ def _claim(entry, where: str) -> Claim:
     return claim
 
 
+def _check_margins(claims: list[Claim], settings: Settings, where: str) -> None:
+    """An equivalence or non-inferiority margin never exceeds the smallest minimum effect that a
+    directional claim of the same study and metric calls a difference."""
+    tested = [c for c in claims if not c.all_of and not c.two_sd_of]
+    for c in tested:
+        if c.expect not in ("equivalent", "not_less"):
+            continue
+        group = c.study or c.algo
+        effects = [
+            settings.margin(d)
+            for d in tested
+            if (d.study or d.algo) == group and d.metric == c.metric and d.expect in ct.DIRECTIONAL
+        ]
+        if effects and settings.margin(c) > min(effects):
+            raise ClaimError(
+                f"{where} ({c.id}): margin {settings.margin(c):g} exceeds the smallest minimum effect "
+                f"{min(effects):g} of a directional {c.metric} claim of {group}"
+            )
+
+
 def parse_claims(data, where: str = "claims") -> tuple[list[Claim], Settings]:
     """Claims and settings of a parsed claims document (`{defaults: {...}, claims: [...]}`)."""
     if not isinstance(data, Mapping) or not isinstance(data.get("claims"), list):
@@ -113,7 +170,15 @@ def parse_claims(data, where: str = "claims") -> tuple[list[Claim], Settings]:
     unknown = set(defaults) - {f.name for f in fields(Settings)}
     if unknown:
         raise ClaimError(f"{where}: unknown default(s) {sorted(unknown)}")
-    settings = Settings(**{**defaults, "min_effect": {**DEFAULT_MIN_EFFECT, **defaults.get("min_effect", {})}})
+    derived = sorted(set(defaults.get("min_effect") or {}) & DERIVED)
+    if derived:
+        raise ClaimError(
+            f"{where}: min_effect of {derived} is derived (score_range x return_fraction, "
+            "kl_threshold x kl_fraction); set those instead"
+        )
+    if "score_range" in defaults:
+        defaults["score_range"] = tuple(defaults["score_range"])
+    settings = Settings(**{**defaults, "min_effect": {**FIXED_MIN_EFFECT, **(defaults.get("min_effect") or {})}})
     claims = [_claim(entry, f"{where}: claims[{i}]") for i, entry in enumerate(data["claims"])]
     ids = [c.id for c in claims]
     duplicates = sorted({i for i in ids if ids.count(i) > 1})
@@ -123,28 +188,55 @@ def parse_claims(data, where: str = "claims") -> tuple[list[Claim], Settings]:
         missing = [i for i in c.all_of if i not in ids]
         if missing:
             raise ClaimError(f"{where} ({c.id}): all_of names unknown claim(s) {missing}")
+    _check_margins(claims, settings, where)
     return claims, settings
 
 
 def load_claims(path) -> tuple[list[Claim], Settings]:
+    """A claims file's claims. Each tested claim of a file states its scope and the words of
+    its quote that decide it (the command line's one-off contrasts need not)."""
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text())
     except (OSError, yaml.YAMLError) as error:
         raise ClaimError(f"claims file {path}: {error}") from error
+    if isinstance(data, Mapping) and isinstance(data.get("claims"), list):
+        for i, entry in enumerate(data["claims"]):
+            if isinstance(entry, Mapping) and entry.get("study") and not entry.get("all_of"):
+                if "scope" not in entry or not entry.get("scope_words"):
+                    raise ClaimError(f"{path}: claims[{i}] ({entry.get('id')}): `scope` and `scope_words` are required")
     return parse_claims(data, str(path))
 
 
 # --- per-run values of a metric ---------------------------------------------------------------
 
 
-def _kl_values(runset: RunSet, study: str, runs: pd.DataFrame, threshold: float, use_cache: bool) -> pd.DataFrame:
+def _kl_values(
+    runset: RunSet, study: str, runs: pd.DataFrame, threshold: float, use_cache: bool, rule: str = "floor"
+) -> pd.DataFrame:
+    """Each run's mean, share above `threshold` and peak of its KL per update.
+
+    The survivorship rule as for returns (docs/analysis.md): under `floor`, a diverged or failed
+    run's non-finite KL values, and a run of those that ended before its first update, take the
+    study's largest finite KL per update (the worst value seen), so that an arm that blows up
+    early never looks calmer."""
     train, _ = load_train(runset, [study], columns=list(KL_COLUMNS), use_cache=use_cache)
     train = train[train["run"].isin(set(runs["run"]))]
     column = next((c for c in KL_COLUMNS if c in train and train[c].notna().any()), None)
     if column is None:
         return pd.DataFrame(columns=["run", "arm", "env"])
-    kl = train[["run", "arm", "env", column]].dropna()
+    kl = train[["run", "arm", "env", column]].copy()
+    kl[column] = kl[column].astype(float)
+    bad = set(runs.loc[runs["state"].isin(ENDED_BADLY), "run"]) if rule == "floor" else set()
+    finite = np.isfinite(kl[column].to_numpy())
+    worst = float(kl.loc[finite, column].max()) if finite.any() else np.nan
+    is_bad = kl["run"].isin(bad).to_numpy()
+    kl.loc[is_bad & ~finite, column] = worst
+    kl = kl[np.isfinite(kl[column].to_numpy()) | is_bad]
+    never = runs[runs["run"].isin(bad - set(kl["run"]))]
+    if len(never):
+        kl = pd.concat([kl, never[["run", "arm", "env"]].assign(**{column: worst})], ignore_index=True)
+    kl = kl.dropna(subset=[column])
     grouped = kl.groupby(["run", "arm", "env"], sort=False)[column]
     return pd.DataFrame(
         {
@@ -164,7 +256,8 @@ def metric_values(
     use_cache: bool = True,
     memo: dict | None = None,
 ) -> pd.DataFrame:
-    """One row per run entering the statistics: `run, arm, env, value`, and `state`.
+    """One row per run entering the statistics: `run, arm, env, value`, `state`, and (return
+    metrics) `improvement`, the run's final score minus its first evaluation (the floor test).
 
     `memo` (a dict) keeps each study's per-run table between calls: the return metrics come
     from one `run_outcomes`, the KL metrics from one read of the study's train.csv files.
@@ -176,15 +269,18 @@ def metric_values(
         scored = run_outcomes(runset, study, rule=rule)
         if family == "return":  # auc_spread: Brown-Forsythe's absolute deviation from the arm-task median
             median = scored.groupby(["arm", "env"])["auc"].transform("median")
-            table = scored.assign(auc_spread=(scored["auc"] - median).abs())
+            table = scored.assign(
+                auc_spread=(scored["auc"] - median).abs(), improvement=scored["final"] - scored["initial"]
+            )
         else:
-            table = _kl_values(runset, study, scored, threshold, use_cache)
+            table = _kl_values(runset, study, scored, threshold, use_cache, rule)
             table["state"] = table["run"].map(dict(zip(scored["run"], scored["state"])))
+            table["improvement"] = np.nan
         if memo is not None:
             memo[key] = table
     if metric not in table:
-        return pd.DataFrame(columns=["run", "arm", "env", "value", "state"])
-    return table.assign(value=table[metric])[["run", "arm", "env", "value", "state"]]
+        return pd.DataFrame(columns=["run", "arm", "env", "value", "state", "improvement"])
+    return table.assign(value=table[metric])[["run", "arm", "env", "value", "state", "improvement"]]
 
 
 def _arm(runs: pd.DataFrame, spec, arms: list[str]) -> str | None:
@@ -197,78 +293,83 @@ def _fmt_arm(spec) -> str:
     return str(spec)
 
 
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
 # --- one claim ----------------------------------------------------------------------------------
 
 
 def _empty_row(claim: Claim, reason: str) -> dict:
+    composite = bool(claim.all_of or claim.two_sd_of)
     return {
         "id": claim.id,
+        "origin": claim.origin,
         "section": claim.section,
         "study": claim.study or (claim.algo and f"initdist_{claim.algo}"),
         "a": _fmt_arm(claim.a) if claim.a is not None else "",
         "b": _fmt_arm(claim.b) if claim.b is not None else "",
-        "metric": claim.metric if not claim.all_of else "",
-        "expect": claim.expect if not claim.all_of else "all_of",
+        "metric": claim.metric if not composite else "",
+        "expect": claim.expect if not composite else ("all_of" if claim.all_of else "two_sd"),
+        "scope": claim.scope if not composite else "",
         "verdict": "not run",
         "reason": reason,
+        "revised_after_results": claim.revised_after_results or "",
         "quote": claim.quote,
     }
 
 
+def _samples(values: pd.DataFrame, arm: str, task: str, column: str = "value") -> np.ndarray:
+    return values.loc[(values["arm"] == arm) & (values["env"] == task), column].to_numpy(float)
+
+
+def task_contrasts(values: pd.DataFrame, a: str, b, tasks) -> dict[str, ct.Contrast]:
+    """The contrast of arm `a` against arm `b` (or the number `b`) on each task where both have
+    at least two runs."""
+    out = {}
+    for t in tasks:
+        x = _samples(values, a, t)
+        if np.isfinite(x).sum() < 2:
+            continue
+        if _is_number(b):
+            out[t] = ct.contrast([x], constant=float(b))
+            continue
+        y = _samples(values, b, t)
+        if np.isfinite(y).sum() >= 2:
+            out[t] = ct.contrast([x], [y])
+    return out
+
+
 def evaluate_contrast(values: pd.DataFrame, a: str, b, tasks) -> tuple[ct.Contrast, list[str]]:
-    """The contrast of arm `a` against arm `b` (or the number `b`) over `tasks`."""
-    a_tasks = [values.loc[(values["arm"] == a) & (values["env"] == t), "value"].to_numpy(float) for t in tasks]
-    if isinstance(b, (int, float)) and not isinstance(b, bool):
-        used = [t for t, x in zip(tasks, a_tasks) if np.isfinite(x).sum() >= 2]
+    """The contrast of the mean over `tasks` of arm `a` against arm `b` (or the number `b`)."""
+    used = list(task_contrasts(values, a, b, tasks))
+    a_tasks = [_samples(values, a, t) for t in used]
+    if _is_number(b):
         return ct.contrast(a_tasks, constant=float(b)), used
-    b_tasks = [values.loc[(values["arm"] == b) & (values["env"] == t), "value"].to_numpy(float) for t in tasks]
-    used = [t for t, x, y in zip(tasks, a_tasks, b_tasks) if np.isfinite(x).sum() >= 2 and np.isfinite(y).sum() >= 2]
-    return ct.contrast(a_tasks, b_tasks), used
+    return ct.contrast(a_tasks, [_samples(values, b, t) for t in used]), used
 
 
-def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
-    row = _empty_row(claim, "")
-    path = next(
-        (
-            d / settings.initdist.format(algo=claim.algo)
-            for d in search
-            if (d / settings.initdist.format(algo=claim.algo)).is_file()
-        ),
-        None,
-    )
-    if path is None:
-        row["reason"] = f"no {settings.initdist.format(algo=claim.algo)} (make figures writes it)"
-        return row
-    frame = pd.read_csv(path)
-    value = {}
-    for scheme, sub in frame.groupby(frame["scheme"].astype(str)):
-        width = np.diff(sub["bin_center"].to_numpy(float)).mean() if len(sub) > 1 else 1.0
-        p = sub["density"].to_numpy(float) * width
-        p = p / p.sum() if p.sum() > 0 else p
-        x = sub["bin_center"].to_numpy(float)
-        mean = float(np.sum(p * x))
-        value[scheme] = {
-            "action_sd": float(np.sqrt(max(np.sum(p * x**2) - mean**2, 0.0))),
-            "mass_at_limits": float(sub["mass_at_limits"].iloc[0]) if "mass_at_limits" in sub else np.nan,
-            "mean_action_sd": float(sub["mean_action_std"].iloc[0]) if "mean_action_std" in sub else np.nan,
-        }
-    a, b = str(claim.a), str(claim.b)
-    if a not in value or b not in value:
-        row["reason"] = f"scheme {a if a not in value else b!r} not in {path.name} (has {sorted(value)})"
-        return row
-    diff = value[a][claim.metric] - value[b][claim.metric]
-    holds = diff > 0 if claim.expect in ("greater", "not_less") else diff < 0 if claim.expect == "less" else diff == 0
-    row.update(
-        verdict="supported" if holds else "contradicted",
-        reason="",
-        diff=diff,
-        mean_a=value[a][claim.metric],
-        mean_b=value[b][claim.metric],
-        tasks="cartpole_swingup shapes",
-        test="computed (no sampling test: averaged over the policies in the CSV)",
-        data=path.as_posix(),
-    )
-    return row
+def leaves_initial_return(improvement, margin: float, alpha: float) -> bool:
+    """Whether an arm's runs leave their initial return on a task: their mean improvement
+    (final score - first evaluation) reaches `margin` and the one-sided t test of a mean
+    improvement > 0 rejects at `alpha` (runs that all improve by the same amount count when
+    that amount reaches the margin)."""
+    x = finite(improvement)
+    if len(x) < 2 or x.mean() < margin:
+        return False
+    if np.ptp(x) == 0:
+        return True
+    return bool(sps.ttest_1samp(x, 0.0, alternative="greater").pvalue < alpha)
+
+
+def floor_tasks(values: pd.DataFrame, arms: list[str], tasks, margin: float, alpha: float) -> list[str]:
+    """Tasks on which no arm leaves its initial return: they cannot support an equivalence or a
+    non-inferiority (any two arms that both stay put are "equivalent")."""
+    return [
+        t
+        for t in tasks
+        if not any(leaves_initial_return(_samples(values, arm, t, "improvement"), margin, alpha) for arm in arms)
+    ]
 
 
 def evaluate_one(
@@ -287,7 +388,7 @@ def evaluate_one(
         return row
     arms = list(dict.fromkeys(runs["arm"].astype(str)))
     a = _arm(runs, claim.a, arms)
-    b = claim.b if isinstance(claim.b, (int, float)) and not isinstance(claim.b, bool) else _arm(runs, claim.b, arms)
+    b = claim.b if _is_number(claim.b) else _arm(runs, claim.b, arms)
     if a is None or b is None:
         which = claim.a if a is None else claim.b
         row["reason"] = f"arm {_fmt_arm(which)!r} not in study `{claim.study}` (arms: {arms})"
@@ -295,36 +396,36 @@ def evaluate_one(
     study = cast(str, claim.study)  # a claim without a study has no runs (returned above)
     values = metric_values(runset, study, claim.metric, rule, settings.kl_threshold, use_cache, memo)
     present = sorted(values["env"].astype(str).unique())
-    tasks = [t for t in (claim.tasks or present) if t in present]
-    margin = claim.min_effect if claim.min_effect is not None else settings.min_effect.get(claim.metric, 0.0)
-    c, used = evaluate_contrast(values, a, b, tasks)
+    asked = [t for t in (claim.tasks or present) if t in present]
+    margin = settings.margin(claim)
     row.update(a=a, b=b if isinstance(b, str) else f"{b:g}", min_effect=margin)
-    if c.tasks == 0:
+    contrasts = task_contrasts(values, a, b, asked)
+    if not contrasts:
         row["reason"] = (
             f"no task with >= 2 runs in both arms (tasks asked: {list(claim.tasks or present)}, with data: {present})"
         )
         return row
-    low, high = c.ci(1 - settings.alpha)
-    b_arm = None if c.one_sample else cast(str, b)  # b is a number exactly when the contrast is one-sample
+    b_arm = None if _is_number(b) else cast(str, b)
     arms_used = [a] if b_arm is None else [a, b_arm]
+    floors: list[str] = []
+    if claim.expect in ("equivalent", "not_less") and claim.metric in ("final", "auc"):
+        floors = floor_tasks(values, arms_used, list(contrasts), margin, settings.alpha)
+    informative = [t for t in contrasts if t not in floors]
+    used = list(contrasts)
     sub = values[values["arm"].isin(arms_used) & values["env"].isin(used)]
     arm_flags = flags(sub, "value", evals=runset.evals[runset.evals["run"].isin(set(sub["run"]))])
+    mean_c, _ = evaluate_contrast(values, a, b, informative or used)
     row.update(
         verdict="",
         reason="",
-        diff=c.diff,
-        ci_low=low,
-        ci_high=high,
-        se=c.se,
-        df=c.df,
-        two_sd=("" if c.one_sample else f"{c.two_sd}/{c.tasks}"),
-        p=ct.test_p(c, claim.expect, margin),
-        p_against=ct.against_p(c, claim.expect, margin),
-        n_a=c.n_a,
-        n_b=c.n_b,
+        two_sd=("" if mean_c.one_sample else f"{mean_c.two_sd}/{mean_c.tasks}"),
+        n_a=sum(c.n_a for c in contrasts.values()),
+        n_b=sum(c.n_b for c in contrasts.values()),
+        min_n=min(min(c.n_a, c.n_b) if not c.one_sample else c.n_a for c in contrasts.values()),
         tasks=",".join(used),
-        n_tasks=c.tasks,
-        sd=c.sd,
+        n_tasks=len(used),
+        floor_tasks=",".join(floors),
+        sd=mean_c.sd,
         mean_a=_task_mean(values, a, used),
         mean_b=float(b) if b_arm is None else _task_mean(values, b_arm, used),
         flags="; ".join(
@@ -333,9 +434,88 @@ def evaluate_one(
                 *_failed_flags(runs[runs["env"].isin(used)], arms_used),
             ]
         ),
-        _contrast=c,
     )
     row.update(divergence(runs[runs["env"].isin(used)], a, b_arm))
+    if not informative:
+        row.update(verdict="not informative", reason=f"no arm leaves its initial return on {', '.join(floors)}")
+        return row
+    decision = ct.decide({t: contrasts[t] for t in informative}, claim.scope, claim.expect, margin, mean_c)
+    _put_decision(row, decision, {t: contrasts[t] for t in informative})
+    if floors and claim.scope == "each":
+        row["_floor_reason"] = f"no arm leaves its initial return on {', '.join(floors)}"
+    elif floors:
+        row["flags"] = "; ".join(filter(None, [row["flags"], f"left out (at the floor): {', '.join(floors)}"]))
+    return row
+
+
+def _put_decision(row: dict, decision: ct.Decision, contrasts: dict) -> None:
+    shown = decision.shown
+    low, high = shown.ci(1 - ct.ALPHA)
+    row.update(
+        diff=shown.diff,
+        ci_low=low,
+        ci_high=high,
+        se=shown.se,
+        df=shown.df,
+        p=decision.p,
+        p_against=decision.p_against,
+        large_enough=decision.large_enough,
+        decided_by=decision.decided_by,
+        per_task="; ".join(f"{t}: {c.diff:+.4g} (p {decision.per_task[t][0]:.2g})" for t, c in contrasts.items()),
+        _contrast=shown,
+        _tasks_tested=len(contrasts),
+    )
+
+
+def _policy_values(claim: Claim, settings: Settings, search: list[Path]) -> tuple[dict, Path | None, str]:
+    name = settings.initdist.format(algo=claim.algo)
+    path = next((d / name for d in search if (d / name).is_file()), None)
+    if path is None:
+        return {}, None, f"no {name} (make figures writes it: python -m ablate_rl.initdist)"
+    frame = pd.read_csv(path)
+    if claim.metric not in frame:
+        return {}, path, f"{path.name} has no column {claim.metric!r} (written by an older initdist)"
+    groups = frame.groupby(frame["scheme"].astype(str))[claim.metric]
+    return {s: g.to_numpy(float) for s, g in groups}, path, ""
+
+
+def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
+    """A claim about the initial action distributions: a bootstrap contrast over the sampled
+    policies (each policy one value of the metric), decided like any other claim."""
+    row = _empty_row(claim, "")
+    value, path, problem = _policy_values(claim, settings, search)
+    if problem:
+        row["reason"] = problem
+        return row
+    a, b = str(claim.a), claim.b
+    missing = [s for s in (a, b) if not _is_number(s) and str(s) not in value]
+    if missing:
+        row["reason"] = f"scheme {missing[0]!r} not in {cast(Path, path).name} (has {sorted(value)})"
+        return row
+    margin = settings.margin(claim)
+    if _is_number(b):
+        c = ct.bootstrap_contrast(value[a], constant=float(b), resamples=settings.resamples)
+    else:
+        c = ct.bootstrap_contrast(value[a], value[str(b)], resamples=settings.resamples)
+    task = "cartpole_swingup shapes"
+    decision = ct.decide({task: c}, "each", claim.expect, margin)
+    row.update(
+        verdict="",
+        a=a,
+        b=f"{b:g}" if _is_number(b) else str(b),
+        min_effect=margin,
+        mean_a=float(np.mean(value[a])),
+        mean_b=float(b) if _is_number(b) else float(np.mean(value[str(b)])),
+        n_a=c.n_a,
+        n_b=c.n_b,
+        min_n=min(c.n_a, c.n_b) if c.n_b else c.n_a,
+        sd=c.sd,
+        tasks=task,
+        n_tasks=1,
+        data=cast(Path, path).as_posix(),
+    )
+    _put_decision(row, decision, {task: c})
+    row["_bootstrap"] = True
     return row
 
 
@@ -355,21 +535,38 @@ def _task_mean(values: pd.DataFrame, arm: str, tasks) -> float:
     return float(np.mean([values.loc[(values["arm"] == arm) & (values["env"] == t), "value"].mean() for t in tasks]))
 
 
-def _verdict(row: dict, expect: str, alpha: float, family: int) -> str:
-    sign = np.sign(row["diff"])
-    if expect in ("greater", "less"):
-        if row["p_holm"] < alpha:
-            return "supported" if sign == (1 if expect == "greater" else -1) else "contradicted"
-        return "not significant"
-    if row["p_holm"] < alpha:
-        return "supported"
-    if min(1.0, row["p_against"] * family) < alpha:
+def _verdict(p_adjusted: float, p_against: float, large_enough: bool, alpha: float, family: int) -> str:
+    """supported: the claim's test rejects (adjusted) and, for a direction, the effect reaches
+    the minimum; contradicted: the test against it rejects (Bonferroni over the family)."""
+    if not np.isfinite(p_adjusted):
+        return "not informative"
+    if p_adjusted < alpha:
+        return "supported" if large_enough else "too small"
+    if np.isfinite(p_against) and min(1.0, p_against * family) < alpha:
         return "contradicted"
     return "not significant"
 
 
+def _test_name(row: dict, claim: Claim) -> str:
+    if row.get("_bootstrap"):
+        t = "bootstrap over policies"
+    else:
+        t = "one-sample t" if _is_number(claim.b) else "Welch t"
+    m = row["min_effect"]
+    base = {
+        "greater": f"{t} (two-sided), minimum effect {m:g}",
+        "less": f"{t} (two-sided), minimum effect {m:g}",
+        "equivalent": f"TOST ±{m:g} ({t})",
+        "not_less": f"non-inferiority, margin {m:g} ({t})",
+    }[claim.expect]
+    if claim.metric in KL_METRICS:
+        base += "; exact KL (chosen after results: approx_kl runs low)"
+    return base
+
+
 def adjust(rows: list[dict], claims: dict[str, Claim], settings: Settings) -> None:
-    """Holm over the tested claims of each study; family-level CI, verdict, seeds needed."""
+    """Holm over the tested claims of each study (the verdict); Holm and Benjamini-Hochberg
+    over every tested claim of the paper (shown beside it); family CI, verdict, seeds needed."""
     by_study: dict[str, list[dict]] = {}
     for row in rows:
         if "_contrast" in row:
@@ -381,17 +578,36 @@ def adjust(rows: list[dict], claims: dict[str, Claim], settings: Settings) -> No
             claim, c = claims[row["id"]], row.pop("_contrast")
             row["p_holm"], row["family"] = float(p_holm), m
             row["ci_fam_low"], row["ci_fam_high"] = c.ci(1 - settings.alpha / m)
-            row["verdict"] = _verdict(row, claim.expect, settings.alpha, m)
-            row["seeds_needed"] = ct.seeds_needed(
-                c.tasks, row["min_effect"], c.sd, claim.expect, settings.alpha / m, settings.power, c.one_sample
+            row["verdict"] = _verdict(row["p_holm"], row["p_against"], row["large_enough"], settings.alpha, m)
+            floor_reason = row.pop("_floor_reason", "")
+            if floor_reason and row["verdict"] in ("supported", "too small", "not significant", "not informative"):
+                row["verdict"], row["reason"] = "not informative", floor_reason
+            elif row["verdict"] == "not informative":
+                row["reason"] = "no variance within either arm on a task: the test is undefined"
+            tasks = row.pop("_tasks_tested")
+            row["seeds_needed"] = (
+                np.nan
+                if row.pop("_bootstrap", False)
+                else _seeds_needed(c, claim, tasks, row["min_effect"], settings.alpha / m, settings.power)
             )
-            t = "one-sample t" if c.one_sample else "Welch t"
-            row["test"] = {
-                "greater": f"{t} (two-sided)",
-                "less": f"{t} (two-sided)",
-                "equivalent": f"TOST ±{row['min_effect']:g}",
-                "not_less": f"non-inferiority (margin {row['min_effect']:g})",
-            }[claim.expect]
+            row["test"] = _test_name(row, claim)
+    paper = [r for r in rows if r.get("origin") == "paper" and np.isfinite(r.get("p", np.nan))]
+    if paper:
+        n = len(paper)
+        for row, p_all, q_all in zip(paper, holm([r["p"] for r in paper]), benjamini_hochberg([r["p"] for r in paper])):
+            row["p_holm_all"], row["q_bh_all"], row["family_all"] = float(p_all), float(q_all), n
+            row["verdict_all"] = _verdict(float(p_all), row["p_against"], row["large_enough"], settings.alpha, n)
+            if row["verdict"] == "not informative":
+                row["verdict_all"] = "not informative"
+
+
+def _seeds_needed(c, claim: Claim, tasks: int, effect: float, alpha: float, power: float) -> float:
+    """Runs per arm and task for power `power` at `alpha` when the true effect is the stated
+    minimum (a priori). each: every task is its own test; some: one task, at alpha / T."""
+    if claim.scope == "mean":
+        return ct.seeds_needed(c.tasks, effect, c.sd, claim.expect, alpha, power, c.one_sample)
+    alpha = alpha / tasks if claim.scope == "some" else alpha
+    return ct.seeds_needed(1, effect, c.sd, claim.expect, alpha, power, c.one_sample)
 
 
 def _composite(claim: Claim, done: dict[str, dict]) -> dict:
@@ -404,6 +620,8 @@ def _composite(claim: Claim, done: dict[str, dict]) -> dict:
         verdict = "supported"
     elif "not run" in verdicts:
         verdict = "not run"
+    elif "not informative" in verdicts:
+        verdict = "not informative"
     else:
         verdict = "not significant"
     studies = list(dict.fromkeys(str(p["study"]) for p in parts))
@@ -417,6 +635,87 @@ def _composite(claim: Claim, done: dict[str, dict]) -> dict:
         ),
     )
     return row
+
+
+def _two_sd_row(claim: Claim, done: dict[str, dict]) -> dict:
+    """The paper's "all observed effects have an effect size larger than two standard
+    deviations" over its supported directional claims on runs: each such claim's tasks (under
+    `each` every task, under `some` its deciding one, under `mean` every task averaged) must
+    meet |diff| > 2 sqrt((s1² + s2²) / 2). Descriptive: a count, no test."""
+    row = _empty_row(claim, "")
+    held, failed = [], []
+    for r in done.values():
+        if r.get("origin") != "paper" or r["verdict"] != "supported" or r.get("expect") not in ct.DIRECTIONAL:
+            continue
+        if not isinstance(r.get("two_sd"), str) or not r["two_sd"]:
+            continue  # one-sample and initdist claims have no two arms of seeds
+        k, n = (int(x) for x in r["two_sd"].split("/"))
+        (held if (k >= 1 if r["scope"] == "some" else k == n) else failed).append(f"{r['id']} ({k}/{n})")
+    if not held and not failed:
+        row["reason"] = "no supported directional claim on runs"
+        return row
+    row.update(
+        verdict="contradicted" if failed else "supported",
+        test="count of supported effects meeting the paper's 2 SD criterion (descriptive, no test)",
+        two_sd=f"{len(held)}/{len(held) + len(failed)}",
+        reason="below 2 SD: " + ", ".join(failed) if failed else f"all {len(held)} meet it",
+    )
+    return row
+
+
+COLUMNS = [
+    "id",
+    "origin",
+    "section",
+    "study",
+    "a",
+    "b",
+    "metric",
+    "expect",
+    "scope",
+    "verdict",
+    "verdict_all",
+    "diff",
+    "ci_low",
+    "ci_high",
+    "ci_fam_low",
+    "ci_fam_high",
+    "decided_by",
+    "per_task",
+    "two_sd",
+    "test",
+    "p",
+    "p_holm",
+    "family",
+    "p_holm_all",
+    "q_bh_all",
+    "family_all",
+    "p_against",
+    "large_enough",
+    "seeds_needed",
+    "min_effect",
+    "n_a",
+    "n_b",
+    "min_n",
+    "n_tasks",
+    "tasks",
+    "floor_tasks",
+    "div_a",
+    "ended_a",
+    "div_b",
+    "ended_b",
+    "p_div",
+    "flags",
+    "reason",
+    "revised_after_results",
+    "mean_a",
+    "mean_b",
+    "se",
+    "df",
+    "sd",
+    "quote",
+    "data",
+]
 
 
 def evaluate(
@@ -433,7 +732,7 @@ def evaluate(
     rows: list[dict | None] = []
     memo: dict = {}
     for claim in claims:
-        if claim.all_of:
+        if claim.all_of or claim.two_sd_of:
             rows.append(None)
         elif claim.metric in INITDIST_METRICS:
             rows.append(_initdist_row(claim, settings, list(search)))
@@ -444,49 +743,11 @@ def evaluate(
     for i, claim in enumerate(claims):
         if claim.all_of:
             rows[i] = done[claim.id] = _composite(claim, done)
+    for i, claim in enumerate(claims):
+        if claim.two_sd_of:
+            rows[i] = done[claim.id] = _two_sd_row(claim, done)
     frame = pd.DataFrame(rows)
-    columns = [
-        "id",
-        "section",
-        "study",
-        "a",
-        "b",
-        "metric",
-        "expect",
-        "verdict",
-        "diff",
-        "ci_low",
-        "ci_high",
-        "ci_fam_low",
-        "ci_fam_high",
-        "two_sd",
-        "test",
-        "p",
-        "p_holm",
-        "family",
-        "p_against",
-        "seeds_needed",
-        "min_effect",
-        "n_a",
-        "n_b",
-        "n_tasks",
-        "tasks",
-        "div_a",
-        "ended_a",
-        "div_b",
-        "ended_b",
-        "p_div",
-        "flags",
-        "reason",
-        "mean_a",
-        "mean_b",
-        "se",
-        "df",
-        "sd",
-        "quote",
-        "data",
-    ]
-    for col in columns:
+    for col in COLUMNS:
         if col not in frame:
             frame[col] = np.nan
-    return frame[columns]
+    return frame[COLUMNS]

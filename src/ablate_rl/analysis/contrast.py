@@ -22,6 +22,8 @@ from .stats import finite, paper_pooled_std
 ALPHA = 0.05
 POWER = 0.8
 EXPECTATIONS = ("greater", "less", "equivalent", "not_less")
+DIRECTIONAL = ("greater", "less")
+SCOPES = ("each", "some", "mean")
 
 
 @dataclass
@@ -54,13 +56,14 @@ class Contrast:
         return self._tail(bound - self.diff)
 
     def p_two_sided(self) -> float:
-        return min(1.0, 2 * min(self.p_greater(), self.p_less())) if np.isfinite(self.diff) else np.nan
+        tails = (self.p_greater(), self.p_less())
+        return min(1.0, 2 * min(tails)) if np.all(np.isfinite(tails)) else np.nan
 
     def _tail(self, distance: float) -> float:
         if not np.isfinite(distance) or not np.isfinite(self.se) or self.df <= 0:
             return np.nan
-        if self.se == 0:  # constant samples: an exact difference is certain, an exact tie is no evidence
-            return 0.0 if distance > 0 else 1.0
+        if self.se == 0:  # no variance within either arm: a tie is no evidence, and a gap is
+            return 1.0 if distance <= 0 else np.nan  # no t statistic (never "certain", p = 0)
         return float(stats.t.sf(distance / self.se, self.df))
 
 
@@ -180,3 +183,118 @@ def seeds_needed(
         mid = (low + high) // 2
         low, high = (mid + 1, high) if power(mid, tasks, effect, sd, expect, alpha, one_sample) < target else (low, mid)
     return float(low)
+
+
+@dataclass
+class BootstrapContrast:
+    """The difference of means of two samples of policies (or of one sample against a
+    constant) with its percentile-bootstrap distribution `draws`: the initial action
+    distributions are statistics of independently initialised policies, a sample like any
+    other. p-values invert the percentile interval: p of H0 D <= bound is the share of
+    draws at or below the bound (with the usual +1 in numerator and denominator)."""
+
+    diff: float
+    draws: np.ndarray
+    n_a: int
+    n_b: int
+    sd: float
+    one_sample: bool
+    tasks: int = 1
+    two_sd: int = 0
+
+    @property
+    def se(self) -> float:
+        return float(np.std(self.draws, ddof=1))
+
+    @property
+    def df(self) -> float:
+        return np.inf
+
+    def ci(self, confidence: float = 1 - ALPHA) -> tuple[float, float]:
+        low, high = np.quantile(self.draws, [0.5 - confidence / 2, 0.5 + confidence / 2])
+        return float(low), float(high)
+
+    def p_greater(self, bound: float = 0.0) -> float:
+        return float((1 + np.sum(self.draws <= bound)) / (len(self.draws) + 1))
+
+    def p_less(self, bound: float = 0.0) -> float:
+        return float((1 + np.sum(self.draws >= bound)) / (len(self.draws) + 1))
+
+    def p_two_sided(self) -> float:
+        return min(1.0, 2 * min(self.p_greater(), self.p_less()))
+
+
+def bootstrap_contrast(a, b=None, constant: float | None = None, resamples: int = 10_000, seed: int = 0):
+    """BootstrapContrast of mean(a) - mean(b) (or - constant), resampling each sample."""
+    rng = np.random.default_rng(seed)
+    a = finite(a)
+    draws = a[rng.integers(0, len(a), (resamples, len(a)))].mean(axis=1)
+    if b is None:
+        k = cast(float, constant)
+        diff, draws, n_b, sd = float(a.mean() - k), draws - k, 0, np.std(a, ddof=1)
+    else:
+        b = finite(b)
+        draws = draws - b[rng.integers(0, len(b), (resamples, len(b)))].mean(axis=1)
+        diff, n_b = float(a.mean() - b.mean()), len(b)
+        sd = paper_pooled_std(np.std(a, ddof=1), np.std(b, ddof=1))
+    return BootstrapContrast(diff, draws, len(a), n_b, float(sd), b is None)
+
+
+# --- a claim's scope over tasks -----------------------------------------------------------------
+
+
+@dataclass
+class Decision:
+    """What one claim's tests say over its tasks: `p` (its rejection supports the claim),
+    `p_against` (its rejection contradicts it), whether every effect that supports it reaches
+    the minimum effect (`large_enough`), and the task that decides (`decided_by`, '' = the mean)."""
+
+    p: float
+    p_against: float
+    large_enough: bool
+    decided_by: str
+    shown: object  # the contrast whose estimate and interval the row shows
+    per_task: dict
+
+
+def task_tests(c, expect: str, margin: float) -> tuple[float, float, bool]:
+    """(p for, p against, large enough) of one contrast. A directional claim is supported by
+    a significant estimate in its direction that reaches the minimum effect, contradicted by a
+    significant estimate against it (of any size)."""
+    if expect in DIRECTIONAL:
+        p2 = c.p_two_sided()
+        right = np.sign(c.diff) == (1 if expect == "greater" else -1)
+        wrong = c.diff != 0 and not right
+        return (p2 if right else 1.0), (p2 if wrong else 1.0), bool(right and abs(c.diff) >= margin)
+    return test_p(c, expect, margin), against_p(c, expect, margin), True
+
+
+def decide(contrasts: dict, scope: str, expect: str, margin: float, mean=None) -> Decision:
+    """The claim's tests from its per-task contrasts (`{task: contrast}`) by its scope:
+
+    each: every task must hold (intersection-union: p = max over tasks, no correction);
+    contradicted when one task is (Bonferroni over the T tasks);
+    some: one task holding suffices (p = T x min over the tasks large enough, Bonferroni);
+    contradicted when every task is (intersection-union);
+    mean: the contrast of the mean over tasks (`mean`)."""
+    tests = {t: task_tests(c, expect, margin) for t, c in contrasts.items()}
+    T = len(tests)
+    if scope == "mean":
+        p, against, large = task_tests(mean, expect, margin)
+        return Decision(p, against, large, "", mean, tests)
+    fors = {t: v[0] for t, v in tests.items()}
+    againsts = {t: v[1] for t, v in tests.items()}
+    if scope == "each":
+        worst = max(fors, key=lambda t: (np.nan_to_num(fors[t], nan=np.inf), t))
+        p = np.nan if any(np.isnan(v) for v in fors.values()) else fors[worst]
+        against = min(1.0, T * np.nanmin(list(againsts.values()))) if T else np.nan
+        large = all(v[2] for v in tests.values())
+        return Decision(p, against, large, worst, contrasts[worst], tests)
+    if scope != "some":
+        raise ValueError(f"scope={scope!r}; allowed: {list(SCOPES)}")
+    witnesses = {t: v for t, v in fors.items() if tests[t][2] and np.isfinite(v)}
+    pool = witnesses or {t: v for t, v in fors.items() if np.isfinite(v)} or fors
+    best = min(pool, key=lambda t: (np.nan_to_num(pool[t], nan=np.inf), t))
+    p = min(1.0, T * pool[best]) if np.isfinite(pool[best]) else np.nan
+    against = max(againsts.values()) if againsts else np.nan
+    return Decision(p, against, bool(witnesses), best, contrasts[best], tests)

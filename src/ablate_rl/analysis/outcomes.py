@@ -60,7 +60,7 @@ def run_outcomes(
     metric: str = "return_mean",
     rule: str = "floor",
     floor: float = 0.0,
-    last_frac: float = 0.1,
+    last_frac: float | None = None,
     last_k: int | None = None,
     states=("completed",),
 ) -> pd.DataFrame:
@@ -78,7 +78,9 @@ def run_outcomes(
     pad = _padding(bad, evals, grid, metric, floor)
     frame = pd.concat([evals, pad], ignore_index=True) if len(pad) else evals
     if frame.empty:
-        return pd.DataFrame(columns=["run", "arm", "env", "seed", "final", "auc", "n_evals", "state", "imputed"])
+        return pd.DataFrame(
+            columns=["run", "arm", "env", "seed", "final", "auc", "initial", "n_evals", "state", "imputed"]
+        )
     scored = run_scores(frame, metric, last_frac, last_k)
     scored["state"] = scored["run"].map(dict(zip(runs["run"], runs["state"])))
     imputed = pad.groupby("run").size() if len(pad) else pd.Series(dtype=int)

@@ -40,8 +40,8 @@ class Recipe:
     kl_target: float = 0.01
     yscale: str | None = None
     data: tuple = ()  # initdist: CSV files (columns scheme, bin_center, density)
-    last_frac: float = 0.1  # final performance: mean of the last 10% of evaluations
-    last_k: int | None = None  # ... or of exactly k evaluations
+    last_frac: float | None = None  # final performance: mean of this share of the last evaluations
+    last_k: int | None = None  # ... or of exactly k (neither: scores.FINAL_LAST_K, 3)
     score_range: tuple = (0.0, 1000.0)  # aggregate: normalisation (DMC returns lie in [0, 1000])
     caption: str | None = None
 

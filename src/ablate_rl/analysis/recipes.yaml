@@ -6,7 +6,7 @@
 defaults:
   facets: env
   hue: arm
-  last_frac: 0.1
+  last_k: 3            # "final" = the mean of the last 3 evaluations, in every study (scores.FINAL_LAST_K)
 
 recipes:
   # Initialisation (Section 4.1)

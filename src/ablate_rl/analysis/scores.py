@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from typing import cast
 
 import numpy as np
 import pandas as pd
@@ -30,18 +31,26 @@ def select(runset: RunSet, frame: pd.DataFrame | None = None, states=("completed
     return frame[frame["run"].isin(set(runs.loc[keep, "run"]))].reset_index(drop=True)
 
 
-def last_k(n_evals, last_frac: float = 0.1, k: int | None = None) -> np.ndarray:
-    """Evaluations averaged for final performance: `k`, else 10% of them, at least 1."""
+#: "Final" performance in every study: the mean of the run's last FINAL_LAST_K evaluations.
+FINAL_LAST_K = 3
+
+
+def last_k(n_evals, last_frac: float | None = None, k: int | None = None) -> np.ndarray:
+    """Evaluations averaged for final performance: `k`, else the share `last_frac` of them,
+    else FINAL_LAST_K; at least 1 and at most the run's evaluations."""
     n = np.asarray(n_evals)
-    chosen = np.full(n.shape, k) if k is not None else np.floor(last_frac * n)
+    if k is None and last_frac is None:
+        k = FINAL_LAST_K
+    chosen = np.full(n.shape, k) if k is not None else np.floor(cast(float, last_frac) * n)
     return np.clip(chosen, 1, np.maximum(n, 1)).astype(int)
 
 
 def run_scores(
-    frame: pd.DataFrame, metric: str = "return_mean", last_frac: float = 0.1, k: int | None = None
+    frame: pd.DataFrame, metric: str = "return_mean", last_frac: float | None = None, k: int | None = None
 ) -> pd.DataFrame:
-    """One row per run: `final` (mean of the last k evaluations) and `auc` (trapezoid over
-    steps divided by the step span, i.e. the curve's time-average), plus `n_evals`."""
+    """One row per run: `final` (mean of the last k evaluations, `last_k`), `auc` (trapezoid
+    over steps divided by the step span, i.e. the curve's time-average), `initial` (the first
+    evaluation), plus `n_evals`."""
     keys = [c for c in RUN_KEYS if c in frame]
     rows = frame.loc[np.isfinite(frame[metric].to_numpy(dtype=float)), [*keys, "step", metric]]
     rows = rows.sort_values(["run", "step"], kind="stable")
@@ -62,7 +71,7 @@ def run_scores(
     span = step[ends - 1] - step[starts] if len(starts) else step
     auc = np.where(span > 0, area / np.where(span > 0, span, 1), value[starts] if len(starts) else value)
     out = rows.iloc[starts][keys].reset_index(drop=True)
-    return out.assign(final=final, auc=auc, n_evals=counts)
+    return out.assign(final=final, auc=auc, initial=value[starts], n_evals=counts)
 
 
 def curve_summary(

@@ -152,6 +152,17 @@ def holm(pvalues) -> np.ndarray:
     return out
 
 
+def benjamini_hochberg(pvalues) -> np.ndarray:
+    """Benjamini-Hochberg adjusted p-values (q-values; `scipy.stats.false_discovery_control`).
+    NaNs stay NaN and do not count. Reject where q <= alpha (false discovery rate)."""
+    p = np.asarray(pvalues, dtype=float)
+    out = np.full_like(p, np.nan)
+    ok = np.isfinite(p)
+    if ok.any():
+        out[ok] = stats.false_discovery_control(p[ok], method="bh")
+    return out
+
+
 def t_test_power(effect_size: float, n: int, alpha: float = 0.05) -> float:
     """Power of a two-sided two-sample t-test with n per group (noncentral t)."""
     df = 2 * n - 2

@@ -1,4 +1,5 @@
-"""claims.csv and claims.md: one row per claim of the paper, with the numbers behind its verdict."""
+"""claims.csv and claims.md: one row per claim (the paper's, then the project's own), with the
+numbers behind its verdict."""
 
 from __future__ import annotations
 
@@ -8,24 +9,26 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .claims import Claim, Settings, evaluate, evaluate_one
+from .claims import VERDICTS, Claim, Settings, evaluate, evaluate_one
 from .load import RunSet
 from .tables import format_cell, to_markdown
 
 SHOWN = [
     "id",
     "verdict",
+    "scope",
     "a",
     "b",
     "metric",
     "diff",
     "CI 95%",
     "CI family",
+    "decided by",
     "2 SD",
     "test",
     "p",
     "p (Holm)",
-    "seeds",
+    "p (Holm, report)",
     "n",
     "tasks",
     "diverged",
@@ -39,9 +42,11 @@ def _interval(low, high) -> str:
 
 
 def _figure_link(claim: Claim, out_dir: Path) -> str:
+    if claim.all_of or claim.two_sd_of:
+        return ""
     if claim.figure:
         name = claim.figure
-    elif claim.metric in ("action_sd", "mass_at_limits"):
+    elif claim.algo:
         name = "initdist"
     else:
         name = f"{claim.study}_kl" if claim.metric.startswith("kl_") else f"{claim.study}_curves"
@@ -56,12 +61,43 @@ def _runs(n_a, n_b) -> str:
     return f"{n_a:.0f}" if n_b == 0 else f"{n_a:.0f} vs {n_b:.0f}"
 
 
-def _verdict_text(row) -> str:
-    if row["verdict"] == "not significant" and np.isfinite(row["seeds_needed"]):
-        return f"not significant (needs {row['seeds_needed']:.0f} seeds/arm/task)"
-    if row["verdict"] == "not significant" and row["seeds_needed"] == np.inf:
+def _text(x) -> bool:
+    return isinstance(x, str) and bool(x)
+
+
+def _finite(x) -> bool:
+    return isinstance(x, (int, float, np.floating)) and bool(np.isfinite(x))
+
+
+def verdict_text(row) -> str:
+    """The verdict and what happened: why a test did not decide, and whether more seeds could."""
+    verdict, m = row["verdict"], row.get("min_effect", np.nan)
+    if verdict == "too small":
+        return f"too small: significant, but the effect {format_cell(row['diff'])} is below the minimum of {m:g}"
+    if verdict == "not informative":
+        return f"not informative: {row['reason']}" if isinstance(row.get("reason"), str) and row["reason"] else verdict
+    if verdict != "not significant":
+        return verdict
+    needed, run = row.get("seeds_needed", np.nan), row.get("min_n", np.nan)
+    enough = _finite(needed) and _finite(run) and needed <= run
+    directional = row.get("expect") in ("greater", "less")
+    if directional and _finite(row.get("diff")) and abs(row["diff"]) < m:
+        where = f"on {row['decided_by']}" if isinstance(row.get("decided_by"), str) and row["decided_by"] else ""
+        text = f"not significant: effect {format_cell(row['diff'])} {where} below the minimum of {m:g}".replace(
+            "  ", " "
+        )
+        if enough:
+            return f"{text}: more seeds would not decide it"
+        return text + (
+            f" (power 0.8 for {m:g} needs {needed:.0f} seeds/arm/task, {run:.0f} run)" if _finite(needed) else ""
+        )
+    if _finite(needed) and not enough:
+        return f"not significant (needs {needed:.0f} seeds/arm/task for power 0.8 at the minimum effect, {run:.0f} run)"
+    if needed == np.inf:
         return "not significant (needs > 10000 seeds)"
-    return row["verdict"]
+    if enough:
+        return f"not significant ({run:.0f} seeds/arm/task already give power 0.8 at the minimum effect)"
+    return verdict
 
 
 def display(frame: pd.DataFrame, claims: dict[str, Claim], out_dir: Path) -> pd.DataFrame:
@@ -78,19 +114,22 @@ def display(frame: pd.DataFrame, claims: dict[str, Claim], out_dir: Path) -> pd.
             diverged += f" vs {count(r['div_b'], r['ended_b'])} (Fisher p {format_cell(r['p_div'])})"
         rows.append(
             {
-                "id": r["id"],
-                "verdict": _verdict_text(r),
+                "id": r["id"]
+                + (" †" if isinstance(r["revised_after_results"], str) and r["revised_after_results"] else ""),
+                "verdict": verdict_text(r),
+                "scope": r["scope"] if isinstance(r["scope"], str) else "",
                 "a": r["a"],
                 "b": r["b"],
                 "metric": r["metric"],
                 "diff": r["diff"],
                 "CI 95%": _interval(r["ci_low"], r["ci_high"]),
                 "CI family": _interval(r["ci_fam_low"], r["ci_fam_high"]),
+                "decided by": r["decided_by"] if isinstance(r["decided_by"], str) else "",
                 "2 SD": r["two_sd"] if isinstance(r["two_sd"], str) else "",
                 "test": r["test"] if isinstance(r["test"], str) else "",
                 "p": r["p"],
                 "p (Holm)": r["p_holm"],
-                "seeds": r["seeds_needed"] if r["verdict"] == "not significant" else np.nan,
+                "p (Holm, report)": r["p_holm_all"],
                 "n": _runs(r["n_a"], r["n_b"]),
                 "tasks": r["n_tasks"] if np.isfinite(r["n_tasks"]) else "",
                 "diverged": diverged,
@@ -135,17 +174,60 @@ def rule_demo(runset: RunSet, claims: list[Claim], settings: Settings, frame: pd
 
 
 LEGEND = """\
-Each row is one claim of the paper (quoted below the table) as a contrast of arm **a** against arm
-**b** (or a constant) on one metric, averaged over the tasks used: `diff` = mean over tasks of
-(mean a − mean b). **CI 95%**: Welch t interval, unadjusted (it excludes 0 exactly when `p` < 0.05
-for the directional tests). **CI family**: the same at 1 − α/m for the m claims of the study
-(Bonferroni; simultaneous). **p (Holm)**: Holm-adjusted over the claims of the study; the verdict
-follows from it. **2 SD**: tasks on which the paper's criterion |diff| > 2·sqrt((s₁² + s₂²)/2)
-holds. **seeds**: runs per arm and task a decision would need (power 0.8 at α/m for the stated
-minimum effect, not the observed one). **diverged**: runs that diverged or failed / runs that
-ended, per arm, with Fisher's exact test. Diverged and failed runs enter every statistic by the
-survivorship rule (docs/analysis.md). Verdicts: *supported*, *contradicted*, *not significant*,
-*not run* (no data: the reason is in claims.csv)."""
+Each row is one claim (quoted below the table) as a contrast of arm **a** against arm **b** (or a
+constant) on one metric, over the tasks its **scope** names: *each* (every task must hold on its own;
+intersection-union), *some* (at least one task, Bonferroni over the tasks) or *mean* (the average
+over tasks, only where the paper speaks of the whole). `diff` and **CI 95%** (unadjusted) are those of
+the task that **decides** (each: the weakest task; some: the strongest; mean: the average). **CI
+family**: the same at 1 − α/m for the m claims of the study. **p (Holm)**: Holm over the claims of
+the study: **the verdict follows it**. **p (Holm, report)**: Holm over every tested claim of the
+paper, shown beside it (claims.csv also has Benjamini-Hochberg's q and the verdict under the
+report-wide Holm). A directional claim is *supported* when its test rejects and the effect reaches the
+stated minimum effect (*too small* otherwise); an equivalence or non-inferiority claim when its
+interval lies inside the margin; tasks on which no arm leaves its initial return are *not
+informative* for those. **2 SD**: tasks meeting the paper's |diff| > 2·sqrt((s₁² + s₂²)/2).
+**diverged**: runs that diverged or failed / runs that ended, per arm, with Fisher's exact test; they
+enter every statistic by the survivorship rule (docs/analysis.md). † = revised after the first
+verdicts (what and why below). Verdicts: *supported*, *contradicted*, *too small*, *not
+significant*, *not informative*, *not run* (no data: the reason is in claims.csv)."""
+
+
+def _summary(frame: pd.DataFrame) -> str:
+    counts = frame["verdict"].value_counts()
+    return ", ".join(f"{counts[v]} {v}" for v in VERDICTS if v in counts) or "none concerns the studies analysed"
+
+
+def _report_wide(frame: pd.DataFrame) -> str:
+    """The line on multiplicity over the whole report."""
+    tested = frame[frame["origin"].eq("paper") & frame["p_holm_all"].notna()]
+    if tested.empty:
+        return ""
+    supported = tested["verdict"].eq("supported")
+    kept = (supported & tested["verdict_all"].eq("supported")).sum()
+    fdr = (supported & (tested["q_bh_all"] < 0.05)).sum()
+    return (
+        f"Multiplicity: verdicts use Holm within each study (per-study family-wise error 0.05). Over all "
+        f"{len(tested)} tested claims of the paper, Holm (family-wise error 0.05 for the whole report) keeps "
+        f"{kept} of the {int(supported.sum())} supported verdicts, Benjamini-Hochberg (false discovery rate 0.05) "
+        f"keeps {fdr}."
+    )
+
+
+def _words(frame: pd.DataFrame, by_id: dict[str, Claim]) -> list[str]:
+    parts = []
+    for _, r in frame.iterrows():
+        c = by_id[r["id"]]
+        reason = (
+            f" — {r['reason']}" if isinstance(r["reason"], str) and r["reason"] and r["verdict"] == "not run" else ""
+        )
+        scope = f" Scope *{c.scope}*: “{c.scope_words}”." if c.scope_words else ""
+        revised = f" *Revised after results:* {c.revised_after_results}" if c.revised_after_results else ""
+        parts.append(
+            f"- **{r['id']}** ({c.section}; {verdict_text(r)}{reason}): “{c.quote.strip()}”{scope}"
+            + (f" *Note:* {c.note.strip()}" if c.note else "")
+            + revised
+        )
+    return parts
 
 
 def write_claims(
@@ -157,41 +239,27 @@ def write_claims(
     use_cache: bool = True,
 ) -> tuple[list[Path], str]:
     """Evaluate every claim; write claims.csv and claims.md; return the paths and the
-    Markdown table (report.md opens with it)."""
+    Markdown table of the paper's claims (report.md opens with it)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     frame = evaluate(runset, claims, settings, search=[out_dir, *search], use_cache=use_cache)
     by_id = {c.id: c for c in claims}
     frame.to_csv(out_dir / "claims.csv", index=False)
-    counts = frame["verdict"].value_counts()
-    summary = (
-        ", ".join(
-            f"{counts[v]} {v}" for v in ("supported", "contradicted", "not significant", "not run") if v in counts
-        )
-        or "none concerns the studies analysed"
-    )
-    table = to_markdown(display(frame, by_id, out_dir))
-    parts = [
-        "# The paper's claims and their verdicts",
-        "",
-        f"{len(frame)} claims: {summary}.",
-        "",
-        LEGEND,
-        "",
-        table,
-        "",
-        "## The claims, in the paper's words",
-        "",
-    ]
-    for _, r in frame.iterrows():
-        c = by_id[r["id"]]
-        reason = (
-            f" — {r['reason']}" if isinstance(r["reason"], str) and r["reason"] and r["verdict"] == "not run" else ""
-        )
-        parts.append(
-            f"- **{r['id']}** ({c.section}; {_verdict_text(r)}{reason}): “{c.quote.strip()}”"
-            + (f" *Note:* {c.note.strip()}" if c.note else "")
-        )
+    paper, own = frame[frame["origin"] == "paper"], frame[frame["origin"] == "project"]
+    table = to_markdown(display(paper, by_id, out_dir))
+    head = f"{len(paper)} claims of the paper: {_summary(paper)}."
+    wide = _report_wide(frame)
+    parts = ["# The paper's claims and their verdicts", "", head, "", wide, "", LEGEND, "", table, ""]
+    if len(own):
+        parts += [
+            "## The project's own claims",
+            "",
+            f"{len(own)} claims beyond the paper (counted apart): {_summary(own)}.",
+            "",
+            to_markdown(display(own, by_id, out_dir)),
+            "",
+        ]
+    parts += ["## The claims, in their words", "", *_words(frame, by_id)]
     demo = rule_demo(runset, claims, settings, frame)
     if demo is not None:
         parts += [
@@ -203,4 +271,4 @@ def write_claims(
             to_markdown(demo),
         ]
     (out_dir / "claims.md").write_text("\n".join(parts) + "\n")
-    return [out_dir / "claims.csv", out_dir / "claims.md"], f"{len(frame)} claims: {summary}.\n\n{LEGEND}\n\n{table}"
+    return [out_dir / "claims.csv", out_dir / "claims.md"], "\n\n".join(filter(None, [head, wide, LEGEND, table]))
