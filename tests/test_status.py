@@ -28,6 +28,9 @@ def dead_pid() -> int:
 def write_run(study, name, **fields):
     (study / name).mkdir(parents=True)
     (study / name / "status.json").write_text(json.dumps(fields))
+    if fields.get("state") in ("completed", "diverged"):  # a finished run has its logs
+        (study / name / "eval.csv").write_text("step,return_mean,wall_time\n0,1.0,0.1\n")
+        (study / name / "train.csv").write_text("step,update,wall_time\n")
 
 
 @pytest.fixture
@@ -71,8 +74,8 @@ def test_counts_steps_rate_and_eta_by_hand(synthetic):
     views = status.collect(synthetic, squeue=None)
     arms, total = status.summarize(views)
     a, b = arms["algo=a"].counts, arms["algo=b"].counts
-    assert a == {"completed": 1, "running": 1, "queued": 1, "interrupted": 1, "failed": 0, "diverged": 0}
-    assert b == {"completed": 0, "running": 0, "queued": 1, "interrupted": 0, "failed": 1, "diverged": 1}
+    assert a == {"completed": 1, "running": 1, "queued": 1, "interrupted": 1, "failed": 0, "diverged": 0, "damaged": 0}
+    assert b == {"completed": 0, "running": 0, "queued": 1, "interrupted": 0, "failed": 1, "diverged": 1, "damaged": 0}
     # steps done: 1000 + 600 (eval.csv is newer than status.json) + 200 | 300 + 400
     assert arms["algo=a"].step == 1800 and arms["algo=b"].step == 700
     # to do: finished runs count what they did; the others their budget (queued: the median, 1000)
@@ -178,3 +181,61 @@ def test_arm_of_a_folder_name_keeps_list_values_whole():
     assert status.split_dirname("adaptive=[lrs,an],algo=ppo,seed=3") == ["adaptive=[lrs,an]", "algo=ppo", "seed=3"]
     assert status.arm_from_dirname("adaptive=[lrs,an],seed=3") == "adaptive=[lrs,an]"
     assert status.arm_from_dirname("seed=0") == "default" and status.split_dirname("") == []
+
+
+HOSTILE = {  # what a file of one run holds -> the state status shows for that run
+    "status.json is a JSON list": ("status.json", b"[1, 2]", "damaged"),
+    "status.json is an int": ("status.json", b"7", "damaged"),
+    "status.json is not UTF-8": ("status.json", b'{"state": "\xff"}', "damaged"),
+    "status.json is {}": ("status.json", b"{}", "damaged"),
+    "status.json has wrong types": (
+        "status.json",
+        b'{"state": "running", "step": "abc", "steps": [1], "wall_time": {}, "pid": "x", "host": 1, "error": 5}',
+        "running",
+    ),
+    "status.json has a non-finite step": (
+        "status.json",
+        b'{"state": "running", "step": 1e999, "steps": "inf"}',
+        "running",
+    ),
+    "eval.csv is not UTF-8": ("eval.csv", b"step,wall_time\n\xff,\xfe\n", "running"),
+    "eval.csv has inf in a step cell": ("eval.csv", b"step,wall_time\ninf,1.0\n1e999,2\n", "running"),
+    "completed without eval.csv": ("eval.csv", None, "damaged"),
+}
+
+
+@pytest.mark.parametrize("what", HOSTILE)
+def test_a_malformed_file_is_one_flagged_run_never_a_crash(synthetic, what, capsys):
+    name, data, state = HOSTILE[what]
+    run = synthetic / ("algo=a,seed=0" if data is None else "algo=a,seed=1")
+    if data is None:
+        (run / name).unlink()
+    else:
+        (run / name).write_bytes(data)
+    views = {v.dir: v for v in status.collect(synthetic, squeue=None)}
+    assert views[run.name].state == state
+    assert status.main([str(synthetic)]) == 0 and "progress" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "study_json",
+    [b"[]", b'{"jobs": 3}', b'{"jobs": [1, {"dir": 2}, {"dir": "../../etc"}, {"nodir": 1}]}', b"\xff\xfe"],
+)
+def test_a_malformed_study_json_leaves_the_runs_on_disk(synthetic, study_json):
+    (synthetic / "study.json").write_bytes(study_json)
+    views = status.collect(synthetic, squeue=None)
+    assert len(views) == 5 and not any(".." in v.dir for v in views)  # the queued ones are study.json's
+
+
+def test_fifos_and_folders_are_never_opened(synthetic):
+    os.mkfifo(synthetic / "algo=a,seed=1" / "train.csv")  # would block a reader forever
+    (synthetic / "algo=b,seed=0" / "status.json").unlink()
+    os.mkfifo(synthetic / "algo=b,seed=0" / "status.json")
+    (synthetic / "algo=b,seed=1" / "eval.csv").unlink()
+    (synthetic / "algo=b,seed=1" / "eval.csv").mkdir()
+    views = {v.dir: v for v in status.collect(synthetic, squeue=None)}
+    assert views["algo=a,seed=1"].state == "running"
+    assert views["algo=b,seed=0"].state == "damaged" and "not a regular file" in views["algo=b,seed=0"].error
+    assert (
+        views["algo=b,seed=1"].state == "damaged" and "eval.csv is not a regular file" in views["algo=b,seed=1"].error
+    )

@@ -13,6 +13,7 @@ MULTIRUN_FLAGS = ("-m", "--multirun")
 
 
 DRY_RUN = "--dry-run"
+RETRAIN_DAMAGED = "--retrain-damaged"  # a damaged run (record.DAMAGED) is moved aside and trained anew
 
 
 def normalize_argv(argv: list[str]) -> tuple[list[str], bool]:
@@ -44,22 +45,23 @@ def check_install() -> None:
 
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
-    dry_run = DRY_RUN in argv
-    argv, multirun = normalize_argv([a for a in argv if a != DRY_RUN])
+    dry_run, retrain = DRY_RUN in argv, RETRAIN_DAMAGED in argv
+    argv, multirun = normalize_argv([a for a in argv if a not in (DRY_RUN, RETRAIN_DAMAGED)])
     check_install()
-    launch = None
-    if dry_run and not is_plain(argv):
-        print(f"error: {DRY_RUN} takes only overrides (and -m)", file=sys.stderr)
+    launch = prepared = None
+    if (dry_run or retrain) and not is_plain(argv):
+        print(f"error: {DRY_RUN} and {RETRAIN_DAMAGED} take only overrides (and -m)", file=sys.stderr)
         sys.exit(2)
     if is_plain(argv):
         from ablate_rl.config import ConfigError
         from ablate_rl.contract import FINAL_STATES
         from ablate_rl.precision import check_launch
-        from ablate_rl.study import plan
+        from ablate_rl.study import plan, prepare
 
         overrides = [a for a in argv if a not in MULTIRUN_FLAGS]
         try:
             launch = plan(overrides, multirun)
+            launch.check_folders()  # a folder recording another run is never written into
         except ConfigError as e:
             if os.environ.get("HYDRA_FULL_ERROR") == "1":
                 raise
@@ -68,13 +70,19 @@ def main(argv: list[str] | None = None) -> None:
         for warning in launch.warnings:
             print(f"warning: {warning}", file=sys.stderr)
         if multirun or dry_run:
-            from ablate_rl.share import share
-
-            shared = share(launch.jobs, launch.root.parent, launch.study, dry_run=True)
+            prepared = prepare(launch, dry_run=dry_run, retrain_damaged=retrain)
+            for job, why in prepared.damaged:
+                print(
+                    f"warning: {job.dir} is damaged ({why}): left as it is, not trained; relaunch with "
+                    f"{RETRAIN_DAMAGED} to move it to {launch.root / '.damaged'}/ and train it anew",
+                    file=sys.stderr,
+                )
+            for job, where in prepared.set_aside:
+                print(f"warning: {job.dir} was damaged: {'moved to ' + str(where) if where else 'would be set aside'}")
             to_train = [
                 j.run
                 for j in launch.jobs
-                if j.run is not None and j.state not in FINAL_STATES and j.dir.name not in shared
+                if j.run is not None and j.dir.name not in prepared.not_trained and j.state not in FINAL_STATES
             ]
             try:
                 for warning in check_launch(to_train, launch.launcher, dry_run):
@@ -82,35 +90,60 @@ def main(argv: list[str] | None = None) -> None:
             except ConfigError as e:
                 print(f"error: {e}", file=sys.stderr)
                 sys.exit(2)
-            if not dry_run:
-                shared = share(launch.jobs, launch.root.parent, launch.study)
+            would = "would be" if dry_run else "are"
             print(
                 launch.summary()
                 + (
-                    f"; {len(shared)} of them {'would be' if dry_run else 'are'} shared with "
-                    f"finished runs of other studies (not trained again)"
-                    if shared
+                    f"; {len(prepared.shared)} of them {would} shared with finished runs of other studies "
+                    f"(not trained again)"
+                    if prepared.shared
+                    else ""
+                )
+                + (
+                    f"; {len(prepared.restored)} of them {would} restored from the results store "
+                    f"{launch.results / launch.budget} (not trained again)"
+                    if prepared.restored
                     else ""
                 )
             )
-            print(launch.cost(exclude=set(shared)).text(launch.launcher, launch.workers), flush=True)
+            print(launch.cost(exclude=prepared.not_trained).text(launch.launcher, launch.workers), flush=True)
         if dry_run:
             print("dry run: nothing was started")
             return
         if multirun:
-            launch.write_study_json(shared)
+            assert prepared is not None  # prepared above: a multirun that is not a dry run
+            launch.write_study_json(prepared.shared, prepared.restored)
+            argv += launch.hydra_overrides
+        else:
+            state = launch.jobs[0].state
+            if state in FINAL_STATES:
+                print(f"[skipped] {launch.jobs[0].dir} is {state} already")
+                return
+            if state == "damaged":
+                if not retrain:
+                    print(
+                        f"error: {launch.jobs[0].dir} is damaged ({launch.jobs[0].record().why}); relaunch "
+                        f"with {RETRAIN_DAMAGED} to move it aside and train it anew",
+                        file=sys.stderr,
+                    )
+                    sys.exit(1)
+                launch.set_aside(launch.jobs[0])
     if multirun:  # the local launcher's workers stop if this process dies (loop.follow_launcher)
         os.environ["ABLATE_RL_LAUNCHER_PID"] = str(os.getpid())
     from ablate_rl.app import hydra_main
+    from ablate_rl.hydra_compat import launching_only
 
     sys.argv = [sys.argv[0]] + argv
-    hydra_main()
+    with launching_only(prepared.launches if prepared is not None else lambda job: True):
+        hydra_main()  # the jobs that are done are not launched: Hydra would rewrite their .hydra/ and run.log
     if launch is not None and multirun:
-        failed = launch.counts().get("failed", 0)
-        if failed:  # the study went on with its other runs; the launch as a whole did not succeed
+        c = launch.counts()
+        failed, damaged, held = c.get("failed", 0), c.get("damaged", 0), c.get("running", 0)
+        if failed or damaged or held:  # the study went on with its other runs; the launch did not succeed
             print(
-                f"error: {failed} of {len(launch.jobs)} runs of study {launch.study} failed "
-                f"(their status.json and run.log say why; relaunch to retry them)",
+                f"error: {failed + damaged + held} of {len(launch.jobs)} runs of study {launch.study} are not "
+                f"finished: {failed} failed, {damaged} damaged, {held} held by another process (their "
+                f"status.json and run.log say why; relaunch to retry them)",
                 file=sys.stderr,
             )
             sys.exit(1)

@@ -86,6 +86,7 @@ class NormalizationConfig:
 TOP_LEVEL = {
     "study",
     "run_root",
+    "results_root",
     "seed",
     "steps",
     "threads",
@@ -108,6 +109,7 @@ class Scalars:
 
     study: str = "adhoc"
     run_root: str = "runs"
+    results_root: str | None = None  # bookkeeping: where finished runs are looked up (study.results_root)
     seed: int = 0
     steps: int = 1_000_000
     threads: int = 1
@@ -125,6 +127,7 @@ class RunConfig:
     adaptive: dict[str, Any]
     study: str = "adhoc"
     run_root: str = "runs"
+    results_root: str | None = None  # bookkeeping: where finished runs are looked up (study.results_root)
     seed: int = 0
     steps: int = 1_000_000
     threads: int = 1

@@ -32,7 +32,7 @@ STUDY = "study.json"  # the study folder's plan
 # -- bookkeeping keys ----------------------------------------------------------------------------
 # Three sets, because they answer three questions; tests/test_contract.py checks how they relate.
 #: top-level config keys left out of ``config_hash`` (how a run is run, not what it computes)
-HASH_EXCLUDED = ("progress", "threads", "run_root", "study")
+HASH_EXCLUDED = ("progress", "threads", "run_root", "study", "results_root")
 #: ``log.*`` keys left out of ``config_hash``
 HASH_EXCLUDED_LOG = ("train_every", "tensorboard", "wandb")
 #: (section, key) -> value: keys added since the identities were pinned (890b011,
@@ -70,6 +70,7 @@ FOLDER_EXCLUDED = (
     "log.train_every",
     "log.tensorboard",
     "log.wandb",
+    "results_root",
 )
 #: overrides that never define an arm of the analysis: bookkeeping, budget and run-time keys
 NON_FACTOR_KEYS = frozenset(
@@ -78,6 +79,7 @@ NON_FACTOR_KEYS = frozenset(
         "study",
         "sweep",
         "run_root",
+        "results_root",
         "steps",
         "eval.every",
         "eval.episodes",

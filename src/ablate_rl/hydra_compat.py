@@ -1,4 +1,4 @@
-"""The two parts of Hydra 1.3 that have no public API, in one place.
+"""The parts of Hydra 1.3 that have no public API, in one place.
 
 ``plan`` must name each job's folder and expand a sweep exactly as Hydra's launch will, so it
 calls the very functions Hydra calls: the override-dirname formatting of its config loader and
@@ -7,6 +7,9 @@ outputs, so a Hydra release that changes them fails there, not in a renamed run 
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 from hydra._internal.config_loader_impl import get_overrides_dirname as _get_overrides_dirname
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper as _BasicSweeper
@@ -21,3 +24,32 @@ def overrides_dirname(task_overrides: list[Override], exclude_keys: list[str]) -
 def expand_sweep(overrides: list[Override]) -> list[list[str]]:
     """Every job of the grid, as BasicSweeper launches them (one batch, in its order)."""
     return _BasicSweeper.split_arguments(overrides, None)[0]
+
+
+@contextmanager
+def launching_only(keep: Callable[[list[str]], bool]) -> Iterator[None]:
+    """While inside, BasicSweeper hands its launcher only the jobs (lists of task overrides) that
+    ``keep`` accepts. Hydra loads sweepers only from its ``hydra_plugins`` package, so the planner
+    filters the stock one instead of shipping its own."""
+    from hydra.core.plugins import Plugins
+
+    # the class Hydra instantiates: its plugin scan imports the module anew, so not _BasicSweeper
+    name = f"{_BasicSweeper.__module__}.{_BasicSweeper.__name__}"
+    sweeper = Plugins.instance().class_name_to_class.get(name, _BasicSweeper)
+    original = sweeper.setup
+
+    def setup(self, *args, **kwargs) -> None:
+        original(self, *args, **kwargs)
+        launch = self.launcher.launch
+
+        def launch_kept(job_overrides, initial_job_idx):
+            kept = [o for o in job_overrides if keep(list(o))]
+            return launch(kept, initial_job_idx=initial_job_idx) if kept else []
+
+        self.launcher.launch = launch_kept
+
+    sweeper.setup = setup  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        sweeper.setup = original  # type: ignore[method-assign]

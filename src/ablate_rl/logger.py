@@ -4,23 +4,32 @@ from __future__ import annotations
 
 import csv
 import errno
+import gzip
 import json
 import logging
 import math
 import os
+import stat
 import sys
 import tempfile
+import zlib
 from pathlib import Path
 from typing import Any
 
 
 def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` so readers see the old or the new file, never a torn one."""
+    atomic_write_bytes(path, text.encode())
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """``atomic_write_text`` for bytes: a temporary file beside ``path``, fsync, rename; on any
+    failure (a full disk) the temporary file is removed and ``path`` is as it was."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         os.fchmod(fd, 0o644)
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -73,11 +82,63 @@ def complete_rows(path: Path) -> int | None:
     return max(lines - 1, 0)
 
 
-def read_json(path: Path) -> dict | None:
+def is_regular(path: Path) -> bool:
+    """Whether ``path`` is a regular file (links followed): folders, FIFOs and devices are never opened."""
     try:
-        return json.loads(path.read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except (OSError, ValueError):  # missing, unreadable, a name too long, a NUL byte
+        return False
+
+
+def read_json(path: Path) -> dict | None:
+    """A JSON object file, or ``None`` when it is missing, not a regular file, unreadable, not
+    UTF-8, not JSON or not an object (every caller reads it with ``.get``)."""
+    if not is_regular(path):
         return None
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):  # JSONDecodeError and UnicodeDecodeError are ValueErrors
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def json_problem(path: Path) -> str | None:
+    """Why ``path`` exists but ``read_json`` cannot use it (one line), or ``None``."""
+    if not os.path.lexists(path) or read_json(path) is not None:
+        return None
+    if not is_regular(path):
+        return (
+            f"{Path(path).name} is not a regular file"
+            if os.path.exists(path)
+            else f"{Path(path).name} is a dangling link"
+        )
+    return f"{Path(path).name} is not a JSON object (unreadable, not UTF-8, malformed or another type)"
+
+
+GZ = ".gz"
+
+
+def log_path(path: Path) -> Path:
+    """The file holding the log ``path`` (``train.csv``): itself, or its gzip form ``path.gz``
+    (the results store's) when only that is there."""
+    path = Path(path)
+    gz = path.with_name(path.name + GZ)
+    return gz if not os.path.lexists(path) and os.path.lexists(gz) else path
+
+
+def read_log(path: Path) -> bytes:
+    """The bytes of a log, plain or gzip-compressed (``log_path``); raises ``FileNotFoundError``
+    when neither is there and ``OSError`` when it is not a regular file or a corrupt gzip."""
+    path = log_path(path)
+    if os.path.exists(path) and not is_regular(path):
+        raise OSError(errno.EINVAL, "not a regular file", str(path))
+    data = path.read_bytes()
+    if path.name.endswith(GZ):
+        try:
+            return gzip.decompress(data)
+        except (EOFError, gzip.BadGzipFile, zlib.error) as e:
+            raise OSError(errno.EINVAL, f"corrupt gzip ({e})", str(path)) from None
+    return data
 
 
 class CSVLog:

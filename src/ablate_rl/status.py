@@ -8,13 +8,16 @@ is no longer in ``squeue``) is counted as ``interrupted`` and marked stale: rela
 the study resumes it. Steps done are the newest of status.json and the CSV tails; the
 study's rate is the sum of its live runs' rates (steps / wall time), and the ETA is the
 steps left over that rate, assuming the runs that are not started yet have the median
-budget of those that are.
+budget of those that are. A run whose records cannot be trusted (``record.inspect``: an
+unreadable status.json, a finished run without its logs, records of different configurations)
+is ``damaged``, with the reason; a malformed file is never a crash, and FIFOs are never opened.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import socket
@@ -23,9 +26,20 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from ablate_rl.logger import read_json
+from ablate_rl.logger import is_regular, log_path, read_json, read_log
+from ablate_rl.names import unsafe
+from ablate_rl.record import DAMAGED, NEW, inspect
 
-STATES = ("completed", "running", "queued", "interrupted", "failed", "diverged")
+STATES = ("completed", "running", "queued", "interrupted", "failed", "diverged", DAMAGED)
+
+
+def number(value, kind=float):
+    """``value`` as a finite ``kind`` (``int``/``float``), or ``None`` (text, NaN, a list...)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return kind(x) if math.isfinite(x) and not isinstance(value, bool) else None
 
 
 @dataclass
@@ -54,13 +68,20 @@ class ArmView:
 
 
 def tail_row(path: Path) -> dict | None:
-    """The header and last complete row of a CSV, read from its two ends."""
+    """The header and last complete row of a CSV, read from its two ends (a gzip log whole)."""
+    path = log_path(path)
+    if not is_regular(path):  # a FIFO would block
+        return None
     try:
-        with open(path, "rb") as f:
-            header = f.readline().decode().rstrip("\n")
-            size = f.seek(0, os.SEEK_END)
-            f.seek(max(0, size - 65536))
-            lines = f.read().decode(errors="replace").split("\n")
+        if path.name.endswith(".gz"):
+            text = read_log(path).decode(errors="replace")
+            header, lines = text.partition("\n")[0], text.split("\n")
+        else:
+            with open(path, "rb") as f:
+                header = f.readline().decode(errors="replace").rstrip("\n")
+                size = f.seek(0, os.SEEK_END)
+                f.seek(max(0, size - 65536))
+                lines = f.read().decode(errors="replace").split("\n")
     except OSError:
         return None
     complete = [ln for ln in lines[:-1] if ln]  # the text after the last newline may be torn
@@ -71,16 +92,13 @@ def tail_row(path: Path) -> dict | None:
 
 def progress(run_dir: Path, status: dict) -> tuple[int, float]:
     """(steps done, wall time) from the newest of status.json and the CSV tails."""
-    step, wall = int(status.get("step") or 0), float(status.get("wall_time") or 0.0)
+    step, wall = number(status.get("step"), int) or 0, number(status.get("wall_time")) or 0.0
     for name in ("eval.csv", "train.csv"):
         row = tail_row(run_dir / name)
         if row is None:
             continue
-        try:
-            s, w = int(float(row["step"])), float(row["wall_time"])
-        except (TypeError, KeyError, ValueError):
-            continue
-        if s > step:
+        s, w = number(row.get("step"), int), number(row.get("wall_time"))
+        if s is not None and w is not None and s > step:
             step, wall = s, w
     return step, wall
 
@@ -130,8 +148,9 @@ def is_stale(status: dict, host: str, squeue: set[str] | None) -> bool:
     job = status.get("slurm_job_id")
     if job and squeue is not None:
         return str(job) not in squeue
-    if status.get("host") == host and status.get("pid"):
-        return not pid_alive(int(status["pid"]))
+    pid = number(status.get("pid"), int)
+    if status.get("host") == host and pid and pid > 0:
+        return not pid_alive(pid)
     return False
 
 
@@ -152,34 +171,47 @@ def arm_from_dirname(name: str) -> str:
     return ",".join(parts) or "default"
 
 
-def first_line(text: str | None) -> str | None:
+def first_line(text) -> str | None:
+    text = None if text is None else str(text)
     return text.strip().splitlines()[0] if text and text.strip() else text
+
+
+def study_jobs(study_dir: Path) -> list[str]:
+    """The job folder names study.json lists (entries that are not a safe folder name are left out)."""
+    study = read_json(study_dir / "study.json") or {}
+    jobs = study.get("jobs")
+    names = [j.get("dir") for j in jobs if isinstance(j, dict)] if isinstance(jobs, list) else []
+    return [n for n in names if isinstance(n, str) and unsafe(n) is None]
 
 
 def collect(study_dir: Path, squeue: set[str] | None = None) -> list[RunView]:
     study_dir = Path(study_dir)
-    study = read_json(study_dir / "study.json") or {}
-    arms = {j["dir"]: arm_from_dirname(j["dir"]) for j in study.get("jobs", [])}  # bookkeeping keys excluded
+    arms = {name: arm_from_dirname(name) for name in study_jobs(study_dir)}  # bookkeeping keys excluded
     for path in sorted(study_dir.glob("*/status.json")):  # runs launched outside study.json too
         arms.setdefault(path.parent.name, arm_from_dirname(path.parent.name))
     host = socket.gethostname()
     views = []
     for name, arm in sorted(arms.items()):
-        status = read_json(study_dir / name / "status.json")
-        if status is None:
+        record = inspect(study_dir / name)
+        state = record.state()
+        if state == NEW:
             views.append(RunView(name, arm, "queued"))
             continue
-        state = status.get("state", "failed")
+        status = record.status or {}
         stale = state == "running" and is_stale(status, host, squeue)
         step, wall = progress(study_dir / name, status)
         error = first_line(status.get("error")) if state in ("failed", "diverged") else None
+        if state == DAMAGED:
+            error = record.why
         if stale:
             job = status.get("slurm_job_id")
             error = (
                 slurm_end(job) if job and squeue is not None else None
             ) or f"status says running, but pid {status.get('pid')} on {status.get('host')} is gone"
         views.append(
-            RunView(name, arm, "interrupted" if stale else state, step, status.get("steps"), wall, error, stale)
+            RunView(
+                name, arm, "interrupted" if stale else state, step, number(status.get("steps"), int), wall, error, stale
+            )
         )
     return views
 
@@ -193,7 +225,7 @@ def summarize(views: list[RunView]) -> tuple[dict[str, ArmView], dict]:
         a.counts[v.state] += 1
         a.step += v.step
         budget = v.steps or typical or 0
-        a.steps += v.step if v.state in ("completed", "diverged", "failed") else max(budget, v.step)
+        a.steps += v.step if v.state in ("completed", "diverged", "failed", DAMAGED) else max(budget, v.step)
         if v.state == "running":
             a.rate += v.rate
     total = {k: sum(a.counts[k] for a in arms.values()) for k in STATES}
@@ -252,7 +284,7 @@ def render(study_dir: Path, views: list[RunView]) -> str:
         + (f"  (runs not started assumed {total['assumed_budget']:,} steps)" if total["assumed_budget"] else "")
     )
     for v in views:
-        if v.state in ("failed", "diverged") or v.stale:
+        if v.state in ("failed", "diverged", DAMAGED) or v.stale:
             what = "stale: its process is gone, relaunch to resume" if v.stale else v.state
             lines.append(f"{what}: {Path(study_dir) / v.dir}\n    {v.error or '(no error recorded)'}")
     return "\n".join(lines)

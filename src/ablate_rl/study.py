@@ -27,9 +27,10 @@ from omegaconf.errors import OmegaConfBaseException
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
 from ablate_rl import contract as C
 from ablate_rl.algos import registry as algos
-from ablate_rl.config import ConfigError, validate
+from ablate_rl.config import ConfigError, cores, validate
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
-from ablate_rl.logger import read_json, write_json
+from ablate_rl.logger import atomic_write_text, read_json, write_json
+from ablate_rl.record import DAMAGED, NEW, Record, inspect
 from ablate_rl.techniques import registry
 
 if TYPE_CHECKING:
@@ -70,6 +71,11 @@ def job_dir_name(override_dirname: str) -> str:
 OmegaConf.register_new_resolver("job_dir", job_dir_name, replace=True)
 
 
+def task_key(job: list[str]) -> tuple[str, ...]:
+    """A job's task overrides (Hydra's sweeper leaves the ``hydra*`` ones out of each job's list)."""
+    return tuple(o for o in job if not o.lstrip("+~").startswith("hydra"))
+
+
 @dataclass
 class Job:
     overrides: list[str]
@@ -84,10 +90,13 @@ class Job:
         assert self.run is not None, "a planned job has its config"
         return config_hash(self.run)
 
+    def record(self) -> Record:
+        return inspect(self.dir)
+
     @property
     def state(self) -> str:
-        status = read_json(self.dir / C.STATUS)
-        return status["state"] if status else "new"
+        """``new``, a recorded state, ``damaged`` or ``mismatch`` (``record.Record.state``), read now."""
+        return self.record().state(self.identity if self.run is not None else None)
 
 
 @dataclass
@@ -100,6 +109,33 @@ class Plan:
     launcher: str = "basic"  # basic (one job after another), local (joblib workers) or slurm
     workers: int = 1
     warnings: list[str] = field(default_factory=list)  # printed before the launch
+    hydra_overrides: list[str] = field(default_factory=list)  # appended to the launch (a capped n_jobs)
+    budget: str = "paper"  # the Hydra budget choice: results/<budget>/ of the results store
+    results: Path = Path("results")  # the results root (``results_root``)
+
+    def check_folders(self) -> None:
+        """Refuse, in one line, a launch that would write into a folder recording another run."""
+        bad = [m for job in self.jobs if job.run is not None and (m := job.record().mismatch(job.identity))]
+        if bad:
+            raise ConfigError(
+                f"{len(bad)} of the {len(self.jobs)} run folders of study {self.study} hold a run of another "
+                f"configuration, and nothing is written over a run: {bad[0]}; launch it under another study= "
+                f"(or run_root=), or move those folders away"
+            )
+
+    def damaged(self) -> list[tuple[Job, str]]:
+        return [(j, r.why) for j in self.jobs if (r := j.record()).state() == DAMAGED]
+
+    def set_aside(self, job: Job) -> Path:
+        """Move a damaged run folder to ``<study>/.damaged/`` (the analysis does not read it), so the
+        job trains anew; returns where it went."""
+        aside = self.root / ".damaged"
+        aside.mkdir(exist_ok=True)
+        n = 0
+        while (target := aside / f"{job.dir.name}.{n}").exists():
+            n += 1
+        os.replace(job.dir, target)
+        return target
 
     def steps_done(self, job: Job) -> int:
         return int((read_json(job.dir / C.STATUS) or {}).get("checkpoint_step") or 0)
@@ -128,19 +164,27 @@ class Plan:
         c = self.counts()
         done = sum(c.get(s, 0) for s in C.FINAL_STATES)
         resume = c.get(C.INTERRUPTED, 0) + c.get(C.RUNNING, 0)
+        damaged = c.get(DAMAGED, 0)
         return (
             f"study {self.study}: {len(self.jobs)} runs — {done} done (skipped: "
             f"{c.get('completed', 0)} completed, {c.get('diverged', 0)} diverged), "
-            f"{resume} to resume, {c.get('failed', 0)} failed to re-run, {c.get('new', 0)} new"
+            f"{resume} to resume, {c.get('failed', 0)} failed to re-run, {c.get(NEW, 0)} new"
+            + (f", {damaged} damaged (not trained: see above)" if damaged else "")
         )
 
-    def write_study_json(self, shared: dict[str, str] | None = None) -> Path:
-        """Record the expected grid for the analysis (merged with earlier launches), and which
-        jobs are shared with another study's finished run (``share.share``)."""
+    def write_study_json(self, shared: dict[str, str] | None = None, restored: dict[str, str] | None = None) -> Path:
+        """Record the expected grid for the analysis (merged with earlier launches), which jobs are
+        shared with another study's finished run (``share.share``) and which were restored from the
+        results store (``results.restore``)."""
         path = self.root / C.STUDY
         self.root.mkdir(parents=True, exist_ok=True)
         previous = read_json(path) or {}
-        jobs = {j["dir"]: j for j in previous.get("jobs", [])}
+        earlier = previous.get("jobs")
+        jobs = (
+            {j["dir"]: j for j in earlier if isinstance(j, dict) and isinstance(j.get("dir"), str)}
+            if isinstance(earlier, list)
+            else {}
+        )
         for job in self.jobs:
             jobs[job.dir.name] = {
                 "dir": job.dir.name,
@@ -148,23 +192,89 @@ class Plan:
             }
         factors: dict[str, list] = {}
         for j in jobs.values():
-            for k, v in j["overrides"].items():
+            for k, v in _mapping(j.get("overrides")).items():
                 k = k.lstrip("+~")
                 if k != "sweep" and v not in factors.setdefault(k, []):
                     factors[k].append(v)
-        shared = {**previous.get("shared", {}), **(shared or {})}
+        shared = {**_mapping(previous.get("shared")), **(shared or {})}
+        restored = {**_mapping(previous.get("restored")), **(restored or {})}
         write_json(
             path,
             {
                 "study": self.study,
                 "sweep": self.sweep or previous.get("sweep"),
                 "shared": shared,
+                **({"restored": restored} if restored else {}),
                 "baseline": self.baseline or previous.get("baseline", {}),
                 "factors": factors,
                 "jobs": list(jobs.values()),
             },
         )
         return path
+
+
+def write_hydra_files(job: Job) -> None:
+    """The job's ``.hydra/`` (config, hydra, overrides) as Hydra writes it at launch, for a job that
+    is not launched (shared or restored): the analysis reads this study's factors from it."""
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3", job_name="ablate_rl"):
+        cfg = _compose(job.overrides)
+    out = job.dir / ".hydra"
+    out.mkdir(parents=True, exist_ok=True)
+    task = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
+    atomic_write_text(out / "config.yaml", OmegaConf.to_yaml(task))
+    atomic_write_text(out / "hydra.yaml", OmegaConf.to_yaml(OmegaConf.masked_copy(cfg, ["hydra"])))
+    atomic_write_text(out / "overrides.yaml", OmegaConf.to_yaml(cfg.hydra.overrides.task))
+
+
+@dataclass
+class Prepared:
+    """What ``prepare`` did (or, in a dry run, would do) before the launch."""
+
+    shared: dict[str, str] = field(default_factory=dict)  # job -> source, relative to the run root
+    restored: dict[str, str] = field(default_factory=dict)  # job -> source, relative to the results root
+    damaged: list[tuple[Job, str]] = field(default_factory=list)  # left as they are: not trained
+    set_aside: list[tuple[Job, Path | None]] = field(default_factory=list)  # damaged, moved away to train anew
+    skip: set[tuple[str, ...]] = field(default_factory=set)  # ``task_key`` of each job not to launch
+
+    @property
+    def not_trained(self) -> set[str]:
+        return set(self.shared) | set(self.restored)
+
+    def launches(self, job: list[str]) -> bool:
+        """Whether Hydra should launch this job (``hydra_compat.launching_only``): not when it is done,
+        shared, restored or damaged; launching it would let Hydra rewrite its ``.hydra/`` and ``run.log``."""
+        return task_key(job) not in self.skip
+
+
+def prepare(launch: Plan, dry_run: bool = False, retrain_damaged: bool = False) -> Prepared:
+    """Before a multirun: set damaged runs aside to train anew (on request; a share whose source
+    is gone always), share new jobs with finished runs of other studies, restore new jobs from
+    the results store, and tell the sweeper which jobs not to launch."""
+    from ablate_rl.results import restore
+    from ablate_rl.share import share
+
+    out = Prepared()
+    for job, why in launch.damaged():
+        rec = job.record()
+        dangling_share = bool((rec.status or {}).get("shared_from")) and bool(rec.lost_logs)
+        if retrain_damaged or dangling_share:
+            out.set_aside.append((job, None if dry_run else launch.set_aside(job)))
+        else:
+            out.damaged.append((job, why))
+    aside = {j.dir.name for j, _ in out.set_aside}
+    out.shared = share(launch.jobs, launch.root.parent, launch.study, dry_run=dry_run, also_new=aside)
+    pending = [j for j in launch.jobs if j.dir.name not in out.shared]
+    out.restored = restore(pending, launch, dry_run=dry_run, also_new=aside)
+    out.skip = {
+        task_key(j.overrides)
+        for j in launch.jobs
+        if j.dir.name in out.not_trained or (j.dir.name not in aside and j.state in (*C.FINAL_STATES, DAMAGED))
+    }
+    return out
+
+
+def _mapping(value) -> dict:
+    return value if isinstance(value, dict) else {}
 
 
 def _one_line(e: Exception) -> str:
@@ -210,12 +320,76 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
         exclude = list(base.hydra.job.config.override_dirname.exclude_keys)
         arms = _check_jobs(job_overrides, base)
         jobs = [Job(job, root / _job_dir(parser, job, exclude, root), run) for job, run in zip(job_overrides, arms)]
+        check_paths(root, jobs)
         launcher, workers = _launcher(base.hydra.launcher)
+        hydra_overrides = []
+        if launcher == "local" and workers > cores():
+            warnings.append(
+                f"hydra.launcher.n_jobs={workers} is more than the {cores()} cores this process may use: "
+                f"capped at {cores()} workers"
+            )
+            workers = cores()
+            hydra_overrides.append(f"hydra.launcher.n_jobs={workers}")
         info = base.get("sweep_info") or {}
         baseline = cast(dict, OmegaConf.to_container(info.get("baseline", {}))) if info else {}
         check_baseline(baseline, expanded)
         sweep = next((o.split("=", 1)[1] for o in fixed if o.lstrip("+").startswith("sweep=")), None)
-    return Plan(str(base.study), root, jobs, baseline, sweep, launcher=launcher, workers=workers, warnings=warnings)
+        budget = str(base.hydra.runtime.choices.get("budget") or "paper")
+    return Plan(
+        str(base.study),
+        root,
+        jobs,
+        baseline,
+        sweep,
+        launcher=launcher,
+        workers=workers,
+        warnings=warnings,
+        hydra_overrides=hydra_overrides,
+        budget=budget,
+        results=results_root(base.get("results_root"), base.run_root),
+    )
+
+
+def results_root(value: str | None, run_root: str) -> Path:
+    """The results store: ``results_root``, or ``results/`` beside the runs root."""
+    return Path(value) if value else Path(run_root).parent / "results"
+
+
+def name_max(path: Path) -> int:
+    """The longest file name the filesystem of ``path`` (its nearest existing folder) allows."""
+    existing = next((p for p in [path, *path.parents] if p.is_dir()), Path("."))
+    try:
+        return os.pathconf(existing, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
+
+
+def check_paths(root: Path, jobs: list[Job]) -> None:
+    """Every folder the launch makes can be made: names within the filesystem's length, no file
+    in the way, a writable parent; checked before study.json is written (and with --dry-run)."""
+    limit = name_max(root)
+    for part in root.parts:
+        if len(part.encode()) > limit:
+            raise ConfigError(
+                f"the study folder name {part[:40]!r}... is {len(part.encode())} bytes: at most {limit} "
+                f"(the filesystem's limit); choose a shorter study="
+            )
+    for job in jobs:
+        n = len(job.dir.name.encode())
+        if n > limit:
+            raise ConfigError(
+                f"the run folder name of job [{' '.join(job.overrides)[:80]}...] is {n} bytes: at most "
+                f"{limit} (the filesystem's limit); override fewer keys on the command line, or put them in a "
+                f"study file (conf/sweep/) whose values are not named in the folder"
+            )
+    for path in [root, *(j.dir for j in jobs)]:
+        if os.path.lexists(path) and not path.is_dir():
+            raise ConfigError(f"{path} is in the way: a file where a run folder goes; move it away")
+    existing = next((p for p in [root, *root.parents] if os.path.lexists(p)), Path("."))
+    if not existing.is_dir():
+        raise ConfigError(f"{existing} is in the way: a file where the folder of {root} goes; move it away")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ConfigError(f"{existing} is not writable: the runs of {root} cannot be made there; set run_root=")
 
 
 def _job_dir(parser, job: list[str], exclude: list[str], root: Path) -> str:

@@ -16,6 +16,7 @@ defaults:            # this file's values first, so an algo's config may overrid
 
 study: adhoc          # runs land in ${run_root}/${study}/<job>/
 run_root: runs
+results_root: null   # the results store (docs/run_contract.md); null: results/ beside run_root
 seed: 0
 steps: 1000000        # total env steps of training
 threads: 1            # torch threads per run (many runs share the cores)
@@ -46,4 +47,4 @@ hydra:
       override_dirname:
         exclude_keys: [sweep, budget, study, run_root, progress, threads, debug, hydra.launcher, hydra/launcher,
                        hydra.launcher.n_jobs, hydra.launcher.partition, hydra.launcher.timeout_min,
-                       hydra.sweep.dir, hydra.run.dir, log.train_every, log.tensorboard, log.wandb]
+                       hydra.sweep.dir, hydra.run.dir, log.train_every, log.tensorboard, log.wandb, results_root]

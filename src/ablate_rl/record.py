@@ -1,0 +1,139 @@
+"""What a run folder records about itself, and whether the records agree (docs/run_contract.md).
+
+A run's identity, its config hash, is recorded in ``status.json``, in ``model.pt`` (a completed
+run's weights) and, computably, in ``.hydra/config.yaml``. A run is finished (``completed`` or
+``diverged``) only when ``status.json`` says so, every record there agrees, and its logs
+(``eval.csv``, ``train.csv`` or its ``.gz`` form) are regular files; a logs-only run (no
+``model.pt``, as in the results store) is valid. Anything else that holds a record is
+``damaged`` (one line says why) and is never trained over without ``--retrain-damaged``;
+a folder whose records name another identity than a job's is that job's ``mismatch``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ablate_rl import contract as C
+from ablate_rl.logger import is_regular, json_problem, log_path, read_json
+
+NEW = "new"  # nothing recorded: the job has not run
+DAMAGED = "damaged"  # records that are unreadable, disagree, or a finished run without its logs
+MISMATCH = "mismatch"  # the folder records another identity than the job's
+LOGS = (C.EVAL_LOG, C.TRAIN_LOG)
+
+
+@dataclass
+class Record:
+    dir: Path
+    status: dict | None = None
+    hashes: dict[str, str] = field(default_factory=dict)  # file -> the config hash it records
+    problems: list[str] = field(default_factory=list)
+    lost_logs: list[str] = field(default_factory=list)  # the logs a finished run lacks
+
+    def state(self, identity: str | None = None) -> str:
+        """``new``, a recorded state, ``damaged``, or (given the job's ``identity``) ``mismatch``."""
+        if identity is not None and self.mismatch(identity):
+            return MISMATCH
+        if self.problems:
+            return DAMAGED
+        return NEW if self.status is None else str(self.status["state"])
+
+    def mismatch(self, identity: str) -> str | None:
+        """Why this folder is not the run ``identity`` computes (one line), or ``None``."""
+        other = {where: h for where, h in self.hashes.items() if h != identity}
+        if not other:
+            return None
+        where, h = next(iter(other.items()))
+        return (
+            f"{self.dir} holds a run of another configuration ({where} records config_hash {h}, "
+            f"the job's is {identity})"
+        )
+
+    @property
+    def why(self) -> str:
+        return "; ".join(self.problems)
+
+
+def model_hash(path: Path) -> str | None:
+    """The config hash ``model.pt`` records (``None``: no model.pt); raises ``ValueError`` when unreadable."""
+    if not os.path.lexists(path):
+        return None
+    if not is_regular(path):
+        raise ValueError("model.pt is not a regular file")
+    import torch
+
+    try:
+        saved = torch.load(path, weights_only=True, map_location="cpu", mmap=True)
+    except Exception as e:  # torch raises many kinds on a foreign or truncated file
+        raise ValueError(f"model.pt is unreadable ({type(e).__name__})") from None
+    value = saved.get("config_hash") if isinstance(saved, dict) else None
+    if not isinstance(value, str):
+        raise ValueError("model.pt records no config_hash")
+    return value
+
+
+def hydra_hash(run_dir: Path) -> str | None:
+    """The config hash of ``.hydra/config.yaml`` (``None`` when absent or not a valid run config)."""
+    path = run_dir / ".hydra" / "config.yaml"
+    if not is_regular(path):
+        return None
+    from omegaconf import OmegaConf
+
+    from ablate_rl.config import validate
+    from ablate_rl.loop import config_hash
+
+    try:
+        cfg = OmegaConf.load(path)
+        return config_hash(validate(cfg)) if hasattr(cfg, "keys") else None
+    except Exception:  # an older or hand-edited config: not a record this code can read
+        return None
+
+
+def inspect(run_dir: Path) -> Record:
+    """Read what ``run_dir`` records; never raises on a malformed file."""
+    run_dir = Path(run_dir)
+    rec = Record(run_dir)
+    if not os.path.lexists(run_dir):
+        return rec
+    status_path = run_dir / C.STATUS
+    problem = json_problem(status_path)
+    status = read_json(status_path)
+    if problem:
+        rec.problems.append(problem)
+    elif status is not None:
+        if status.get("state") not in C.RECORDED_STATES:
+            rec.problems.append(f"{C.STATUS} records no known state ({str(status.get('state'))[:40]!r})")
+        else:
+            rec.status = status
+        if isinstance(status.get("config_hash"), str):
+            rec.hashes[C.STATUS] = status["config_hash"]
+    try:
+        model = model_hash(run_dir / C.MODEL)
+    except ValueError as e:
+        rec.problems.append(str(e))
+        model = None
+    if model is not None:
+        rec.hashes[C.MODEL] = model
+    elif rec.hashes or os.path.lexists(run_dir / ".hydra"):
+        hydra = hydra_hash(run_dir)
+        if hydra is not None:
+            rec.hashes[".hydra/config.yaml"] = hydra
+    if len(set(rec.hashes.values())) > 1:
+        rec.problems.append(
+            "its records disagree: " + ", ".join(f"{where} says config_hash {h}" for where, h in rec.hashes.items())
+        )
+    state = (rec.status or {}).get("state")
+    if state in C.FINAL_STATES:
+        for name in LOGS:
+            path = log_path(run_dir / name)
+            if not is_regular(path):
+                what = (
+                    "a dangling link" if os.path.islink(path) else "not a regular file" if path.exists() else "missing"
+                )
+                rec.problems.append(f"{state}, but {name} is {what}")
+                rec.lost_logs.append(name)
+    elif rec.status is None and not rec.problems and model is not None:
+        rec.problems.append(f"{C.MODEL} is there but {C.STATUS} is missing")
+    return rec
