@@ -547,8 +547,8 @@ def _verdict(p_adjusted: float, p_against: float, large_enough: bool, alpha: flo
     return "not significant"
 
 
-def _test_name(row: dict, claim: Claim) -> str:
-    if row.get("_bootstrap"):
+def _test_name(row: dict, claim: Claim, bootstrap: bool) -> str:
+    if bootstrap:
         t = "bootstrap over policies"
     else:
         t = "one-sample t" if _is_number(claim.b) else "Welch t"
@@ -584,13 +584,13 @@ def adjust(rows: list[dict], claims: dict[str, Claim], settings: Settings) -> No
                 row["verdict"], row["reason"] = "not informative", floor_reason
             elif row["verdict"] == "not informative":
                 row["reason"] = "no variance within either arm on a task: the test is undefined"
-            tasks = row.pop("_tasks_tested")
+            tasks, bootstrap = row.pop("_tasks_tested"), row.pop("_bootstrap", False)
             row["seeds_needed"] = (
                 np.nan
-                if row.pop("_bootstrap", False)
+                if bootstrap
                 else _seeds_needed(c, claim, tasks, row["min_effect"], settings.alpha / m, settings.power)
             )
-            row["test"] = _test_name(row, claim)
+            row["test"] = _test_name(row, claim, bootstrap)
     paper = [r for r in rows if r.get("origin") == "paper" and np.isfinite(r.get("p", np.nan))]
     if paper:
         n = len(paper)

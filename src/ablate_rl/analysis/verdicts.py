@@ -66,7 +66,7 @@ def _text(x) -> bool:
 
 
 def _finite(x) -> bool:
-    return isinstance(x, (int, float, np.floating)) and bool(np.isfinite(x))
+    return isinstance(x, (int, float, np.integer, np.floating)) and bool(np.isfinite(x))
 
 
 def verdict_text(row) -> str:
