@@ -51,3 +51,24 @@ def check_network(key: str, hidden: list, activation: str) -> None:
         "a non-empty list of layer widths >= 1",
     )
     one_of(f"{key}.activation", activation, ("tanh", "relu"))
+
+
+#: The most samples one update may pass through a network (each forward and backward over one
+#: sample is one): 20 times TRPO's default update (5000 samples x (80 value epochs + 10 CG
+#: iterations + 10 line-search steps)), 500 times PPO's (10 epochs x 2048). An update past it is
+#: a typo (``algo.epochs=1000000000``), not an experiment: it would hold the run at one step.
+UPDATE_SAMPLES_MAX = 10_000_000
+
+
+def bounded_update(knobs: dict[str, int], formula: str, samples: int) -> None:
+    """Refuse an update that passes ``samples`` > ``UPDATE_SAMPLES_MAX`` samples through the
+    networks; ``formula`` says how ``knobs`` (key: value, its per-update loop counts and batch) make
+    them. The largest knob is named (a typo is the one far beyond its default)."""
+    key = max(knobs, key=lambda k: knobs[k])
+    check(
+        samples <= UPDATE_SAMPLES_MAX,
+        key,
+        knobs[key],
+        f"one update would pass {formula} = {samples:,} samples through the networks "
+        f"({', '.join(f'{k}={v}' for k, v in knobs.items())}); at most {UPDATE_SAMPLES_MAX:,} (docs/reliability.md)",
+    )

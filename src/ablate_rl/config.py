@@ -16,7 +16,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from ablate_rl.checks import ConfigError, check, positive, whole
+from ablate_rl.checks import ConfigError, bounded_update, check, positive, whole
 from ablate_rl.names import unsafe
 
 SEED_MAX = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
@@ -220,7 +220,49 @@ def validate(cfg: DictConfig) -> RunConfig:
     except ValueError as e:  # range checks of dataclasses defined elsewhere (InitScheme)
         raise ConfigError(str(e)) from None
     check_compatible(run)
+    check_updates(run)
     return run
+
+
+def first_update(algo: Any, family: str) -> tuple[int, str]:
+    """The env step of a run's first update, and what sets it: an on-policy agent updates once its
+    rollout holds ``batch_size`` steps (``OnPolicyAgent.ready``), a replay agent at the first multiple
+    of ``update_every`` once ``max(learning_starts, warmup_steps)`` steps are stored
+    (``OffPolicyAgent.ready``; ``test_config`` checks both against the agents)."""
+    if family == "on-policy":
+        return algo.batch_size, f"after algo.batch_size={algo.batch_size} env steps"
+    start = max(algo.learning_starts, algo.warmup_steps)
+    step = -(-start // algo.update_every) * algo.update_every
+    return step, (
+        f"at env step {step}: max(algo.learning_starts={algo.learning_starts}, "
+        f"algo.warmup_steps={algo.warmup_steps}), rounded up to a multiple of algo.update_every={algo.update_every}"
+    )
+
+
+def check_updates(run: RunConfig) -> None:
+    """Reject a run that would never update within ``steps``, or whose replay updates are absurd
+    (the algorithms' other per-update loops are bounded by their own configs)."""
+    from ablate_rl.algos import registry as algos
+
+    family = algos.load()[run.algo.name].family
+    step, when = first_update(run.algo, family)
+    if step > run.steps:
+        knobs = ("algo.batch_size",) if family == "on-policy" else ("algo.learning_starts", "algo.warmup_steps")
+        key = max(knobs, key=lambda k: getattr(run.algo, k.split(".")[1]))
+        check(
+            False,
+            key,
+            getattr(run.algo, key.split(".")[1]),
+            f"the first update comes {when}, beyond steps={run.steps}: the run would never update "
+            f"(raise steps or lower {' / '.join(knobs)})",
+        )
+    if family == "off-policy":
+        algo = run.algo
+        bounded_update(
+            {"algo.gradient_steps": algo.gradient_steps, "algo.batch_size": algo.batch_size},
+            "algo.gradient_steps x algo.batch_size",
+            algo.gradient_steps * algo.batch_size,
+        )
 
 
 def check_compatible(run: RunConfig) -> None:

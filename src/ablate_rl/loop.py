@@ -6,9 +6,11 @@ checkpoint (truncating the CSVs to the rows that checkpoint had seen), writes
 at episode boundaries (all DMC episodes end together), where the envs' state is just
 their episode counters, so a resumed run repeats the uninterrupted one exactly.
 SIGTERM/SIGINT/SIGHUP/SIGUSR1 ask the loop to stop at the next boundary after a checkpoint
-(state ``interrupted``; also when they come while the run is being built); a second SIGINT
-stops at once (still ``interrupted``: the last checkpoint resumes); SIGUSR2 (SLURM time limit or
-preemption, via submitit) does the same, then hands over to submitit's requeue.
+(state ``interrupted``; also when they come while the run is being built); when no boundary comes
+within ``STOP_GRACE_S`` the run stops where it is, inside an update or an evaluation too (still
+``interrupted``: the last checkpoint resumes); a second SIGINT stops at once; SIGUSR2 (SLURM time
+limit or preemption, via submitit) does the same with ``USR2_GRACE_S``, then hands over to
+submitit's requeue.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from filelock import FileLock, Timeout
 
 from ablate_rl import __version__, checkpoint
 from ablate_rl import contract as C
+from ablate_rl.algos.base import StopNow
 from ablate_rl.build import Built, build
 from ablate_rl.config import RunConfig, to_dict
 from ablate_rl.envs import VecEnv
@@ -118,6 +121,7 @@ def evaluate(agent, envs: VecEnv, index: int) -> np.ndarray:
     returns = np.zeros(envs.num_envs)
     done = np.zeros(envs.num_envs, bool)
     while not done.all():
+        agent.stop_point()
         obs = envs.step(agent.act(obs, explore=False))
         returns += np.where(done, 0.0, envs.reward)
         done |= envs.terminated | envs.truncated
@@ -158,22 +162,28 @@ def follow_launcher(poll_s: float = 1.0) -> bool:
     return True
 
 
+STOP_GRACE_S = 20.0  # after a signal: the wait for an episode boundary before stopping where the run is
+USR2_GRACE_S = 60.0  # the same after submitit's SIGUSR2 (SLURM's time-limit warning comes earlier)
+
+
 class StopRequest:
     """Turns termination signals into a flag the loop polls.
 
     SIGTERM, SIGINT, SIGHUP (the terminal closed) and SIGUSR1 stop the run at the next
-    episode boundary, after a checkpoint; a second SIGINT stops at once. Entering it again
-    while it is installed (the loop inside ``Run.execute``) keeps the first installation.
-    SIGUSR2 is how submitit announces a SLURM time limit or preemption: its own handler
-    (requeue, then exit) is kept and called after the boundary checkpoint, or after
-    ``grace_s`` seconds if no boundary comes first.
+    episode boundary, after a checkpoint; once ``grace_s`` seconds pass without one the stop is
+    ``overdue`` and the run stops where it is (an update or evaluation polls it too); a second
+    SIGINT stops at once. Entering it again while it is installed (the loop inside
+    ``Run.execute``) keeps the first installation. SIGUSR2 is how submitit announces a SLURM
+    time limit or preemption: its own handler (requeue, then exit) is kept and called after the
+    boundary checkpoint, or once ``usr2_grace_s`` seconds pass without one.
     """
 
     SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP, signal.SIGUSR1, signal.SIGUSR2)
 
-    def __init__(self, grace_s: float = 60.0):
+    def __init__(self, grace_s: float | None = None, usr2_grace_s: float | None = None):
         self.requested: str | None = None
-        self.grace_s = grace_s
+        self.grace_s = STOP_GRACE_S if grace_s is None else grace_s
+        self.usr2_grace_s = USR2_GRACE_S if usr2_grace_s is None else usr2_grace_s
         self._previous: dict = {}
         self._deferred = None
         self._since = 0.0
@@ -199,8 +209,13 @@ class StopRequest:
         self.requested, self._since = signal.Signals(signum).name, time.monotonic()
 
     @property
+    def grace(self) -> float:
+        return self.usr2_grace_s if self.requested == "SIGUSR2" else self.grace_s
+
+    @property
     def overdue(self) -> bool:
-        return self._deferred is not None and time.monotonic() - self._since > self.grace_s
+        """A stop was asked for and no episode boundary came within its grace."""
+        return self.requested is not None and time.monotonic() - self._since > self.grace
 
     def hand_over(self) -> None:
         """Run the deferred handler (submitit: requeue this job, then exit)."""
@@ -357,6 +372,7 @@ class Run:
         if state is not None and state["config_hash"] != self.hash:
             raise RunLocked(f"{self.dir / C.CHECKPOINT} belongs to another configuration")
         loop = self._start(envs, agent, state)
+        agent.watch_stop(lambda: self.stop.overdue)
         sinks = open_sinks(cfg, self.dir, loop.eval_log, loop.train_log)  # replays the rows kept, then follows
         self._init_status(read_json(self.dir / C.STATUS), loop.step)
         self.status["precision"] = agent.precision()
@@ -377,12 +393,14 @@ class Run:
                         if stop.requested:
                             return self._interrupt(loop, f"stopped by {stop.requested}; resume by relaunching")
                     if stop.overdue:  # no episode boundary in time: resume from the last checkpoint
-                        self._interrupt(loop, f"stopped by {stop.requested} before a checkpoint")
+                        return self._stop_where_it_is(loop)
                     if self._act(loop, envs, agent):
                         bar.update(loop.step - bar.n)
                     if agent.ready():
                         self._update(loop, agent)
                         bar.set_postfix(ret=f"{loop.last_return:.1f}", refresh=False)
+        except StopNow:  # the stop came due inside an update or an evaluation
+            return self._stop_where_it_is(loop)
         except Diverged as e:
             self.set_status(C.DIVERGED, step=loop.step, wall_time=loop.wall(), diverged_metric=e.metric, error=str(e))
             return C.DIVERGED
@@ -504,6 +522,14 @@ class Run:
     def _write_train_row(self, loop: Loop, agent, metrics: dict[str, float]) -> None:
         loop.train_log.write(
             {"step": loop.step, "update": agent.updates, "wall_time": round(loop.wall(), 3), **metrics}
+        )
+
+    def _stop_where_it_is(self, loop: Loop) -> str:
+        last = self.status.get("checkpoint_step") or self.status.get("resumed_from") or 0
+        return self._interrupt(
+            loop,
+            f"stopped by {self.stop.requested} where it was (no episode boundary within "
+            f"{self.stop.grace:g} s); relaunch to resume from the last checkpoint (step {last})",
         )
 
     def _interrupt(self, loop: Loop, why: str) -> str:

@@ -21,6 +21,15 @@ from ablate_rl.techniques.init import InitScheme
 from ablate_rl.techniques.normalize import IdentityNormalizer, ObsNormalizer, identity_normalizer
 
 
+class StopNow(Exception):
+    """Raised at a ``stop_point`` of a long computation (an update, an evaluation) once the loop's
+    stop is overdue: the run stops where it is and resumes from its last checkpoint."""
+
+
+def never() -> bool:
+    return False
+
+
 class Techniques:
     """Everything under test, as ready-made objects: ``init``, the observation ``normalizer``
     factory, and the selected techniques of the registry (``techniques.registry``) by name. A
@@ -89,6 +98,7 @@ class Agent(nn.Module):
         self.normalizer = techniques.normalizer(obs_dim)
         self.reward_pipeline = techniques.pipeline("rewards")  # empty unless a technique is selected
         self.updates = 0
+        self.stop_overdue: Callable[[], bool] = never  # the loop's stop, once watched (``watch_stop``)
 
     # -- the loop's interface -------------------------------------------------
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
@@ -102,6 +112,19 @@ class Agent(nn.Module):
 
     def update(self, step: int) -> dict[str, float]:
         raise NotImplementedError
+
+    # -- stopping inside long computations ----------------------------------------
+    def watch_stop(self, overdue: Callable[[], bool]) -> None:
+        """Poll ``overdue`` before every optimiser step (each minibatch, epoch and gradient step of
+        every algorithm) and at the other ``stop_point``s (TRPO's CG and line search, CGP's searches,
+        evaluation episodes): once it is true they raise ``StopNow``. Polling changes no number."""
+        self.stop_overdue = overdue
+        for opt in self.optimizers().values():
+            opt.register_step_pre_hook(lambda *_: self.stop_point())
+
+    def stop_point(self) -> None:
+        if self.stop_overdue():
+            raise StopNow
 
     def precision(self) -> dict[str, str]:
         """The arithmetic this agent computes with, as ``status.json`` records it (``ablate_rl.precision``)."""

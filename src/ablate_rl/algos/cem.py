@@ -25,6 +25,12 @@ import torch
 QFn = Callable[[torch.Tensor, torch.Tensor], torch.Tensor]  # (M, O), (M, A) -> (M,)
 
 
+def q_block(q_fn: QFn, states, actions, i: int, block: int, stop_point) -> torch.Tensor:
+    if stop_point is not None:
+        stop_point()
+    return q_fn(states[i : i + block], actions[i : i + block])
+
+
 def cem(
     q_fn: QFn,
     states: torch.Tensor,
@@ -37,11 +43,13 @@ def cem(
     min_std: float = 1e-3,
     return_values: bool = False,
     block: int = 1024,
+    stop_point: Callable[[], None] | None = None,
 ):
     """Approximate ``argmax_a q_fn(s, a)`` for each row of ``states`` ``(B, O)``.
 
     Returns actions ``(B, act_dim)`` in [-1, 1], and their Q values ``(B,)`` when
-    ``return_values`` (the best Q found, so callers need not evaluate it again).
+    ``return_values`` (the best Q found, so callers need not evaluate it again). ``stop_point``
+    is called before each block (it may raise to cut a long search short).
     """
     if not 1 <= k <= n:
         raise ValueError(f"cem: k={k} must be in [1, n={n}]")
@@ -58,7 +66,7 @@ def cem(
         u = mu + std * torch.randn(b, n, act_dim, generator=generator)
         a = torch.tanh(u)
         flat = a.reshape(b * n, act_dim)
-        q = torch.cat([q_fn(rep[i : i + block], flat[i : i + block]) for i in range(0, b * n, block)]).reshape(b, n)
+        q = torch.cat([q_block(q_fn, rep, flat, i, block, stop_point) for i in range(0, b * n, block)]).reshape(b, n)
         top_q, top_i = q.topk(k, dim=1)  # sorted: column 0 is this iteration's argmax
         better = top_q[:, 0] > best_q
         best_q = torch.where(better, top_q[:, 0], best_q)

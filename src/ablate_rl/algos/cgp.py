@@ -43,7 +43,7 @@ import torch
 from ablate_rl.algos.cem import cem
 from ablate_rl.algos.offpolicy import TRAIN_LOG, OffPolicyAgent, OffPolicyConfig, td_target, twin_min
 from ablate_rl.algos.registry import Algorithm, register
-from ablate_rl.checks import ConfigError, check, non_negative, one_of, whole
+from ablate_rl.checks import ConfigError, bounded_update, check, non_negative, one_of, whole
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.optim import adam
 from ablate_rl.precision import require_native
@@ -76,6 +76,13 @@ class CGPConfig(OffPolicyConfig):
         )
         whole("algo.cem_iters", self.cem_iters)
         whole("algo.policy_delay", self.policy_delay)
+        knobs = {"algo.gradient_steps": self.gradient_steps, "algo.batch_size": self.batch_size}
+        searched = {"algo.cem_samples": self.cem_samples, "algo.cem_iters": self.cem_iters}
+        bounded_update(  # two searches per gradient step (the TD target's and the policy's)
+            {**knobs, **searched},
+            "algo.gradient_steps x algo.batch_size x 2 searches x algo.cem_samples x algo.cem_iters",
+            self.gradient_steps * self.batch_size * 2 * self.cem_samples * self.cem_iters,
+        )
         one_of("algo.cem_precision", self.cem_precision, CEM_PRECISIONS)
 
 
@@ -115,6 +122,7 @@ class CGP(OffPolicyAgent):
             cfg.cem_iters,
             self.gen,
             return_values=return_values,
+            stop_point=self.stop_point,
         )
 
     def search_q(self, critic, member: int | None = None, dtype: torch.dtype | None = None):

@@ -19,7 +19,7 @@ import torch
 
 from ablate_rl.algos.onpolicy import OnPolicyAgent, OnPolicyConfig, explained_variance
 from ablate_rl.algos.registry import Algorithm, register
-from ablate_rl.checks import check, non_negative, positive, whole
+from ablate_rl.checks import bounded_update, check, non_negative, positive, whole
 from ablate_rl.nets import gaussian_kl
 from ablate_rl.optim import adam
 from ablate_rl.techniques.adaptive import approx_kl
@@ -59,6 +59,11 @@ class PPOConfig(OnPolicyConfig):
             f"a whole number in [1, algo.batch_size={self.batch_size}]",
         )
         whole("algo.epochs", self.epochs)
+        bounded_update(
+            {"algo.epochs": self.epochs, "algo.batch_size": self.batch_size},
+            "algo.epochs x algo.batch_size",
+            self.epochs * self.batch_size,
+        )
         positive("algo.clip", self.clip)
         non_negative("algo.ent_coef", self.ent_coef)
         non_negative("algo.weight_decay", self.weight_decay)

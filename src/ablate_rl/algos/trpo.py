@@ -30,7 +30,7 @@ from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
 from ablate_rl.algos.onpolicy import OnPolicyAgent, OnPolicyConfig, explained_variance
 from ablate_rl.algos.registry import Algorithm, register
-from ablate_rl.checks import check, non_negative, positive, whole
+from ablate_rl.checks import bounded_update, check, non_negative, positive, whole
 from ablate_rl.nets import gaussian_entropy, gaussian_kl, gaussian_log_prob
 
 # -- pure functions -------------------------------------------------------------------------
@@ -115,6 +115,13 @@ class TRPOConfig(OnPolicyConfig):
         non_negative("algo.cg_damping", self.cg_damping)
         check(0 < self.backtrack_coef < 1, "algo.backtrack_coef", self.backtrack_coef, "a number in (0, 1)")
         whole("algo.backtrack_iters", self.backtrack_iters)
+        loops = {"algo.value_epochs": self.value_epochs, "algo.cg_iters": self.cg_iters}
+        loops["algo.backtrack_iters"] = self.backtrack_iters
+        bounded_update(
+            {**loops, "algo.batch_size": self.batch_size},
+            "(algo.value_epochs + algo.cg_iters + algo.backtrack_iters) x algo.batch_size",
+            sum(loops.values()) * self.batch_size,
+        )
 
 
 class TRPO(OnPolicyAgent):
@@ -142,6 +149,7 @@ class TRPO(OnPolicyAgent):
         kl_grad = flat_grad(kl, params, create_graph=True)
 
         def fvp(v: torch.Tensor) -> torch.Tensor:
+            self.stop_point()
             return flat_grad(kl_grad.dot(v), params, retain_graph=True) + cfg.cg_damping * v
 
         direction = conjugate_gradient(fvp, g, cfg.cg_iters)
@@ -149,6 +157,7 @@ class TRPO(OnPolicyAgent):
 
         @torch.no_grad()
         def evaluate(theta: torch.Tensor) -> tuple[float, float]:
+            self.stop_point()
             vector_to_parameters(theta, params)
             m, s = self.policy(obs)
             sur = (torch.exp(gaussian_log_prob(m, s, actions) - logp_old) * adv).mean()
