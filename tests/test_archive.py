@@ -1,13 +1,24 @@
-"""`python -m ablate_rl.archive`: a runs folder's logs without its weights, analysable as the original."""
+"""`python -m ablate_rl.archive`: a runs folder's finished runs into the results store's form,
+analysable as the original, rewritten byte for byte, and never through a link out of the source."""
 
 from __future__ import annotations
 
+import errno
+import gzip
+import json
+import os
+
 import pytest
 
+from ablate_rl import archive as archive_module
 from ablate_rl.analysis import synthetic
 from ablate_rl.analysis.__main__ import DEFAULT_RECIPES
 from ablate_rl.analysis.__main__ import main as analysis
-from ablate_rl.archive import _logs, archive, main
+from ablate_rl.archive import archive, main
+from ablate_rl.results import RUN_FILES
+from helpers import TINY, cli
+
+TRAIN = "step,update,wall_time,approx_kl\n2048,1,0.5,0.01\n4096,2,1.0,0.02\n"
 
 
 @pytest.fixture
@@ -16,6 +27,7 @@ def runs(tmp_path):
     study = synthetic.make_demo(root)
     for run in study.iterdir():
         if (run / "status.json").exists():  # what a real run holds besides its logs
+            (run / "train.csv").write_text(TRAIN)
             (run / "model.pt").write_bytes(b"\0" * 4096)
             (run / "checkpoint.pt").write_bytes(b"\0" * 4096)
             (run / "checkpoint.json").write_text("{}")
@@ -24,75 +36,138 @@ def runs(tmp_path):
     return root
 
 
+def finished(root):
+    return sorted(
+        p.parent for p in root.rglob("status.json") if json.loads(p.read_text())["state"] in ("completed", "diverged")
+    )
+
+
 def effects(root, out):
     args = ["effects", str(root), "--out", str(out), "--recipes", str(DEFAULT_RECIPES), "--study", "demo"]
     assert analysis([*args, "--resamples", "200", "--quiet"]) == 0
     return (out / "demo_effects.csv").read_text()
 
 
-def test_the_archive_keeps_every_log_drops_the_weights_and_analyses_the_same(runs, tmp_path):
-    dest = tmp_path / "results" / "runs"
-    copied = archive(runs, dest)
-    src_files = {p.relative_to(runs) for p in runs.rglob("*") if p.is_file()}
-    kept = {p.relative_to(dest) for p in dest.rglob("*") if p.is_file()}
-    dropped = {p.name for p in src_files - kept}
-    assert dropped == {"model.pt", "checkpoint.pt", "checkpoint.json", "run.lock"}
-    assert {p.name for p in kept} >= {"eval.csv", "train.csv", "status.json", "run.log", "config.yaml", "study.json"}
-    assert all((runs / p).read_bytes() == (dest / p).read_bytes() for p in kept)
-    assert copied.runs == 6 and copied.files == len(kept) and copied.unchanged == 0
-    assert effects(dest, tmp_path / "a") == effects(runs, tmp_path / "b")
-    order = [str(rel) for rel in _logs(runs)[1]]  # a run's status before its logs: never "completed" on torn logs
-    for rel in order:
-        if rel.endswith("eval.csv"):
-            assert order.index(rel.replace("eval.csv", "status.json")) < order.index(rel)
+@pytest.fixture(autouse=True)
+def no_model_check(monkeypatch):
+    """The fixture's model.pt is zeros: the archive reads the identity from status.json alone here."""
+    monkeypatch.setattr("ablate_rl.record.model_hash", lambda path: None)
 
 
-def test_a_second_call_copies_only_what_changed(runs, tmp_path, capsys):
-    dest = tmp_path / "archive"
-    archive(runs, dest)
-    status = next(runs.rglob("status.json"))
-    status.write_text(status.read_text().replace('"completed"', '"running"'))
+def test_the_store_holds_exactly_the_logs_of_each_finished_run_and_analyses_the_same(runs, tmp_path, capsys):
+    dest = tmp_path / "results"
+    assert main([str(runs), str(dest)]) == 0
+    out = capsys.readouterr().out
+    done = finished(runs)
+    assert f"archive: {len(done)} finished runs" in out and "left out: " in out
+    for run in done:
+        stored = dest / "paper" / "demo" / run.name
+        files = {p.relative_to(stored).as_posix() for p in stored.rglob("*") if p.is_file()}
+        assert files == {f for f in RUN_FILES if (run / f.removesuffix(".gz")).exists()}
+        assert gzip.decompress((stored / "train.csv.gz").read_bytes()).decode() == TRAIN
+        assert (stored / "eval.csv").read_bytes() == (run / "eval.csv").read_bytes()
+    assert (dest / "paper" / "demo" / "study.json").exists()
+    assert effects(dest / "paper", tmp_path / "a") == effects(runs, tmp_path / "b")
+
+
+def test_a_second_call_writes_nothing_and_the_gzip_is_byte_identical(runs, tmp_path):
+    dest = tmp_path / "results"
+    first = archive(runs, dest)
+    before = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in dest.rglob("*") if p.is_file()}
     again = archive(runs, dest)
-    assert again.files == 1 and again.unchanged == sum(p.is_file() for p in dest.rglob("*")) - 1
-    assert (dest / status.relative_to(runs)).read_text() == status.read_text()
-    main([str(runs / "demo"), str(tmp_path / "one_study")])  # one study of a runs folder works too
-    assert "6 runs" in capsys.readouterr().err and (tmp_path / "one_study" / "study.json").exists()
-    assert not list(dest.rglob(".*.tmp"))
+    assert first.files > 0 and again.files == 0 and again.unchanged == first.files
+    assert before == {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in dest.rglob("*") if p.is_file()}
+    (dest / "paper").rename(tmp_path / "elsewhere")
+    archive(runs, dest)  # written anew: the same bytes
+    assert all(
+        p.read_bytes() == before[dest / "paper" / p.relative_to(tmp_path / "elsewhere")][0]
+        for p in (tmp_path / "elsewhere").rglob("*")
+        if p.is_file()
+    )
 
 
-def test_a_run_shared_from_another_study_is_archived_as_a_copy_of_its_logs(runs, tmp_path):
+def test_unfinished_runs_are_left_out_and_counted(runs, tmp_path):
+    run = finished(runs)[0]
+    status = json.loads((run / "status.json").read_text())
+    (run / "status.json").write_text(json.dumps({**status, "state": "running"}))
+    done = archive(runs, tmp_path / "results")
+    assert (str(run), "running") in done.left_out and not (tmp_path / "results" / "paper" / "demo" / run.name).exists()
+
+
+def test_a_shared_run_is_stored_as_a_full_copy(runs, tmp_path):
     from ablate_rl.share import materialize
 
-    source = next(p.parent for p in (runs / "demo").rglob("status.json"))
-    materialize(runs / "other" / source.name, source)  # as a study reusing a finished run does
-    dest = tmp_path / "archive"
+    source = finished(runs)[0]
+    materialize(runs / "other" / source.name, source)
+    (runs / "other" / source.name / ".hydra").mkdir()
+    dest = tmp_path / "results"
     archive(runs, dest)
-    copy = dest / "other" / source.name
-    assert not (copy / "eval.csv").is_symlink()
+    copy = dest / "paper" / "other" / source.name
+    assert not (copy / "eval.csv").is_symlink() and (copy / "eval.csv").stat().st_nlink == 1
     assert (copy / "eval.csv").read_bytes() == (source / "eval.csv").read_bytes()
-    assert "shared_from" in (copy / "status.json").read_text()
 
 
-def test_linked_folders_and_runs_without_a_status_are_archived_as_the_analysis_finds_them(runs, tmp_path):
-    from ablate_rl.analysis.load import discover
-
-    (runs / "linked").symlink_to("demo")  # a study folder linked in from elsewhere in the tree
-    bare = runs / "bare" / "run0"
-    bare.mkdir(parents=True)
-    (bare / "eval.csv").write_text("step,return_mean\n0,1.0\n")  # killed before its first status
-    dest = tmp_path / "archive"
-    copied = archive(runs, dest)
-    found = sorted(p.relative_to(runs) for p in discover(runs)[0])
-    assert copied.runs == len(found) == 7
-    assert sorted(p.relative_to(dest) for p in discover(dest)[0]) == found
-    assert (dest / "bare" / "run0" / "eval.csv").exists() and not any(p.is_symlink() for p in dest.rglob("*"))
-    run = next(p for p in (runs / "demo").iterdir() if p.is_dir())
-    main([str(run), str(tmp_path / "one_run")])  # a single run folder
-    assert (tmp_path / "one_run" / "status.json").exists() and (
-        tmp_path / "one_run" / ".hydra" / "config.yaml"
-    ).exists()
+def test_a_log_linking_out_of_the_source_is_never_read(runs, tmp_path):
+    secret = tmp_path / "secret.csv"
+    secret.write_text("step,return_mean\n0,1\n")
+    run = finished(runs)[0]
+    (run / "eval.csv").unlink()
+    (run / "eval.csv").symlink_to(secret)
+    (run / "run.log").unlink()
+    (run / "run.log").symlink_to(secret)
+    done = archive(runs, tmp_path / "results")
+    assert any(r == str(run) and why.startswith("links outside") for r, why in done.left_out)
+    assert not any(b"1\n" == p.read_bytes()[-2:] and "secret" in str(p) for p in (tmp_path / "results").rglob("*.csv"))
+    assert not (tmp_path / "results" / "paper" / "demo" / run.name).exists()
 
 
-def test_refuses_a_destination_inside_the_source(runs):
-    with pytest.raises(SystemExit, match="lies inside"):
-        archive(runs, runs / "copy")
+def test_a_destination_that_is_a_file_or_full_is_one_line_and_leaves_no_temporary_file(
+    runs, tmp_path, capsys, monkeypatch
+):
+    (tmp_path / "file").write_text("x")
+    assert main([str(runs), str(tmp_path / "file")]) == 1
+    assert main([str(runs), str(runs / "copy")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(e.startswith("error: archive: ") for e in err)
+    real = archive_module.atomic_write_bytes
+    calls = []
+
+    def full(path, data):
+        calls.append(path)
+        if len(calls) > 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(path, data)
+
+    monkeypatch.setattr(archive_module, "atomic_write_bytes", full)
+    assert main([str(runs), str(tmp_path / "results")]) == 1
+    assert "No space left on device" in capsys.readouterr().err
+    assert not [p for p in (tmp_path / "results").rglob("*") if p.name.endswith(".tmp")]
+
+
+@pytest.mark.slow
+def test_a_study_resumes_from_the_store_and_never_writes_into_it(tmp_path, monkeypatch):
+    """archive -> a fresh runs folder -> the relaunch trains nothing, the store is untouched, and
+    the restored runs analyse as the trained ones did."""
+    monkeypatch.undo()  # real model.pt files here
+    args = ["-m", *[a for a in TINY if not a.startswith("seed")], "seed=0,1", "study=st"]
+    cli(args, tmp_path)
+    assert main([str(tmp_path / "runs"), str(tmp_path / "results")]) == 0
+    stored = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in (tmp_path / "results").rglob("*") if p.is_file()}
+    os.rename(tmp_path / "runs", tmp_path / "trained")
+    dry = cli([*args, "--dry-run"], tmp_path)
+    assert "2 of them would be restored from the results store" in dry.stdout and "cost: 0 runs to train" in dry.stdout
+    again = cli(args, tmp_path)
+    assert "2 done" in again.stdout and "0 new" in again.stdout and "2 of them are restored" in again.stdout
+    assert "[completed]" not in again.stdout
+    assert not list((tmp_path / "runs" / "st").glob("*/model.pt"))
+    assert stored == {
+        p: (p.read_bytes(), p.stat().st_mtime_ns) for p in (tmp_path / "results").rglob("*") if p.is_file()
+    }
+    cli(args, tmp_path)  # and again: still nothing trained, nothing written into the store
+    assert stored == {
+        p: (p.read_bytes(), p.stat().st_mtime_ns) for p in (tmp_path / "results").rglob("*") if p.is_file()
+    }
+    for name in ("eval.csv", "train.csv"):
+        for run in (tmp_path / "trained" / "st").glob("*/"):
+            if run.is_dir() and (run / name).exists():
+                assert (run / name).read_bytes() == (tmp_path / "runs" / "st" / run.name / name).read_bytes()
