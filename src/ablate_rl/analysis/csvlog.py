@@ -16,6 +16,8 @@ from typing import cast
 import numpy as np
 import pandas as pd
 
+from ablate_rl.logger import read_log
+
 RUN = "_run"  # column holding the index of the file a row came from
 
 
@@ -75,7 +77,7 @@ def read_logs(paths: list[Path | None], usecols=None) -> tuple[pd.DataFrame, lis
             if Path(path).exists() and not Path(path).is_file():  # a FIFO would block forever
                 issues[i].append(f"{Path(path).name}: not a regular file")
                 continue
-            data = Path(path).read_bytes()
+            data = read_log(Path(path))  # plain, or the results store's gzip form
         except FileNotFoundError:
             issues[i].append(f"{Path(path).name}: missing")
             continue

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ablate_rl.logger import log_path
 from ablate_rl.names import inside, slug, unsafe
 
 from . import cache, grid
@@ -578,7 +579,7 @@ def load_train(runset: RunSet, studies=None, columns=None, use_cache: bool = Tru
     """
     runs = runset.runs if studies is None else runset.runs[runset.runs["study"].isin(list(studies))]
     runs = runs.reset_index(drop=True)
-    paths = [runset.root / run / "train.csv" for run in runs["run"]]
+    paths = [log_path(runset.root / run / "train.csv") for run in runs["run"]]  # or train.csv.gz
     usecols = None if columns is None else list(dict.fromkeys(["step", "update", *columns]))
     key = cache.fingerprint(map(str, paths), extra=f"{runset.root.resolve()}|{usecols}", base=runset.root)
     name = "train-" + cache.fingerprint([], extra=f"{sorted(runs['study'].unique())}|{usecols}")[:12]

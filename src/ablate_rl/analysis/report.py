@@ -9,6 +9,8 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
+from ablate_rl.logger import read_log
+
 from . import completeness
 from .artefacts import KL_COLUMNS, Artefact, Context, build
 from .load import RunSet
@@ -21,8 +23,7 @@ def logs_kl(runset: RunSet, study: str) -> bool:
     on-policy algorithms')."""
     for run in runset.runs.loc[runset.runs["study"] == study, "run"]:
         try:
-            with open(runset.root / run / "train.csv") as f:
-                header = f.readline()
+            header = read_log(runset.root / run / "train.csv").partition(b"\n")[0].decode(errors="replace")
         except OSError:
             continue
         if set(header.strip().split(",")) & set(KL_COLUMNS):
