@@ -501,6 +501,7 @@ def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
     decision = ct.decide({task: c}, "each", claim.expect, margin)
     row.update(
         verdict="",
+        scope="",  # no tasks: one set of shapes (cartpole-swingup's)
         a=a,
         b=f"{b:g}" if _is_number(b) else str(b),
         min_effect=margin,
