@@ -77,12 +77,12 @@ def test_report_writes_every_figure_table_and_report_md(runs, tmp_path, monkeypa
             assert (out / f"{name}.{ext}").stat().st_size > 100
     effects = pd.read_csv(out / "td3_init_effects.csv")
     assert set(effects["baseline"]) == {"orthogonal"} and len(effects) == 2 * 2 * 2
-    # each row shows both arms' own means; with 11 evaluations "final" is the last one
+    # each row shows both arms' own means; "final" is the mean of the last 3 evaluations
     rows = []
     for d in (runs / "td3_init").iterdir():
         if d.is_dir():
             factors = dict(kv.split("=", 1) for kv in d.name.split(","))
-            rows.append({**factors, "last": pd.read_csv(d / "eval.csv")["return_mean"].iloc[-1]})
+            rows.append({**factors, "last": pd.read_csv(d / "eval.csv")["return_mean"].iloc[-3:].mean()})
     finals = pd.DataFrame(rows).groupby(["env", "init"])["last"].mean()
     for row in effects[effects["score"] == "final"].itertuples():
         assert row.mean == pytest.approx(finals[row.env, row.arm])
