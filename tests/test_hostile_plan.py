@@ -155,3 +155,126 @@ def test_the_largest_seed_builds(tmp_path):
     cli(["seed=4294967295", *TINY], tmp_path)
     (status,) = Path(tmp_path).rglob("status.json")
     assert json.loads(status.read_text())["state"] == "completed"
+
+
+# -- the run store: no relaunch writes over a finished or foreign run (issue 31) -------------------
+
+
+def _planned(tmp_path, monkeypatch, *extra):
+    monkeypatch.chdir(tmp_path)
+    return plan([*TINY, "study=s", "seed=0,1", *extra], multirun=True)
+
+
+def _finish(job, config_hash=None, logs=True, **status):
+    """Make ``job``'s folder look like a run that completed (its logs, model.pt and status.json)."""
+    import torch
+
+    job.dir.mkdir(parents=True, exist_ok=True)
+    config_hash = config_hash or job.identity
+    if logs:
+        (job.dir / "eval.csv").write_text("step,return_mean\n0,1.0\n")
+        (job.dir / "train.csv").write_text("step,update\n")
+    torch.save({"agent": {}, "config_hash": config_hash}, job.dir / "model.pt")
+    (job.dir / "status.json").write_text(json.dumps({"state": "completed", "config_hash": config_hash, **status}))
+
+
+def _main(args) -> int:
+    from ablate_rl.__main__ import main
+
+    with pytest.raises(SystemExit) as e:
+        main(args)
+    return int(e.value.code or 0)
+
+
+@pytest.mark.parametrize("status", ["{}", "[1, 2]", '{"state": "completed"}'])
+def test_a_folder_whose_model_records_another_configuration_refuses_the_launch_in_one_line(
+    tmp_path, monkeypatch, capsys, status
+):
+    """Case 1: the study file changed (here: the model's hash) and status.json was emptied."""
+    launch = _planned(tmp_path, monkeypatch)
+    _finish(launch.jobs[0], config_hash="0123456789abcdef")
+    (launch.jobs[0].dir / "status.json").write_text(status)
+    assert launch.jobs[0].state == "mismatch"
+    with pytest.raises(ConfigError, match="model.pt records config_hash 0123456789abcdef"):
+        launch.check_folders()
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    for dry in ([], ["--dry-run"]):  # case 2: refused, so never "finished" and never exit 0
+        assert _main(["-m", *TINY, "study=s", "seed=0,1", *dry]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "hold a run of another configuration" in err[0]
+    assert before == {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}  # study.json not written
+
+
+def test_a_completed_run_without_its_logs_is_damaged_and_retrained_only_on_request(tmp_path, monkeypatch):
+    """Case 3: eval.csv and model.pt deleted from a completed run."""
+    from ablate_rl.study import prepare
+
+    launch = _planned(tmp_path, monkeypatch)
+    _finish(launch.jobs[0])
+    _finish(launch.jobs[1])
+    (launch.jobs[0].dir / "eval.csv").unlink()
+    (launch.jobs[0].dir / "model.pt").unlink()
+    assert launch.jobs[0].state == "damaged" and launch.jobs[1].state == "completed"
+    assert "completed, but eval.csv is missing" in launch.jobs[0].record().why
+    assert "1 done" in launch.summary() and "1 damaged" in launch.summary()
+    kept = prepare(launch)
+    assert [j.dir for j, _ in kept.damaged] == [launch.jobs[0].dir] and launch.jobs[0].dir.exists()
+    assert not kept.launches(launch.jobs[0].overrides) and not kept.launches(launch.jobs[1].overrides)
+    again = prepare(launch, retrain_damaged=True)
+    ((job, where),) = again.set_aside
+    assert job is launch.jobs[0] and where.parent.name == ".damaged" and (where / "train.csv").exists()
+    assert launch.jobs[0].state == "new" and again.launches(launch.jobs[0].overrides)
+
+
+def test_the_planner_survives_malformed_status_files(tmp_path, monkeypatch):
+    """Case 12: a status.json that is a list, not UTF-8, a FIFO, or a folder."""
+    launch = _planned(tmp_path, monkeypatch, "seed=0,1,2,3")
+    paths = [job.dir / "status.json" for job in launch.jobs]
+    for path in paths:
+        path.parent.mkdir(parents=True)
+    paths[0].write_text("[1]")
+    paths[1].write_bytes(b"\xff{")
+    os.mkfifo(paths[2])  # would block a reader forever
+    paths[3].mkdir()
+    assert [j.state for j in launch.jobs] == ["damaged"] * 4
+    assert "4 damaged" in launch.summary()
+
+
+def test_n_jobs_beyond_the_cores_is_capped_and_costed_as_capped(tmp_path, monkeypatch):
+    """Case 10."""
+    cores = len(os.sched_getaffinity(0))
+    launch = _planned(tmp_path, monkeypatch, "hydra/launcher=local", "hydra.launcher.n_jobs=200")
+    assert launch.workers == cores and launch.hydra_overrides == [f"hydra.launcher.n_jobs={cores}"]
+    assert any("n_jobs=200" in w and f"capped at {cores}" in w for w in launch.warnings)
+    assert f"on {cores} local worker" in launch.cost().text(launch.launcher, launch.workers)
+
+
+def test_names_too_long_for_the_filesystem_and_files_in_the_way_are_refused_when_planning(tmp_path, monkeypatch):
+    """Case 14: before study.json is written, and the same way with --dry-run."""
+    monkeypatch.chdir(tmp_path)
+    long_value = "+sweep_info.note=" + "x" * 300
+    assert "bytes: at most" in refused([*TINY, long_value])
+    assert "choose a shorter study=" in refused([*TINY, "study=" + "a" * 300])
+    assert _main(["-m", *TINY, "study=" + "a" * 300, "--dry-run"]) == 2
+    (tmp_path / "runs").mkdir()
+    (tmp_path / "runs" / "s").write_text("a file")
+    assert "is in the way" in refused([*TINY, "study=s"])
+    assert not list(tmp_path.rglob("study.json"))
+
+
+@pytest.mark.slow
+def test_a_relaunch_with_bookkeeping_keys_rewrites_no_file_of_a_finished_run(tmp_path):
+    """Case 5: .hydra/overrides.yaml (and every other file) stay as the run left them."""
+    cli(["-m", *TINY, "seed=0", "study=s"], tmp_path)
+
+    def files():
+        runs = (tmp_path / "runs").rglob("*")
+        skip = ("study.json", "multirun.yaml")
+        return {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in runs if p.is_file() and p.name not in skip}
+
+    before = files()
+    again = cli(["-m", *TINY, "seed=0", "study=s", "threads=1", "log.train_every=0"], tmp_path)
+    assert "1 done" in again.stdout and "[skipped]" not in again.stdout
+    single = cli([*TINY, "seed=0", "study=s", "progress=false"], tmp_path)
+    assert "[skipped]" in single.stdout and "completed already" in single.stdout
+    assert files() == before

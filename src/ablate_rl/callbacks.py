@@ -10,17 +10,18 @@ from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 
 from ablate_rl import contract as C
-from ablate_rl.logger import read_json
+from ablate_rl.record import inspect
 
 
 def study_counts(study_dir: Path) -> dict[str, int]:
-    """States of the runs ``study.json`` expects (``new`` where a run has not started)."""
-    study = read_json(study_dir / C.STUDY) or {}
-    names = [j["dir"] for j in study.get("jobs", [])] or [p.parent.name for p in study_dir.glob(f"*/{C.STATUS}")]
+    """States of the runs ``study.json`` expects (``record.inspect``: ``new`` where a run has not
+    started, ``damaged`` where its records cannot be trusted, so never "finished")."""
+    from ablate_rl.status import study_jobs
+
+    names = study_jobs(study_dir) or [p.parent.name for p in study_dir.glob(f"*/{C.STATUS}")]
     counts: dict[str, int] = {}
     for name in names:
-        status = read_json(study_dir / name / C.STATUS)
-        state = status["state"] if status else "new"
+        state = inspect(study_dir / name).state()
         counts[state] = counts.get(state, 0) + 1
     return counts
 

@@ -1,7 +1,8 @@
 """What a run folder records about itself, and whether the records agree (docs/run_contract.md).
 
 A run's identity, its config hash, is recorded in ``status.json``, in ``model.pt`` (a completed
-run's weights) and, computably, in ``.hydra/config.yaml``. A run is finished (``completed`` or
+run's weights) and, computably, in ``.hydra/config.yaml`` (read only when neither of the others
+records one: validating a config takes ~0.1 s). A run is finished (``completed`` or
 ``diverged``) only when ``status.json`` says so, every record there agrees, and its logs
 (``eval.csv``, ``train.csv`` or its ``.gz`` form) are regular files; a logs-only run (no
 ``model.pt``, as in the results store) is valid. Anything else that holds a record is
@@ -56,12 +57,23 @@ class Record:
         return "; ".join(self.problems)
 
 
+_MODEL_HASHES: dict[tuple, str] = {}  # (path, inode, size, mtime) -> hash: the planner asks often
+
+
 def model_hash(path: Path) -> str | None:
     """The config hash ``model.pt`` records (``None``: no model.pt); raises ``ValueError`` when unreadable."""
     if not os.path.lexists(path):
         return None
     if not is_regular(path):
         raise ValueError("model.pt is not a regular file")
+    st = os.stat(path)
+    key = (os.path.abspath(path), st.st_ino, st.st_size, st.st_mtime_ns)
+    if key not in _MODEL_HASHES:
+        _MODEL_HASHES[key] = _load_model_hash(path)
+    return _MODEL_HASHES[key]
+
+
+def _load_model_hash(path: Path) -> str:
     import torch
 
     try:
@@ -116,7 +128,7 @@ def inspect(run_dir: Path) -> Record:
         model = None
     if model is not None:
         rec.hashes[C.MODEL] = model
-    elif rec.hashes or os.path.lexists(run_dir / ".hydra"):
+    elif not rec.hashes and os.path.lexists(run_dir / ".hydra"):  # the only record left (validating is slow)
         hydra = hydra_hash(run_dir)
         if hydra is not None:
             rec.hashes[".hydra/config.yaml"] = hydra
