@@ -336,3 +336,39 @@ def test_a_run_that_diverged_before_its_first_update_counts_at_the_worst_kl(tmp_
     assert values[run.relative_to(tmp_path).as_posix()] == pytest.approx(values.max())
     dropped = cl.metric_values(runset, "p", "kl_peak", rule="drop", use_cache=False)
     assert len(dropped) == 7
+
+
+# --- runs the loader leaves out; failed runs counted ---------------------------------------------
+
+
+def test_a_diverged_run_the_loader_leaves_out_stays_out(tmp_path):
+    root = plant(tmp_path, {"x": {"t1": 600}, "y": {"t1": 500}})
+    synthetic.write_run(  # a sixth x run: diverged, and on another budget than its arm's
+        root / "s",
+        {"algo": "td3", "init": "x", "env": "t1"},
+        study="s",
+        seed=5,
+        returns=[0.0, 100.0],
+        steps=9000,
+        eval_every=1000,
+        state="diverged",
+    )
+    runset = load_runs(root, use_cache=False)
+    assert runset.issues["issue"].str.contains("budget steps=9000 differs").any()
+    row = verdicts(root, [claim(scope="each")]).loc["c"]
+    assert row["n_a"] == 5  # not scored at the floor
+    assert row["diff"] == pytest.approx(100)
+    also = tmp_path / "other"
+    plant(also, {"x": {"t1": 600}, "y": {"t1": 500}}, state={("x", "t1", 4): "diverged"})
+    assert verdicts(also, [claim(scope="each")]).loc["c", "n_a"] == 5  # an ordinary diverged run enters
+
+
+def test_effect_tables_count_failed_runs(tmp_path):
+    from ablate_rl.analysis import artefacts
+    from ablate_rl.analysis.recipes import make_recipe
+
+    root = plant(tmp_path, {"x": {"t1": 600}, "y": {"t1": 500}}, state={("x", "t1", 1): "failed"})
+    ctx = artefacts.Context(load_runs(root, use_cache=False), tmp_path / "out")
+    recipe = make_recipe({"name": "e", "kind": "effects", "study": "s", "baseline": "y"})[0]
+    table = pd.read_csv(artefacts.build(ctx, recipe).files[0])
+    assert (table["failed"] == 1).all() and (table["failed_base"] == 0).all()

@@ -34,6 +34,8 @@ EFFECT_SHOWN = [
     "seeds_needed",
     "diverged",
     "diverged_base",
+    "failed",
+    "failed_base",
     "flags",
 ]
 
@@ -247,10 +249,11 @@ def build_effects(ctx: Context, recipe: Recipe) -> Artefact:
     baseline, notes = _baseline(ctx, recipe, order)
     table = effect_table(per_run, baseline, order, task=recipe.facets)
     runs = ctx.runset.runs[ctx.runset.runs["study"] == recipe.study]
-    diverged = runs[runs["state"] == "diverged"].groupby([recipe.facets, recipe.hue]).size()
-    lookup = {(str(t), str(a)): int(n) for (t, a), n in diverged.items()}
-    table["diverged"] = [lookup.get((str(t), str(a)), 0) for t, a in zip(table[recipe.facets], table["arm"])]
-    table["diverged_base"] = [lookup.get((str(t), baseline), 0) for t in table[recipe.facets]]
+    for state in ("diverged", "failed"):  # both enter by the survivorship rule: both are counted
+        ended = runs[runs["state"] == state].groupby([recipe.facets, recipe.hue]).size()
+        lookup = {(str(t), str(a)): int(n) for (t, a), n in ended.items()}
+        table[state] = [lookup.get((str(t), str(a)), 0) for t, a in zip(table[recipe.facets], table["arm"])]
+        table[f"{state}_base"] = [lookup.get((str(t), baseline), 0) for t in table[recipe.facets]]
     evals = ctx.runset.evals[ctx.runset.evals["run"].isin(set(per_run["run"]))]
     found = outcomes.flags(per_run, "final", evals=evals, task=recipe.facets)
     table["flags"] = [

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-from .load import RunSet
+from .load import LEFT_OUT, RunSet
 from .scores import run_scores
 
 RULES = ("floor", "drop")
@@ -54,6 +54,18 @@ def _padding(runs: pd.DataFrame, evals: pd.DataFrame, grid: np.ndarray, metric: 
     return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
 
 
+def left_out(runset: RunSet) -> set[str]:
+    """Runs the loader leaves out of the statistics for a reason other than the non-finite
+    returns a divergence writes (another budget, other evaluation steps, repeated steps): they
+    stay out, diverged or not, rather than entering at the floor."""
+    issues = runset.issues
+    if issues.empty:
+        return set()
+    text = issues["issue"].astype(str)
+    out = text.str.endswith(LEFT_OUT) & ~text.str.contains("non-finite return_mean")
+    return set(issues.loc[out, "run"].astype(str))
+
+
 def run_outcomes(
     runset: RunSet,
     study: str,
@@ -70,7 +82,11 @@ def run_outcomes(
         raise ValueError(f"rule={rule!r}; allowed: {list(RULES)}")
     runs = runset.runs[runset.runs["study"] == study]
     good = runs[runs["usable"] & runs["state"].isin(list(states))]
-    bad = runs[runs["state"].isin(ENDED_BADLY)] if rule == "floor" else runs.iloc[:0]
+    bad = (
+        runs[runs["state"].isin(ENDED_BADLY) & ~runs["run"].isin(left_out(runset))]
+        if rule == "floor"
+        else runs.iloc[:0]
+    )
     evals = runset.evals[runset.evals["run"].isin(set(good["run"]) | set(bad["run"]))]
     keep = ["run", "study", "arm", "algo", "env", "seed", "step", metric]
     evals = evals[[c for c in keep if c in evals]]
