@@ -145,8 +145,10 @@ def test_unfinished_run_uses_newest_intact_checkpoint(ppo_run, tmp_path, capsys)
 def test_bad_video_name_and_bad_flags(ppo_run, tmp_path, capsys):
     assert evaluate.main([str(ppo_run), "--video", str(tmp_path / "v.avi")]) == 1
     assert "must end in .mp4 or .gif" in one_error_line(capsys)
-    with pytest.raises(SystemExit):
-        evaluate.main([str(ppo_run), "--episodes", "1"])
+    for episodes in ("0", "1001"):  # capped like eval.episodes
+        with pytest.raises(SystemExit):
+            evaluate.main([str(ppo_run), "--episodes", episodes])
+        assert "--episodes" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("algo", sorted(OFF_POLICY))

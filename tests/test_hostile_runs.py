@@ -309,3 +309,166 @@ def test_a_real_full_disk_fails_in_one_line_and_resumes_once_freed(small_tmpfs):
     fill.unlink()
     cli(args, small_tmpfs)
     assert status(run_dir)["state"] == "completed" and status(run_dir)["resumed_from"]
+
+
+# -- runs that never update, absurd updates (issue 31, cases 6-7) ---------------------------
+
+
+@pytest.mark.parametrize(
+    "overrides,key",
+    [
+        (["algo=ppo", "algo.batch_size=4096", "steps=2048", "eval.every=1024"], "algo.batch_size=4096"),
+        (["algo=trpo", "steps=4000", "eval.every=1000"], "algo.batch_size=5000"),
+        (["algo=td3", "algo.learning_starts=3000", "steps=2048", "eval.every=1024"], "algo.learning_starts=3000"),
+        (["algo=sac", "algo.warmup_steps=3000", "steps=2048", "eval.every=1024"], "algo.warmup_steps=3000"),
+        (["algo=cgp", "algo.learning_starts=2047", "algo.update_every=7", "steps=2048", "eval.every=1024"], "2051"),
+    ],
+)
+def test_a_run_that_would_never_update_is_refused_in_one_line(overrides, key):
+    from ablate_rl.config import ConfigError
+
+    with pytest.raises(ConfigError) as e:
+        compose_run(overrides)
+    msg = str(e.value)
+    assert "\n" not in msg and key in msg and "would never update" in msg and "steps=" in msg
+
+
+def test_the_first_update_comes_at_the_step_validation_computes():
+    """``config.first_update`` against the agents' own ``ready()``, for every algorithm."""
+    from ablate_rl.algos import registry
+    from ablate_rl.build import build
+    from ablate_rl.config import first_update
+
+    small = {
+        "ppo": ["algo.batch_size=96", "algo.num_envs=4", "algo.minibatch_size=32"],
+        "trpo": ["algo.batch_size=100", "algo.num_envs=5"],
+        "td3": ["algo.learning_starts=33", "algo.update_every=7", "algo.buffer_size=1000"],
+        "sac": ["algo.warmup_steps=41", "algo.learning_starts=12", "algo.buffer_size=1000"],
+        "cgp": ["algo.learning_starts=20", "algo.update_every=6", "algo.buffer_size=1000", "algo.cem_samples=8"],
+    }
+    assert sorted(small) == registry.names()
+    for algo, overrides in small.items():
+        run = compose_run([f"algo={algo}", "algo.hidden=[8]", "steps=1000", "eval.every=1000", *overrides])
+        built = build(run)
+        envs, agent = built.envs, built.agent
+        obs, step = envs.reset(), 0
+        while not agent.ready():
+            actions = agent.act(obs, explore=True)
+            next_obs = envs.step(actions)
+            agent.observe(obs, actions, envs.reward, envs.next_obs_for_bootstrap(), envs.terminated, envs.truncated)
+            obs, step = next_obs, step + envs.num_envs
+        assert step == first_update(run.algo, registry.load()[algo].family)[0], algo
+
+
+@pytest.mark.parametrize(
+    "overrides,key",
+    [
+        (["algo=ppo", "algo.epochs=1000000000"], "algo.epochs=1000000000"),
+        (["algo=ppo", "algo.batch_size=20000000", "algo.epochs=1", "steps=20000000"], "algo.batch_size=20000000"),
+        (["algo=trpo", "algo.cg_iters=100000"], "algo.cg_iters=100000"),
+        (["algo=trpo", "algo.value_epochs=100000"], "algo.value_epochs=100000"),
+        (["algo=td3", "algo.gradient_steps=1000000"], "algo.gradient_steps=1000000"),
+        (["algo=sac", "algo.batch_size=100000000"], "algo.batch_size=100000000"),
+        (["algo=cgp", "algo.cem_samples=100000", "algo.cem_elites=6"], "algo.cem_samples=100000"),
+        (["algo=cgp", "algo.cem_iters=100000"], "algo.cem_iters=100000"),
+    ],
+)
+def test_an_absurd_update_is_refused_in_one_line(overrides, key):
+    from ablate_rl.checks import UPDATE_SAMPLES_MAX
+    from ablate_rl.config import ConfigError
+
+    with pytest.raises(ConfigError) as e:
+        compose_run(overrides)
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith(key) and f"at most {UPDATE_SAMPLES_MAX:,}" in msg
+
+
+def test_a_huge_epochs_count_is_refused_by_the_cli_before_anything_is_made(tmp_path):
+    proc = cli(["algo.epochs=1000000000"], tmp_path, check=False)
+    assert proc.returncode == 2 and proc.stderr.startswith("error: algo.epochs=1000000000 is not allowed")
+    assert not list(tmp_path.iterdir())
+
+
+# -- a stop inside an update (issue 31, case 7) ---------------------------------------------
+
+
+@pytest.fixture
+def short_grace(monkeypatch):
+    monkeypatch.setattr(loop, "STOP_GRACE_S", 0.3)
+    return 0.3
+
+
+def test_a_sigterm_inside_a_long_update_stops_the_run_within_seconds(tmp_path, short_grace, monkeypatch):
+    from ablate_rl.algos import ppo
+
+    cfg = compose_run([*RESUMABLE, "algo.epochs=4000"])  # an update of 16000 minibatch steps
+    real, sent = ppo.PPO.update, []
+
+    def update(self, step):
+        sent.append(time.monotonic())
+        os.kill(os.getpid(), signal.SIGTERM)  # at the start of the first update
+        return real(self, step)
+
+    monkeypatch.setattr(ppo.PPO, "update", update)
+    run_dir = tmp_path / "run"
+    assert Run(cfg, run_dir).execute() == "interrupted"
+    assert time.monotonic() - sent[0] < short_grace + 5 and len(sent) == 1
+    s = status(run_dir)
+    assert "stopped by SIGTERM where it was" in s["error"] and "resume from the last checkpoint (step 0)" in s["error"]
+
+
+def test_a_run_stopped_inside_an_update_resumes_to_the_same_results(tmp_path, cfg, reference, short_grace, monkeypatch):
+    from ablate_rl.algos import ppo
+
+    real_save, real_update, saved, sent = checkpoint.save, ppo.PPO.update, [], []
+
+    def save(*a, **k):
+        real_save(*a, **k)
+        saved.append(1)
+
+    def update(self, step):
+        if saved and not sent:  # the first update after the first checkpoint: a SIGTERM, no boundary in time
+            sent.append(step)
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(short_grace + 0.1)
+        return real_update(self, step)
+
+    monkeypatch.setattr(checkpoint, "save", save)
+    monkeypatch.setattr(ppo.PPO, "update", update)
+    run_dir = tmp_path / "run"
+    assert Run(cfg, run_dir).execute() == "interrupted"
+    s = status(run_dir)
+    assert s["step"] == sent[0] and "where it was" in s["error"] and f"(step {s['checkpoint_step']})" in s["error"]
+    monkeypatch.undo()
+    assert Run(cfg, run_dir).execute() == "completed"
+    assert status(run_dir)["resumed_from"] == s["checkpoint_step"]
+    same_logs(run_dir, reference)
+
+
+@pytest.mark.parametrize("algo", ["trpo", "cgp"])
+def test_the_searches_inside_an_update_and_evaluations_stop_once_the_stop_is_due(algo):
+    """TRPO's conjugate gradient and line search, CGP's CEM, every evaluation episode and every
+    optimiser step poll the stop (``Agent.stop_point``)."""
+    import torch
+
+    from ablate_rl.algos.base import StopNow
+    from ablate_rl.build import build
+
+    run = compose_run([f"algo={algo}", "algo.hidden=[8]", "steps=5000", "eval.every=1000", "eval.episodes=1"])
+    built = build(run)
+    agent, obs = built.agent, torch.zeros(4, built.envs.obs_dim)
+    due = []
+    agent.watch_stop(lambda: bool(due))
+    due.append(1)
+    with pytest.raises(StopNow):
+        loop.evaluate(agent, built.eval_envs, 0)
+    with pytest.raises(StopNow):
+        if algo == "trpo":
+            agent.policy_step(obs, torch.zeros(4, built.envs.act_dim), torch.ones(4))
+        else:
+            agent.search(agent.search_q(agent.critic, 0), obs)
+    opt = next(iter(agent.optimizers().values()))
+    with pytest.raises(StopNow):
+        opt.step()
+    due.clear()
+    opt.step()  # no stop due: nothing happens

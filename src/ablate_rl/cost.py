@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import heapq
 import json
+import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -90,13 +91,23 @@ def load_rates() -> Rates:
         data = None
     if not isinstance(data, dict):
         return Rates()
-    return Rates(
-        data.get("agent_s", {}),
-        data.get("env_s", {}),
-        data.get("eval_env_s", {}),
-        float(data.get("startup_s", slurm.STARTUP_S)),
-        data.get("source", "calibration"),
-    )
+    tables = [data.get(k, {}) for k in ("agent_s", "env_s", "eval_env_s")]
+    startup, source = data.get("startup_s", slurm.STARTUP_S), data.get("source", "calibration")
+    if not (all(map(seconds_table, tables)) and seconds(startup) and isinstance(source, str)):
+        return Rates(
+            source=f"the built-in table (the calibration cached in {cache_path()} is malformed: "
+            f"run python -m ablate_rl.cost --calibrate)"
+        )
+    return Rates(*tables, float(startup), source)
+
+
+def seconds(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value >= 0
+
+
+def seconds_table(table) -> bool:
+    """A cached table of rates: names to finite seconds >= 0."""
+    return isinstance(table, dict) and all(isinstance(k, str) and seconds(v) for k, v in table.items())
 
 
 def save_rates(rates: Rates) -> Path:
@@ -166,7 +177,7 @@ def measure_agent(algo: str, seconds: float = 20.0, env: str = CALIBRATION_ENV) 
 
 
 def measure_startup() -> float:
-    """Seconds of a run besides its training loop: a real 4-step run in a fresh process, timed
+    """Seconds of a run besides its training loop: a real 8-step run in a fresh process, timed
     from outside, minus the loop's own ``wall_time`` (imports, composing, building, saving)."""
     import subprocess
     import sys
@@ -181,9 +192,11 @@ def measure_startup() -> float:
                 "ablate_rl",
                 "algo=ppo",
                 "env=cartpole_balance",
-                "steps=4",
-                "eval.every=4",
+                "steps=8",
+                "eval.every=8",
                 "eval.episodes=1",
+                "algo.batch_size=8",  # one update of one 8-step batch (a run must update: config.check_updates)
+                "algo.minibatch_size=8",
                 f"run_root={root}",
                 "study=startup",
             ],
@@ -301,9 +314,14 @@ def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> st
     from ablate_rl.precision import asks_bfloat16
 
     rates, model = rates or load_rates(), cpu_info()["model"]
-    rows, left_out = [], 0
+    rows, left_out, flagged = [], 0, []
     for run_dir in sorted(p.parent for p in Path(study_dir).glob(f"*/{C.STATUS}")):
         status = read_json(run_dir / C.STATUS) or {}
+        bad = mistyped(status)
+        if bad:
+            flagged.append(f"- {run_dir.name}: status.json {bad} (left out)")
+            left_out += 1
+            continue
         comparable = (
             status.get("state") == C.COMPLETED
             and status.get("attempts") == 1
@@ -314,7 +332,8 @@ def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> st
         )
         try:
             run = load_config(run_dir) if comparable else None
-        except EvaluateError:
+        except EvaluateError as e:
+            flagged.append(f"- {run_dir.name}: {e} (left out)")
             run = None
         if run is None or asks_bfloat16(run.algo):  # bfloat16 rates are not calibrated
             left_out += 1
@@ -322,7 +341,9 @@ def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> st
         loop = run_seconds(rates, run) - rates.startup_s
         rows.append((run_dir.name, max(loop, 1e-9), float(status["wall_time"])))
     if not rows:
-        return f"{study_dir}: no run completed in one attempt after the given time ({left_out} left out)"
+        return "\n".join(
+            [f"{study_dir}: no run completed in one attempt after the given time ({left_out} left out)", *flagged]
+        )
     est, real = sum(r[1] for r in rows), sum(r[2] for r in rows)
     lines = ["| run | estimated loop s | measured wall_time s | measured / estimated |", "|---|---:|---:|---:|"]
     lines += [f"| {name} | {e:.0f} | {m:.0f} | {m / e:.2f} |" for name, e, m in rows]
@@ -334,8 +355,37 @@ def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> st
             f"{len(rows)} runs compared, {left_out} left out (not completed in one attempt here in float32, "
             f"shared, or started before the given time); start-up {rates.startup_s:.1f} s per run, "
             f"calibrated; rates: {rates.source}",
+            *flagged,
         ]
     )
+
+
+#: the status.json fields ``check`` reads, and the JSON types each may have (None: absent or null)
+STATUS_TYPES = {
+    "state": (str,),
+    "attempts": (int,),
+    "started": (int, float),
+    "wall_time": (int, float),
+    "cpu": (dict,),
+    "shared_from": (str, dict, list),
+}
+
+
+def mistyped(status: dict) -> str | None:
+    """Which field of a ``status.json`` has a type (or a non-finite number) ``check`` cannot use."""
+    for key, types in STATUS_TYPES.items():
+        value = status.get(key)
+        if value is None:
+            continue
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
+            return f"field {key} is {value!r}, not a {' or '.join(t.__name__ for t in types)}"
+        if number and not math.isfinite(value):
+            return f"field {key} is {value!r}, not a finite number"
+    model = (status.get("cpu") or {}).get("model")
+    if model is not None and not isinstance(model, str):
+        return f"field cpu.model is {model!r}, not a str"
+    return None
 
 
 def grid_table(

@@ -18,18 +18,19 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import os
 import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from omegaconf import DictConfig
+from ablate_rl.config import EPISODES_MAX  # the episodes run at once, one simulator each, as in training
 
+if TYPE_CHECKING:
     from ablate_rl.algos.base import Agent
     from ablate_rl.config import RunConfig
 
@@ -55,17 +56,28 @@ def _first_line(e: BaseException) -> str:
 
 
 def load_config(run_dir: Path):
-    from omegaconf import OmegaConf
+    from omegaconf import DictConfig, OmegaConf
 
     from ablate_rl.config import ConfigError, validate
+    from ablate_rl.logger import is_regular
 
     path = run_dir / ".hydra" / "config.yaml"
-    if not path.exists():
+    if not os.path.lexists(path):
         raise EvaluateError(f"{run_dir} is not a run folder: {path} is missing")
+    if not is_regular(path):  # a FIFO would block, a device never end
+        raise EvaluateError(f"{path} is not a regular file")
     try:
-        return validate(cast("DictConfig", OmegaConf.load(path)))  # a run's config.yaml is a mapping
-    except (ConfigError, OSError, ValueError) as e:
+        cfg = OmegaConf.load(path)
+    except Exception as e:  # not UTF-8, not YAML, an OmegaConf grammar error
+        raise EvaluateError(f"{path} is not a readable config: {_first_line(e)}") from None
+    if not isinstance(cfg, DictConfig):
+        raise EvaluateError(f"{path} is not a config: it holds a {type(cfg).__name__}, not a mapping")
+    try:
+        return validate(cfg)
+    except ConfigError as e:
         raise EvaluateError(f"{path}: {_first_line(e)}") from None
+    except Exception as e:  # wrong types where validation expects sections (algo: 3)
+        raise EvaluateError(f"{path} is not a valid run config: {_first_line(e)}") from None
 
 
 def _weights(run_dir: Path) -> tuple[dict, str, int | None]:
@@ -73,16 +85,22 @@ def _weights(run_dir: Path) -> tuple[dict, str, int | None]:
     import torch
 
     from ablate_rl import checkpoint
-    from ablate_rl.logger import read_json
+    from ablate_rl.logger import is_regular, read_json
 
     model = run_dir / "model.pt"
-    if model.exists():
+    if os.path.lexists(model):
+        if not is_regular(model):
+            raise EvaluateError(f"{model} is not a regular file")
         try:
             state = torch.load(model, weights_only=True)
         except Exception as e:  # truncated zip, wrong format, not a tensor file
             raise EvaluateError(f"{model} is corrupt or unreadable ({_first_line(e)})") from None
-        status = read_json(run_dir / "status.json") or {}
-        return state, model.name, status.get("step")
+        if not isinstance(state, dict) or not isinstance(state.get("agent"), dict):
+            raise EvaluateError(
+                f"{model} holds no agent: a {type(state).__name__}, not {{agent: state dict, config_hash: ...}}"
+            )
+        step = (read_json(run_dir / "status.json") or {}).get("step")
+        return state, model.name, step if isinstance(step, int) else None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -122,7 +140,7 @@ def load_policy(run_dir: Path) -> Policy:
         raise EvaluateError(f"{run_dir}: {_first_line(e)}") from None
     try:
         agent.load_state_dict(state["agent"])
-    except (RuntimeError, KeyError) as e:
+    except Exception as e:  # missing or unexpected keys, wrong shapes, values that are no tensors
         raise EvaluateError(f"{run_dir / source} does not fit algo={run.algo.name}: {_first_line(e)}") from None
     agent.eval()
     return Policy(run, agent, source, step)
@@ -142,12 +160,13 @@ def episode_returns(
 
 
 def summarize(returns: np.ndarray) -> dict:
-    """Mean, sample std (ddof=1), IQM and a bootstrap CI of the mean (BCa, percentile if degenerate)."""
+    """Mean, sample std (ddof=1), IQM and a bootstrap CI of the mean (BCa, percentile if degenerate);
+    the std and the CI are NaN for one episode."""
     from ablate_rl.analysis.aggregate import iqm
     from ablate_rl.analysis.stats import mean_ci
 
     x = np.asarray(returns, dtype=float)
-    low, high = mean_ci(x, confidence=CONFIDENCE)
+    low, high = mean_ci(x, confidence=CONFIDENCE) if len(x) > 1 else (math.nan, math.nan)
     return {
         "episodes": len(x),
         "mean": float(x.mean()),
@@ -231,14 +250,43 @@ def record(policy: Policy, path: Path, seed: int, every: int, width: int = 320, 
 
 
 # -- command line ---------------------------------------------------------------
+RESULTS = ("evaluate.json", "evaluate.csv")
+
+
+def check_out(out: Path) -> None:
+    """Before any episode is scored: ``out`` is (or can be made) a folder this process may write."""
+    if os.path.lexists(out) and not out.is_dir():
+        raise EvaluateError(f"--out {out} is not a folder")
+    for name in RESULTS:
+        if os.path.lexists(out / name) and not (out / name).is_file():
+            raise EvaluateError(f"{out / name} is in the way: not a regular file")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise EvaluateError(f"cannot create --out {out}: {e.strerror or _first_line(e)}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise EvaluateError(f"cannot write into {out} (permission denied)")
+
+
 def write_results(out: Path, summary: dict, returns: np.ndarray) -> None:
-    import pandas as pd
+    """Both files atomically (``logger.atomic_write_text``): a full disk leaves the earlier ones intact
+    and no temporary file; raises ``EvaluateError``."""
+    import json
 
-    from ablate_rl.logger import write_json
+    from ablate_rl.logger import atomic_write_text
 
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "evaluate.json", summary)
-    pd.DataFrame({"episode": np.arange(len(returns)), "return": returns}).to_csv(out / "evaluate.csv", index=False)
+    rows = "".join(f"{i},{r!r}\n" for i, r in enumerate(map(float, returns)))
+    texts = {
+        "evaluate.json": json.dumps(summary, indent=2, sort_keys=True, default=str) + "\n",
+        "evaluate.csv": "episode,return\n" + rows,
+    }
+    try:
+        for name in RESULTS:
+            atomic_write_text(out / name, texts[name])
+    except OSError as e:
+        raise EvaluateError(
+            f"cannot write {out}: {e.strerror or _first_line(e)} (earlier results are intact)"
+        ) from None
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
@@ -250,8 +298,11 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--frame-every", type=int, default=5, help="render every k-th control step (default 5)")
     p.add_argument("--out", type=Path, default=None, help="folder for evaluate.json/.csv (default: the run folder)")
     args = p.parse_args(argv)
-    if args.episodes < 2:
-        p.error(f"--episodes={args.episodes} is not allowed: a whole number >= 2 (a CI needs two)")
+    if not 1 <= args.episodes <= EPISODES_MAX:
+        p.error(
+            f"--episodes={args.episodes} is not allowed: a whole number in [1, {EPISODES_MAX}] (as eval.episodes: "
+            f"one simulator per episode; a CI needs two)"
+        )
     if args.frame_every < 1:
         p.error(f"--frame-every={args.frame_every} is not allowed: a whole number >= 1")
     if args.seed is not None and args.seed < 0:
@@ -267,16 +318,25 @@ def main(argv: list[str] | None = None) -> int:
         import torch
 
         torch.set_num_threads(1)
+        out = args.out or args.run_dir
         policy = load_policy(args.run_dir)
+        check_out(out)
         seed = policy.run.seed if args.seed is None else args.seed
         video = None
         if args.video is not None:
             video = record(policy, args.video, seed, args.frame_every)
         returns = episode_returns(policy, args.episodes, seed)
+        summary = summary_of(args, policy, seed, returns, video)
+        write_results(out, summary, returns)
     except EvaluateError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    summary = {
+    report(args, summary, seed, out)
+    return 0
+
+
+def summary_of(args, policy: Policy, seed: int, returns: np.ndarray, video: dict | None) -> dict:
+    return {
         **summarize(returns),
         "run_dir": str(args.run_dir),
         "source": policy.source,
@@ -287,24 +347,28 @@ def main(argv: list[str] | None = None) -> int:
         "stream": EVALUATE_STREAM,
         "video": video,
     }
-    write_results(args.out or args.run_dir, summary, returns)
-    s = summary
+
+
+def report(args, s: dict, seed: int, out: Path) -> None:
+    ci = (
+        f"{CONFIDENCE:.0%} bootstrap CI of the mean [{s['ci_low']:.2f}, {s['ci_high']:.2f}]"
+        if s["episodes"] > 1
+        else "no CI (one episode)"
+    )
     print(
         f"{s['algo']}/{s['env']} {args.run_dir} ({s['source']}, step {s['trained_steps']}): "
         f"{s['episodes']} deterministic episodes on fresh seeds (seed {seed}, stream {EVALUATE_STREAM})"
     )
     print(
-        f"  mean {s['mean']:.2f}  std {s['std']:.2f}  IQM {s['iqm']:.2f}  "
-        f"{CONFIDENCE:.0%} bootstrap CI of the mean [{s['ci_low']:.2f}, {s['ci_high']:.2f}]  "
-        f"min {s['min']:.2f}  max {s['max']:.2f}"
+        f"  mean {s['mean']:.2f}  std {s['std']:.2f}  IQM {s['iqm']:.2f}  {ci}  min {s['min']:.2f}  max {s['max']:.2f}"
     )
+    video = s["video"]
     if video:
         print(
             f"  video {video['video']}: episode 0 (return {video['return']:.2f}), every {video['every']}th "
             f"of {video['steps']} control steps rendered -> {video['frames']} frames at {video['fps']} fps"
         )
-    print(f"  wrote {(args.out or args.run_dir) / 'evaluate.json'} and evaluate.csv")
-    return 0
+    print(f"  wrote {out / 'evaluate.json'} and evaluate.csv")
 
 
 if __name__ == "__main__":

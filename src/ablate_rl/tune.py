@@ -20,6 +20,7 @@ never the installed package), that a study launched from there selects per arm w
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import signal
@@ -52,10 +53,14 @@ class Param:
 
     def corner(self):
         """The space's first point: the first choice, or the low bound."""
+        return self.extremes()[0]
+
+    def extremes(self) -> list:
+        """Every choice, or the two bounds: the values validation must accept before any trial."""
         if self.kind == "choice":
-            return self.choices[0]
-        assert self.low is not None, "parse_param gives every numeric range its bounds"
-        return int(self.low) if self.kind == "int" else self.low
+            return list(self.choices)
+        assert self.low is not None and self.high is not None, "parse_param gives every numeric range its bounds"
+        return [int(self.low), int(self.high)] if self.kind == "int" else [self.low, self.high]
 
     def sample(self, trial):
         if self.kind == "choice":
@@ -79,11 +84,18 @@ def parse_param(text: str) -> Param:
             f"KEY=int:LOW:HIGH or KEY=choice:A,B,..."
         )
     if kind == "choice":
-        return Param(key, kind, choices=tuple(c for c in bounds.split(",") if c))
+        choices = tuple(c.strip() for c in bounds.split(","))
+        if not all(choices):
+            raise TuneError(f"--param {text!r} is not allowed: KEY=choice:A,B,... with no empty choice")
+        return Param(key, kind, choices=choices)
     try:
         low, high = (float(b) for b in bounds.split(":"))
     except ValueError:
         raise TuneError(f"--param {text!r}: the bounds must be two numbers LOW:HIGH") from None
+    if not (math.isfinite(low) and math.isfinite(high)):
+        raise TuneError(f"--param {text!r}: the bounds must be finite numbers")
+    if kind == "int" and not (low.is_integer() and high.is_integer()):
+        raise TuneError(f"--param {text!r}: the bounds of an int space must be whole numbers")
     if not low < high or (kind == "log" and low <= 0):
         raise TuneError(f"--param {text!r}: needs LOW < HIGH" + (" and LOW > 0 (log)" if kind == "log" else ""))
     return Param(key, kind, low, high)
@@ -128,6 +140,20 @@ class Tuner:
         except ConfigError as e:
             raise TuneError(f"a trial's config is invalid: {e}") from None
 
+    def check_space(self):
+        """Plan the space's corner, then each other extreme of each parameter (the rest at the
+        corner), so that a bound no trial could run with is refused before any trial trains; returns
+        the corner's launch."""
+        corner = {p.key: p.corner() for p in self.params}
+        launch = self.plan(corner)
+        for p in self.params:
+            for value in p.extremes()[1:]:
+                try:
+                    self.plan({**corner, p.key: value})
+                except TuneError as e:
+                    raise TuneError(f"--param {p.key}: the value {value!r} of its space is refused: {e}") from None
+        return launch
+
     # -- one trial ----------------------------------------------------------------
     def run_trial(self, trial) -> float:
         import optuna
@@ -139,7 +165,7 @@ class Tuner:
         cmd = [sys.executable, "-m", "ablate_rl", "-m", *self.trial_overrides(values)]
         log = open(launch.root / f"trial_{trial.number}.log", "a")
         proc = subprocess.Popen(
-            cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=die_with_parent
+            cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=die_with(os.getpid())
         )
         reported: set[int] = set()
         try:
@@ -199,17 +225,15 @@ class Tuner:
 
         frames = []
         for job in jobs:
-            try:
-                frames.append(pd.read_csv(job.dir / "eval.csv").set_index("step")["return_mean"])
-            except (FileNotFoundError, pd.errors.EmptyDataError, KeyError):
+            column = eval_column(job.dir)
+            if column is None:
                 return []
+            frames.append(column)
         both = pd.concat(frames, axis=1, join="inner").dropna()
         return [(int(s), float(row.mean())) for s, row in both.iterrows()]
 
     @staticmethod
     def final_scores(jobs) -> list[float]:
-        import pandas as pd
-
         from ablate_rl.logger import read_json
 
         scores = []
@@ -219,7 +243,10 @@ class Tuner:
             if state == "diverged":
                 scores.append(DIVERGED_SCORE)
             elif state == "completed":
-                scores.append(float(pd.read_csv(job.dir / "eval.csv")["return_mean"].iloc[-1]))
+                column = eval_column(job.dir)
+                if column is None or not len(column) or not math.isfinite(column.iloc[-1]):
+                    raise RuntimeError(f"run {job.dir} is completed, but its eval.csv has no final return_mean")
+                scores.append(float(column.iloc[-1]))
             else:
                 raise RuntimeError(f"run {job.dir} is {state}: {status.get('error') or 'see its run.log'}")
         return scores
@@ -263,11 +290,28 @@ class Tuner:
             f"# Arm: {' '.join(self.arm) or '(defaults)'}\n"
             f"# Use it for this arm of a study: python -m ablate_rl -m ... +tuned={self.name}\n"
         )
-        self.out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.out.with_suffix(".yaml.tmp")
-        tmp.write_text(header + yaml.safe_dump(nested, sort_keys=True))
-        os.replace(tmp, self.out)
+        from ablate_rl.logger import atomic_write_text
+
+        try:
+            self.out.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(self.out, header + yaml.safe_dump(nested, sort_keys=True))
+        except OSError as e:  # a full disk: the previous file is intact, no temporary file is left
+            raise TuneError(f"cannot write {self.out}: {e.strerror or e}") from None
         return self.out
+
+
+def eval_column(run_dir: Path):
+    """``return_mean`` of a run's eval.csv indexed by finite whole steps, or ``None`` when the file is
+    missing, no regular file, not UTF-8 or malformed (a bad file fails its trial, not the tuner)."""
+    from ablate_rl.analysis.csvlog import read_logs
+
+    frame, issues, headers = read_logs([run_dir / "eval.csv"])
+    if "step" not in headers[0] or "return_mean" not in headers[0] or not len(frame):
+        return None
+    steps = frame["step"].to_numpy(dtype=float)
+    if not np.isfinite(steps).all() or (steps != np.round(steps)).any():
+        return None
+    return frame.assign(step=steps.astype(int)).set_index("step")["return_mean"].astype(float)
 
 
 def wait_for_runs(jobs, poll_s: float = 2.0) -> None:
@@ -297,15 +341,23 @@ def wait_for_runs(jobs, poll_s: float = 2.0) -> None:
         time.sleep(poll_s)
 
 
-def die_with_parent() -> None:
-    """In the trial's launcher: SIGTERM when the tuner dies, even by SIGKILL (Linux), so its
-    runs checkpoint and say interrupted instead of training on unwatched."""
-    import ctypes
+def die_with(tuner: int):
+    """For the trial's launcher (``preexec_fn``): SIGTERM when the tuner ``tuner`` dies, even by
+    SIGKILL (Linux), so its runs stop (``loop.STOP_GRACE_S``, at once inside a long update) and say
+    interrupted instead of training on unwatched; a tuner that died before the signal was armed
+    is noticed too."""
 
-    try:
-        ctypes.CDLL(None).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+    def arm() -> None:
+        import ctypes
+
+        try:
+            ctypes.CDLL(None).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            return
+        if os.getppid() != tuner:  # gone between the fork and prctl
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    return arm
 
 
 def terminate_as_interrupt(signum, frame):
@@ -379,6 +431,19 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     return args
 
 
+def check_out(out: Path) -> None:
+    """Before any trial trains: the override file can be written where it is asked for."""
+    if os.path.lexists(out) and not out.is_file():
+        raise TuneError(f"--out {out} is not a regular file (a folder?); name the .yaml file to write")
+    folder = out.absolute().parent
+    while not os.path.lexists(folder):  # the folders to be made are made inside the nearest existing one
+        folder = folder.parent
+    if not folder.is_dir():
+        raise TuneError(f"--out {out}: {folder} is in the way (not a folder)")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise TuneError(f"--out {out}: cannot write into {folder} (permission denied)")
+
+
 def tuned_path(name: str) -> Path:
     """Where ``+tuned=NAME`` finds its file: the user's config folder of the working directory."""
     return USER_CONF / "tuned" / f"{name}.yaml"
@@ -403,8 +468,8 @@ def main(argv: list[str] | None = None) -> int:
             args.launcher,
             args.out or tuned_path(args.name),
         )
-        probe = {p.key: p.corner() for p in params}
-        launch = tuner.plan(probe)  # the arm and the space's corner compose and validate before any trial
+        launch = tuner.check_space()  # the arm and the space's extremes compose and validate before any trial
+        check_out(tuner.out)
     except TuneError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -429,7 +494,11 @@ def main(argv: list[str] | None = None) -> int:
     )
 
     def after(study, trial):
-        path = tuner.write_best(study)
+        try:
+            path = tuner.write_best(study)
+        except TuneError as e:  # said, and tried again after the next trial
+            print(f"warning: {e}", file=sys.stderr, flush=True)
+            path = None
         value = (
             "pruned"
             if trial.state == optuna.trial.TrialState.PRUNED
@@ -450,7 +519,11 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt as e:
             print(f"tune {args.name}: {e or 'interrupted'}; start the same command again to continue", file=sys.stderr)
             return 130
-    path = tuner.write_best(study)
+    try:
+        path = tuner.write_best(study)
+    except TuneError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
     if path is None:
         print("error: no trial completed; nothing to write", file=sys.stderr)
         return 1

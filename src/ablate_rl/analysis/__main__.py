@@ -9,6 +9,8 @@ named with ``--study`` has no usable run; 2 for bad arguments or an unusable rec
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -121,11 +123,47 @@ def _recipes(args, p: argparse.ArgumentParser):
         p.error(str(error))
 
 
+#: the free space below which the analysis writes nothing (a margin over the few MB a report,
+#: its figures and tables take)
+SPACE_MIN = 32 * 2**20
+
+
+def out_problem(out: Path) -> str | None:
+    """Why ``--out`` cannot take the outputs (checked before anything is read or written), or ``None``."""
+    if os.path.lexists(out) and not out.is_dir():
+        return f"--out {out} is not a folder"
+    folder = out.absolute()
+    while not os.path.lexists(folder):  # the folders to be made are made inside the nearest existing one
+        folder = folder.parent
+    if not folder.is_dir():
+        return f"--out {out}: {folder} is in the way (not a folder)"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return f"--out {out}: cannot write into {folder} (permission denied)"
+    free = shutil.disk_usage(folder).free
+    if free < SPACE_MIN:
+        return f"--out {out}: {free / 2**20:.1f} MB free on its disk; a report may take {SPACE_MIN // 2**20} MB"
+    return None
+
+
 def main(argv=None) -> int:
     p = parser()
     args = p.parse_args(argv)
+    try:
+        return analyse(p, args)
+    except OSError as error:  # a disk that fills while writing: the files written whole so far stay
+        where = error.filename or args.out or args.runs_dir
+        print(f"error: cannot write {where}: {error.strerror or error}", file=sys.stderr)
+        return 1
+
+
+def analyse(p: argparse.ArgumentParser, args) -> int:
     if not args.runs_dir.is_dir():
         p.error(f"RUNS_DIR {args.runs_dir}: no such folder")
+    out_dir = args.out or (Path("figures") if args.command in COMMAND_KINDS else None)
+    problem = out_problem(out_dir) if out_dir is not None else None
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return 1
     if args.resamples < 100:
         p.error(f"--resamples {args.resamples}: use at least 100")
     recipes, base_dir = _recipes(args, p) if args.command not in ("load", "contrast") else ([], Path("."))

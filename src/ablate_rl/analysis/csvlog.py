@@ -35,6 +35,11 @@ def _check(data: bytes, name: str) -> _Checked:
     if not data.strip():
         out.issues.append(f"{name}: empty file")
         return out
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError:  # a cell of such bytes becomes text, which _numeric reports and reads as NaN
+        data = data.decode("utf-8", errors="replace").encode("utf-8")
+        out.issues.append(f"{name}: bytes that are not UTF-8 (read as U+FFFD)")
     if not data.endswith(b"\n"):
         data = data[: data.rfind(b"\n") + 1]
         out.issues.append(f"{name}: truncated last line (dropped)")

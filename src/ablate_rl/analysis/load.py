@@ -84,8 +84,19 @@ def discover(root: Path, refused: list[str] | None = None) -> tuple[list[Path], 
     return run_dirs, study_files
 
 
-def _read_text(path: Path, issues: list[str], what: str) -> str | None:
+def link_out(path: Path, root: Path) -> str | None:
+    """Why ``path`` is not read: a symbolic link (or a link in its folders) leaving ``root``; else ``None``."""
+    if os.path.lexists(path) and not inside(path, root):
+        return f"symbolic link to {os.path.realpath(path)}, outside the runs folder (not read)"
+    return None
+
+
+def _read_text(path: Path, issues: list[str], what: str, root: Path | None = None) -> str | None:
     try:
+        outside = link_out(path, root) if root is not None else None
+        if outside:
+            issues.append(f"{what}: {outside}")
+            return None
         if path.exists() and not path.is_file():  # a folder, a FIFO (which would block), a device
             issues.append(f"{what}: not a regular file")
             return None
@@ -159,18 +170,19 @@ def read_run(run_dir: Path, root: Path) -> dict:
     """The metadata of one run folder, as a grid entity plus `state`, `steps`, `issues`."""
     issues: list[str] = []
     status = (
-        _parse(_read_text(run_dir / "status.json", issues, "status.json"), _json(dict), issues, "status.json") or {}
+        _parse(_read_text(run_dir / "status.json", issues, "status.json", root), _json(dict), issues, "status.json")
+        or {}
     )
     cfg, overrides = None, None
     if (run_dir / ".hydra").is_dir():
         cfg = _parse(
-            _read_text(run_dir / ".hydra/config.yaml", issues, ".hydra/config.yaml"),
+            _read_text(run_dir / ".hydra/config.yaml", issues, ".hydra/config.yaml", root),
             _yaml(dict),
             issues,
             ".hydra/config.yaml",
         )
         overrides = _parse(
-            _read_text(run_dir / ".hydra/overrides.yaml", issues, ".hydra/overrides.yaml"),
+            _read_text(run_dir / ".hydra/overrides.yaml", issues, ".hydra/overrides.yaml", root),
             _yaml(list),
             issues,
             ".hydra/overrides.yaml",
@@ -364,6 +376,22 @@ def _log_checks(records: list[dict], frame: pd.DataFrame, headers: list[tuple]) 
 LEFT_OUT = " (run left out of the statistics)"  # the suffix of every issue that makes a run unusable
 
 
+def _whole_steps(frame: pd.DataFrame, records: list[dict]) -> pd.DataFrame:
+    """Drop the rows whose step is not a finite whole number (``inf``, text read as NaN): no grid
+    places them; their run is flagged and left out."""
+    if not len(frame) or "step" not in frame:
+        return frame
+    step = frame["step"].to_numpy(dtype=float)
+    bad = ~np.isfinite(step) | (step != np.round(step))
+    if not bad.any():
+        return frame
+    for i, n in frame.loc[bad, RUN].value_counts().items():
+        records[int(i)]["issues"].append(
+            f"eval.csv: {n} row(s) whose step is not a finite whole number (dropped){LEFT_OUT}"
+        )
+    return frame.loc[~bad].reset_index(drop=True)
+
+
 def _row_checks(records: list[dict], frame: pd.DataFrame) -> None:
     """Rows no statistic may use: non-finite returns, repeated steps, steps beyond the budget."""
     if not len(frame) or "step" not in frame:
@@ -507,9 +535,12 @@ def build(
     """Read every run folder (no cache); `refused` are lines about folders not read (links out)."""
     records = [read_run(d, root) for d in _progress(run_dirs, progress, "reading runs")]
     studies = _read_studies(study_files)
-    frame, log_issues, headers = read_logs([d / "eval.csv" for d in run_dirs])
-    for r, extra in zip(records, log_issues):
-        r["issues"].extend(extra)
+    logs = [d / "eval.csv" for d in run_dirs]
+    outside = [link_out(p, root) for p in logs]
+    frame, log_issues, headers = read_logs([None if o else p for p, o in zip(logs, outside)])
+    for r, extra, out in zip(records, log_issues, outside):
+        r["issues"].extend([f"eval.csv: {out}"] if out else extra)
+    frame = _whole_steps(frame, records)
     _log_checks(records, frame, headers)
     arm_keys, expected = _resolve_studies(records, studies)
     _arm_checks(records, frame)
@@ -586,7 +617,11 @@ def load_train(runset: RunSet, studies=None, columns=None, use_cache: bool = Tru
     cache_dir = runset.root / CACHE_DIR
     if use_cache and (hit := cache.read(cache_dir, name, key)):
         return hit[0]["train"], hit[0]["issues"]
-    frame, log_issues, _ = read_logs(paths, usecols=usecols)
+    outside = [link_out(p, runset.root) for p in paths]
+    frame, log_issues, _ = read_logs([None if o else p for p, o in zip(paths, outside)], usecols=usecols)
+    for found, out, path in zip(log_issues, outside, paths):
+        if out:
+            found.append(f"{path.name}: {out}")
     if len(frame):
         frame = frame.sort_values([RUN, "step"], kind="stable")
     train = attach_metadata(runs, frame)

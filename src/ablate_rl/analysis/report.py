@@ -9,7 +9,7 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
-from ablate_rl.logger import read_log
+from ablate_rl.logger import atomic_write_text, read_log
 
 from . import completeness
 from .artefacts import KL_COLUMNS, Artefact, Context, build
@@ -111,7 +111,7 @@ def write_report_md(runset: RunSet, artefacts: list[Artefact], out_dir: Path, cl
                 parts += [f"## {title}", ""]
             parts.append(_section(a, out_dir))
     path = Path(out_dir) / "report.md"
-    path.write_text("\n".join(parts))
+    atomic_write_text(path, "\n".join(parts))  # a full disk leaves the previous report whole
     return path
 
 
@@ -125,7 +125,7 @@ def write_completeness(runset: RunSet, out_dir: Path) -> list[Path]:
     }
     paths = []
     for name, frame in frames.items():
-        frame.to_csv(out_dir / f"{name}.csv", index=False)
+        atomic_write_text(out_dir / f"{name}.csv", frame.to_csv(index=False))
         paths.append(out_dir / f"{name}.csv")
     return paths
 

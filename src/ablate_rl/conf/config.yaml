@@ -12,6 +12,7 @@ defaults:            # this file's values first, so an algo's config may overrid
   - optional budget_study: ${budget}_${sweep}   # its per-study part: conf/budget_study/
   - debug: null        # debug=smoke: same grid, tiny budget, into runs_smoke/
   - optional smoke: ${debug}_${algo}   # the per-algorithm part of debug=smoke: conf/smoke/smoke_<algo>.yaml
+  - optional smoke_study: ${debug}_${sweep}   # its per-study part: conf/smoke_study/smoke_<study>.yaml
   - override hydra/job_logging: ablate
 
 study: adhoc          # runs land in ${run_root}/${study}/<job>/
