@@ -82,9 +82,9 @@ reproduce: install       ## make reproduce [REPRODUCE="<studies>"]: a failed stu
 	$(MAKE) --no-print-directory figures RUNS=runs_reduced || failed="$$failed figures"; \
 	if [ -n "$$failed" ]; then echo "error: failed:$$failed (relaunch to retry)"; exit 1; fi
 
-ARCHIVE ?= results/$(notdir $(abspath $(RUNS)))
-archive: install         ## make archive RUNS=<runs folder>: its logs without weights into results/<its name>/ (git-ignored), to keep off the machine
-	$(PY) -m ablate_rl.archive $(RUNS) $(ARCHIVE)
+RESULTS ?= results
+archive: install         ## make archive RUNS=<runs folder> [RESULTS=results]: its finished runs' logs, no weights, into the results store RESULTS/<budget>/<study>/ (docs/run_contract.md)
+	$(PY) -m ablate_rl.archive $(RUNS) $(RESULTS)
 
 bench: install
 	$(PY) benchmarks/bench_speed.py
