@@ -427,7 +427,7 @@ def evaluate_one(
         floor_tasks=",".join(floors),
         sd=mean_c.sd,
         mean_a=_task_mean(values, a, used),
-        mean_b=float(b) if b_arm is None else _task_mean(values, b_arm, used),
+        mean_b=float(cast(float, b)) if b_arm is None else _task_mean(values, b_arm, used),
         flags="; ".join(
             [
                 *(f"{arm}: {f}" for arm in arms_used for f in arm_flags.get(arm, [])),
@@ -494,7 +494,7 @@ def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
         return row
     margin = settings.margin(claim)
     if _is_number(b):
-        c = ct.bootstrap_contrast(value[a], constant=float(b), resamples=settings.resamples)
+        c = ct.bootstrap_contrast(value[a], constant=float(cast(float, b)), resamples=settings.resamples)
     else:
         c = ct.bootstrap_contrast(value[a], value[str(b)], resamples=settings.resamples)
     task = "cartpole_swingup shapes"
@@ -506,7 +506,7 @@ def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
         b=f"{b:g}" if _is_number(b) else str(b),
         min_effect=margin,
         mean_a=float(np.mean(value[a])),
-        mean_b=float(b) if _is_number(b) else float(np.mean(value[str(b)])),
+        mean_b=float(cast(float, b)) if _is_number(b) else float(np.mean(value[str(b)])),
         n_a=c.n_a,
         n_b=c.n_b,
         min_n=min(c.n_a, c.n_b) if c.n_b else c.n_a,
@@ -516,7 +516,7 @@ def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
         data=cast(Path, path).as_posix(),
     )
     _put_decision(row, decision, {task: c})
-    row["_bootstrap"] = True
+    row.update(decided_by="", _bootstrap=True)
     return row
 
 
@@ -644,7 +644,8 @@ def _two_sd_row(claim: Claim, done: dict[str, dict]) -> dict:
     `each` every task, under `some` its deciding one, under `mean` every task averaged) must
     meet |diff| > 2 sqrt((s1² + s2²) / 2). Descriptive: a count, no test."""
     row = _empty_row(claim, "")
-    held, failed = [], []
+    held: list[str] = []
+    failed: list[str] = []
     for r in done.values():
         if r.get("origin") != "paper" or r["verdict"] != "supported" or r.get("expect") not in ct.DIRECTIONAL:
             continue

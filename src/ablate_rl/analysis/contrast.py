@@ -253,7 +253,7 @@ class Decision:
     p_against: float
     large_enough: bool
     decided_by: str
-    shown: object  # the contrast whose estimate and interval the row shows
+    shown: Contrast | BootstrapContrast  # the contrast whose estimate and interval the row shows
     per_task: dict
 
 
