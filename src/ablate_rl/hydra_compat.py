@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import Any
 
 from hydra._internal.config_loader_impl import get_overrides_dirname as _get_overrides_dirname
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper as _BasicSweeper
@@ -35,7 +36,7 @@ def launching_only(keep: Callable[[list[str]], bool]) -> Iterator[None]:
 
     # the class Hydra instantiates: its plugin scan imports the module anew, so not _BasicSweeper
     name = f"{_BasicSweeper.__module__}.{_BasicSweeper.__name__}"
-    sweeper = Plugins.instance().class_name_to_class.get(name, _BasicSweeper)
+    sweeper: Any = Plugins.instance().class_name_to_class.get(name, _BasicSweeper)
     original = sweeper.setup
 
     def setup(self, *args, **kwargs) -> None:
@@ -48,8 +49,8 @@ def launching_only(keep: Callable[[list[str]], bool]) -> Iterator[None]:
 
         self.launcher.launch = launch_kept
 
-    sweeper.setup = setup  # type: ignore[method-assign]
+    sweeper.setup = setup
     try:
         yield
     finally:
-        sweeper.setup = original  # type: ignore[method-assign]
+        sweeper.setup = original

@@ -91,14 +91,14 @@ def hydra_hash(run_dir: Path) -> str | None:
     path = run_dir / ".hydra" / "config.yaml"
     if not is_regular(path):
         return None
-    from omegaconf import OmegaConf
+    from omegaconf import DictConfig, OmegaConf
 
     from ablate_rl.config import validate
     from ablate_rl.loop import config_hash
 
     try:
         cfg = OmegaConf.load(path)
-        return config_hash(validate(cfg)) if hasattr(cfg, "keys") else None
+        return config_hash(validate(cfg)) if isinstance(cfg, DictConfig) else None
     except Exception:  # an older or hand-edited config: not a record this code can read
         return None
 

@@ -19,6 +19,7 @@ import io
 import os
 import shutil
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -45,7 +46,7 @@ def budget_of(run_dir: Path) -> str:
     """The run's Hydra budget choice (``.hydra/hydra.yaml``: ``hydra.runtime.choices.budget``)."""
     path = Path(run_dir) / ".hydra" / "hydra.yaml"
     try:
-        data = yaml.load(path.read_text(), Loader=_Loader) if is_regular(path) else None
+        data: Any = yaml.load(path.read_text(), Loader=_Loader) if is_regular(path) else None
         budget = data["hydra"]["runtime"]["choices"].get("budget")
     except Exception:  # missing, unreadable or another shape: the run has no budget choice
         return DEFAULT_BUDGET
