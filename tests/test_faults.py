@@ -63,11 +63,12 @@ def test_a_locked_run_in_a_study_is_skipped_and_the_rest_runs(tmp_path):
     tiny = [a for a in TINY if not a.startswith("seed")]
     cli([*tiny, "seed=0"], tmp_path)  # creates the folder layout for seed 0 ...
     (done,) = run_dirs(tmp_path)
-    (done / "status.json").unlink()  # ... and makes it look unfinished
+    (done / "status.json").unlink()  # ... and makes it look unstarted (model.pt alone would be damaged)
+    (done / "model.pt").unlink()
     with FileLock(done / "run.lock"):
         proc = cli([*tiny, "-m", "seed=range(2)"], tmp_path, check=False)
     assert "is being written by another process" in proc.stderr
-    assert proc.returncode == 0
+    assert proc.returncode == 1 and "1 refused" in proc.stderr  # a refused job: the launch did not succeed
     (other,) = run_dirs(tmp_path)  # seed 1 ran; the locked folder was left untouched
     assert "seed=1" in other.name and not (done / "status.json").exists()
 

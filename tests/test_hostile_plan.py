@@ -238,6 +238,9 @@ def test_the_planner_survives_malformed_status_files(tmp_path, monkeypatch):
     paths[3].mkdir()
     assert [j.state for j in launch.jobs] == ["damaged"] * 4
     assert "4 damaged" in launch.summary()
+    fields = {"state": "running", "checkpoint_step": "abc", "config_hash": launch.jobs[0].identity}
+    paths[0].write_text(json.dumps(fields))  # a wrong-typed field of a readable status
+    assert launch.jobs[0].state == "running" and launch.cost().text("basic", 1).startswith("cost: 4 runs to train")
 
 
 def test_n_jobs_beyond_the_cores_is_capped_and_costed_as_capped(tmp_path, monkeypatch):
@@ -274,7 +277,7 @@ def test_a_relaunch_with_bookkeeping_keys_rewrites_no_file_of_a_finished_run(tmp
 
     before = files()
     again = cli(["-m", *TINY, "seed=0", "study=s", "threads=1", "log.train_every=0"], tmp_path)
-    assert "1 done" in again.stdout and "[skipped]" not in again.stdout
+    assert "1 done" in again.stdout and again.stdout.count("[skipped]") == 1
     single = cli([*TINY, "seed=0", "study=s", "progress=false"], tmp_path)
     assert "[skipped]" in single.stdout and "completed already" in single.stdout
     assert files() == before

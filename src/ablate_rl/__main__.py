@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> None:
             to_train = [
                 j.run
                 for j in launch.jobs
-                if j.run is not None and j.dir.name not in prepared.not_trained and j.state not in FINAL_STATES
+                if j.run is not None and prepared.launches(j.overrides) and j.state not in FINAL_STATES
             ]
             try:
                 for warning in check_launch(to_train, launch.launcher, dry_run):
@@ -106,13 +106,17 @@ def main(argv: list[str] | None = None) -> None:
                     else ""
                 )
             )
-            print(launch.cost(exclude=prepared.not_trained).text(launch.launcher, launch.workers), flush=True)
+            idle = prepared.not_trained | {j.dir.name for j, _ in prepared.damaged}  # damaged: not trained either
+            print(launch.cost(exclude=idle).text(launch.launcher, launch.workers), flush=True)
         if dry_run:
             print("dry run: nothing was started")
             return
         if multirun:
             assert prepared is not None  # prepared above: a multirun that is not a dry run
             launch.write_study_json(prepared.shared, prepared.restored)
+            for job in launch.jobs:  # not launched: Hydra would rewrite their .hydra/ and run.log
+                if not prepared.launches(job.overrides):
+                    print(f"[skipped] {job.dir} ({job.state})")
             argv += launch.hydra_overrides
         else:
             state = launch.jobs[0].state
@@ -138,12 +142,13 @@ def main(argv: list[str] | None = None) -> None:
         hydra_main()  # the jobs that are done are not launched: Hydra would rewrite their .hydra/ and run.log
     if launch is not None and multirun:
         c = launch.counts()
-        failed, damaged, held = c.get("failed", 0), c.get("damaged", 0), c.get("running", 0)
+        failed, damaged = c.get("failed", 0), c.get("damaged", 0)
+        held = c.get("running", 0) + c.get("new", 0)  # launched, yet still running or not started: refused
         if failed or damaged or held:  # the study went on with its other runs; the launch did not succeed
             print(
                 f"error: {failed + damaged + held} of {len(launch.jobs)} runs of study {launch.study} are not "
-                f"finished: {failed} failed, {damaged} damaged, {held} held by another process (their "
-                f"status.json and run.log say why; relaunch to retry them)",
+                f"finished: {failed} failed, {damaged} damaged, {held} refused (held by another process) "
+                f"(status.json, run.log and the lines above say why; relaunch to retry them)",
                 file=sys.stderr,
             )
             sys.exit(1)

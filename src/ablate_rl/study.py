@@ -138,7 +138,9 @@ class Plan:
         return target
 
     def steps_done(self, job: Job) -> int:
-        return int((read_json(job.dir / C.STATUS) or {}).get("checkpoint_step") or 0)
+        from ablate_rl.status import number
+
+        return number((read_json(job.dir / C.STATUS) or {}).get("checkpoint_step"), int) or 0
 
     def cost(self, rates=None, exclude: Collection[str] = frozenset()):
         """The estimated cost of the runs still to train (``cost.Estimate``); ``exclude``: job folder
