@@ -372,3 +372,83 @@ def test_effect_tables_count_failed_runs(tmp_path):
     recipe = make_recipe({"name": "e", "kind": "effects", "study": "s", "baseline": "y"})[0]
     table = pd.read_csv(artefacts.build(ctx, recipe).files[0])
     assert (table["failed"] == 1).all() and (table["failed_base"] == 0).all()
+
+
+# --- divergence cannot rescue an arm from "contradicted" ------------------------------------------
+
+
+TEN = np.array([-25.0, -20, -14, -8, -3, 3, 8, 14, 20, 25])
+
+
+def test_divergence_cannot_rescue_an_arm_from_contradicted(tmp_path):
+    """x is 30 points below y on every seed: contradicted. Let two of x's ten seeds diverge (the
+    floor): Welch's interval widens past significance, the ranks do not move, and the claim stays
+    contradicted."""
+    claims = [claim(scope="each")]
+    calm = plant(tmp_path / "calm", {"x": {"t1": 470}, "y": {"t1": 500}}, spread=TEN)
+    assert verdicts(calm, claims).loc["c", "verdict"] == "contradicted"
+    bad = {("x", "t1", 0): "diverged", ("x", "t1", 9): "diverged"}
+    root = plant(tmp_path / "div", {"x": {"t1": 470}, "y": {"t1": 500}}, spread=TEN, state=bad)
+    for seed in (0, 9):  # they stopped after two evaluations: the rest scores the floor
+        run = next((root / "s").glob(f"*init=x*seed={seed}*"))
+        lines = (run / "eval.csv").read_text().splitlines()
+        (run / "eval.csv").write_text("\n".join(lines[:3]) + "\n")
+    row = verdicts(root, claims).loc["c"]
+    assert row["p"] > 0.05  # Welch alone would have said "not significant"
+    assert row["verdict"] == "contradicted" and "rank test" in row["flags"]
+    assert row["p_against_rank"] < 0.01
+
+
+def test_the_rank_test_is_only_asked_when_the_favoured_arm_diverged_more(tmp_path):
+    root = plant(tmp_path, {"x": {"t1": 495}, "y": {"t1": 500}}, spread=TEN, state={("y", "t1", 0): "diverged"})
+    row = verdicts(root, [claim(scope="each")]).loc["c"]
+    assert np.isnan(row["p_against_rank"]) and row["verdict"] == "not significant"
+
+
+def test_rank_against_by_scope_against_scipy():
+    x = [np.arange(5.0), np.arange(5.0) + 10]
+    y = [np.arange(5.0) + 3, np.arange(5.0) + 8]
+    p = [stats.mannwhitneyu(a, b).pvalue for a, b in zip(x, y)]
+    assert ct.rank_against(x, y, "each", "greater") == pytest.approx(min(1, 2 * p[0]))  # task 2 goes the claim's way
+    assert ct.rank_against(x, y, "some", "greater") == 1.0  # task 2 holds the claim up
+    assert ct.rank_against(x, y, "each", "less") == pytest.approx(min(1, 2 * p[1]))
+    assert ct.rank_against(x, y, "some", "less") == 1.0  # task 1 holds it up
+    down = [a - 4 for a in x]  # both tasks below: the mean scope combines their one-sided z (Stouffer)
+    one = [stats.mannwhitneyu(a, b, alternative="less").pvalue for a, b in zip(down, y)]
+    total = sum(stats.norm.isf(q) for q in one) / np.sqrt(2)
+    assert ct.rank_against(down, y, "mean", "greater") == pytest.approx(2 * stats.norm.sf(total))
+    assert ct.rank_against(down, y, "mean", "less") == 1.0
+
+
+def rank_rule_calibration(reps: int, effect_sd: float, p_div: float, fixed_div: int, tasks: int, level: float, seed=0):
+    """Share of replications contradicted, Welch alone and with the rank rule: arm a (the arm
+    "a > b" favours) is `effect_sd` SDs worse than b (SD 50, n = 10 per task); its runs diverge
+    (score 0) with probability `p_div` in both arms, or exactly `fixed_div` of a's per task."""
+    rng = np.random.default_rng(seed)
+    hits = {"welch": 0, "rule": 0}
+    for _ in range(reps):
+        a, b, da, db = [], [], 0, 0
+        for _t in range(tasks):
+            x, y = rng.normal(500 - 50 * effect_sd, 50, 10), rng.normal(500, 50, 10)
+            mx = np.arange(10) < fixed_div if fixed_div else rng.random(10) < p_div
+            my = np.zeros(10, bool) if fixed_div else rng.random(10) < p_div
+            x[mx], y[my] = 0.0, 0.0
+            da, db = da + mx.sum(), db + my.sum()
+            a.append(x)
+            b.append(y)
+        welch = ct.task_tests(ct.contrast(a, b), "greater", 50.0)[1] < level
+        rank = da > db and ct.rank_against(a, b, "mean", "greater") < level
+        hits["welch"] += welch
+        hits["rule"] += welch or rank
+    return {k: v / reps for k, v in hits.items()}
+
+
+@pytest.mark.slow
+def test_calibration_of_the_rank_rule():
+    """The rows of docs/analysis.md's rank-rule calibration, at 500 replications (2000 there)."""
+    null = rank_rule_calibration(500, 0.0, 0.1, 0, tasks=3, level=0.05)
+    assert null["rule"] <= 0.045  # one-sided contradictions of a true null: nominal 0.025
+    rescued = rank_rule_calibration(500, 3.0, 0.0, 2, tasks=1, level=0.05 / 20, seed=1)
+    calm = rank_rule_calibration(500, 3.0, 0.0, 0, tasks=1, level=0.05 / 20, seed=2)
+    assert rescued["welch"] < calm["welch"] - 0.1  # divergence hides the effect from Welch ...
+    assert rescued["rule"] >= calm["rule"] - 0.03  # ... not from the rule

@@ -436,6 +436,14 @@ def evaluate_one(
         ),
     )
     row.update(divergence(runs[runs["env"].isin(used)], a, b_arm))
+    if claim.expect in ct.DIRECTIONAL and b_arm is not None:
+        favoured, other = ("div_a", "div_b") if claim.expect == "greater" else ("div_b", "div_a")
+        if row[favoured] > row[other]:  # the arm the claim favours diverged more: ranks too
+            tested = informative or used
+            a_t = [_samples(values, a, t) for t in tested]
+            row["p_against_rank"] = ct.rank_against(
+                a_t, [_samples(values, b_arm, t) for t in tested], claim.scope, claim.expect
+            )
     if not informative:
         row.update(verdict="not informative", reason=f"no arm leaves its initial return on {', '.join(floors)}")
         return row
@@ -580,6 +588,11 @@ def adjust(rows: list[dict], claims: dict[str, Claim], settings: Settings) -> No
             row["p_holm"], row["family"] = float(p_holm), m
             row["ci_fam_low"], row["ci_fam_high"] = c.ci(1 - settings.alpha / m)
             row["verdict"] = _verdict(row["p_holm"], row["p_against"], row["large_enough"], settings.alpha, m)
+            rank = row.get("p_against_rank", np.nan)
+            undecided = row["verdict"] in ("not significant", "too small")
+            if undecided and np.isfinite(rank) and min(1.0, rank * m) < settings.alpha:
+                row["verdict"] = "contradicted"  # divergence widened Welch's interval; the ranks did not move
+                row["flags"] = "; ".join(filter(None, [row["flags"], "contradicted by the rank test (Mann-Whitney)"]))
             floor_reason = row.pop("_floor_reason", "")
             if floor_reason and row["verdict"] in ("supported", "too small", "not significant", "not informative"):
                 row["verdict"], row["reason"] = "not informative", floor_reason
@@ -693,6 +706,7 @@ COLUMNS = [
     "q_bh_all",
     "family_all",
     "p_against",
+    "p_against_rank",
     "large_enough",
     "seeds_needed",
     "min_effect",

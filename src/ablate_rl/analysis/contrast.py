@@ -298,3 +298,32 @@ def decide(contrasts: dict, scope: str, expect: str, margin: float, mean=None) -
     p = min(1.0, T * pool[best]) if np.isfinite(pool[best]) else np.nan
     against = max(againsts.values()) if againsts else np.nan
     return Decision(p, against, bool(witnesses), best, contrasts[best], tests)
+
+
+def rank_against(a_tasks, b_tasks, scope: str, expect: str) -> float:
+    """p of the rank test whose rejection contradicts a directional claim (Mann-Whitney U per
+    task, two-sided; tasks combined by the claim's scope as `decide` combines Welch's tests:
+    each = Bonferroni over tasks, some = every task, mean = Stouffer over the tasks' one-sided z).
+
+    Ranks do not widen when runs score the floor, so this is the test that keeps a divergence
+    from hiding an effect against the arm that diverged (docs/analysis.md, "No survivorship")."""
+    sign = 1 if expect == "greater" else -1  # the claim's direction
+    against, z = [], []
+    for x, y in zip(a_tasks, b_tasks):
+        x, y = finite(x), finite(y)
+        if len(x) < 2 or len(y) < 2:
+            continue
+        two = stats.mannwhitneyu(x, y, alternative="two-sided")
+        shift = np.sign(two.statistic / (len(x) * len(y)) - 0.5)  # +1: a tends above b
+        against.append(float(two.pvalue) if shift == -sign else 1.0)
+        side = "less" if sign == 1 else "greater"  # one-sided against the claim
+        z.append(float(stats.norm.isf(stats.mannwhitneyu(x, y, alternative=side).pvalue)))
+    if not against:
+        return np.nan
+    T = len(against)
+    if scope == "each":
+        return min(1.0, T * min(against))
+    if scope == "some":
+        return max(against)
+    total = float(np.sum(z) / np.sqrt(T))
+    return float(min(1.0, 2 * stats.norm.sf(total))) if total > 0 else 1.0
