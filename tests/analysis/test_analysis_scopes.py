@@ -452,3 +452,53 @@ def test_calibration_of_the_rank_rule():
     calm = rank_rule_calibration(500, 3.0, 0.0, 0, tasks=1, level=0.05 / 20, seed=2)
     assert rescued["welch"] < calm["welch"] - 0.1  # divergence hides the effect from Welch ...
     assert rescued["rule"] >= calm["rule"] - 0.03  # ... not from the rule
+
+
+# --- one-sample claims on a skewed positive metric ------------------------------------------------
+
+
+def test_the_ratio_contrast_is_the_t_test_of_log_values():
+    x = np.array([0.004, 0.02, 0.011, 0.05, 0.007, 0.013])
+    c = ct.log_contrast([x], 0.01)
+    ref = stats.ttest_1samp(np.log(x), np.log(0.01))
+    gm = np.exp(np.log(x).mean())
+    assert c.diff == pytest.approx(gm - 0.01)
+    assert c.p_two_sided() == pytest.approx(ref.pvalue)
+    low, high = c.ci(0.95)
+    ci = ref.confidence_interval(0.95)  # of mean(log x): the geometric mean's interval, less c
+    assert (low, high) == pytest.approx((np.exp(ci.low) - 0.01, np.exp(ci.high) - 0.01))
+    bound = 0.0025  # H0: G - c <= 0.0025, i.e. mean(log x) <= log(0.0125)
+    one = stats.ttest_1samp(np.log(x), np.log(0.0125), alternative="greater").pvalue
+    assert c.p_greater(bound) == pytest.approx(one)
+    assert ct.log_contrast([np.array([0.0, 0.1])], 0.01) is None  # not positive: the plain t test
+
+
+def one_sample_calibration(reps: int, noise: str, n: int, seed: int = 0) -> dict:
+    """Share of replications rejecting at one-sided 0.025: the t test of the mean at a true mean
+    of c (low and high side) and the t test of log values at a true geometric mean of c."""
+    rng = np.random.default_rng(seed)
+    if noise == "lognormal":  # standardised lognormal's sigma = 1 (skewness 6.2)
+        draw = rng.lognormal(0.0, 1.0, (reps, n))
+        mean, gm = np.exp(0.5), 1.0
+    else:  # gamma with shape k, scale 1: mean k, geometric mean exp(digamma(k))
+        k = float(noise.removeprefix("gamma"))
+        draw = rng.gamma(k, 1.0, (reps, n))
+        mean, gm = k, float(np.exp(__import__("scipy").special.digamma(k)))
+    t_low = stats.ttest_1samp(draw, mean, axis=1, alternative="less").pvalue < 0.025
+    t_high = stats.ttest_1samp(draw, mean, axis=1, alternative="greater").pvalue < 0.025
+    logs = np.log(draw)
+    l_low = stats.ttest_1samp(logs, np.log(gm), axis=1, alternative="less").pvalue < 0.025
+    l_high = stats.ttest_1samp(logs, np.log(gm), axis=1, alternative="greater").pvalue < 0.025
+    rates = {"t_low": t_low, "t_high": t_high, "log_low": l_low, "log_high": l_high}
+    return {k: float(v.mean()) for k, v in rates.items()}
+
+
+def test_one_sample_calibration_on_skewed_positive_data():
+    """The rows of docs/analysis.md's one-sample calibration (20 000 replications there)."""
+    for n in (5, 10):
+        skewed = one_sample_calibration(4000, "lognormal", n)
+        assert skewed["t_low"] > 0.1  # the mean's t test: the audit's 11-18% on the low side
+        assert skewed["log_low"] < 0.035 and skewed["log_high"] < 0.035
+        gamma = one_sample_calibration(4000, "gamma2", n, seed=1)  # log of a gamma is left-skewed:
+        assert gamma["log_low"] < 0.025 and gamma["log_high"] < 0.055  # the high side runs to ~2x
+        assert max(gamma["log_low"], gamma["log_high"]) < gamma["t_low"]

@@ -43,6 +43,8 @@ FIXED_MIN_EFFECT = {
     "mass_at_limits": 0.05,
 }
 DERIVED = {"final", "auc", "auc_spread", "kl_mean", "kl_peak"}
+#: Metrics whose one-sample claims (against a constant) test the runs' geometric mean.
+LOG_SCALE = ("kl_mean", "kl_peak")
 
 
 class ClaimError(ValueError):
@@ -323,16 +325,18 @@ def _samples(values: pd.DataFrame, arm: str, task: str, column: str = "value") -
     return values.loc[(values["arm"] == arm) & (values["env"] == task), column].to_numpy(float)
 
 
-def task_contrasts(values: pd.DataFrame, a: str, b, tasks) -> dict[str, ct.Contrast]:
+def task_contrasts(values: pd.DataFrame, a: str, b, tasks, log: bool = False) -> dict:
     """The contrast of arm `a` against arm `b` (or the number `b`) on each task where both have
-    at least two runs."""
-    out = {}
+    at least two runs; with `log`, a one-sample contrast is the geometric mean's (`RatioContrast`)
+    wherever the values are positive."""
+    out: dict = {}
     for t in tasks:
         x = _samples(values, a, t)
         if np.isfinite(x).sum() < 2:
             continue
         if _is_number(b):
-            out[t] = ct.contrast([x], constant=float(b))
+            ratio = ct.log_contrast([x], float(b)) if log else None
+            out[t] = ratio if ratio is not None else ct.contrast([x], constant=float(b))
             continue
         y = _samples(values, b, t)
         if np.isfinite(y).sum() >= 2:
@@ -340,12 +344,13 @@ def task_contrasts(values: pd.DataFrame, a: str, b, tasks) -> dict[str, ct.Contr
     return out
 
 
-def evaluate_contrast(values: pd.DataFrame, a: str, b, tasks) -> tuple[ct.Contrast, list[str]]:
+def evaluate_contrast(values: pd.DataFrame, a: str, b, tasks, log: bool = False) -> tuple:
     """The contrast of the mean over `tasks` of arm `a` against arm `b` (or the number `b`)."""
     used = list(task_contrasts(values, a, b, tasks))
     a_tasks = [_samples(values, a, t) for t in used]
     if _is_number(b):
-        return ct.contrast(a_tasks, constant=float(b)), used
+        ratio = ct.log_contrast(a_tasks, float(b)) if log else None
+        return (ratio if ratio is not None else ct.contrast(a_tasks, constant=float(b))), used
     return ct.contrast(a_tasks, [_samples(values, b, t) for t in used]), used
 
 
@@ -399,7 +404,8 @@ def evaluate_one(
     asked = [t for t in (claim.tasks or present) if t in present]
     margin = settings.margin(claim)
     row.update(a=a, b=b if isinstance(b, str) else f"{b:g}", min_effect=margin)
-    contrasts = task_contrasts(values, a, b, asked)
+    log = claim.metric in LOG_SCALE  # one-sample claims on a positive, right-skewed metric
+    contrasts = task_contrasts(values, a, b, asked, log)
     if not contrasts:
         row["reason"] = (
             f"no task with >= 2 runs in both arms (tasks asked: {list(claim.tasks or present)}, with data: {present})"
@@ -414,7 +420,7 @@ def evaluate_one(
     used = list(contrasts)
     sub = values[values["arm"].isin(arms_used) & values["env"].isin(used)]
     arm_flags = flags(sub, "value", evals=runset.evals[runset.evals["run"].isin(set(sub["run"]))])
-    mean_c, _ = evaluate_contrast(values, a, b, informative or used)
+    mean_c, _ = evaluate_contrast(values, a, b, informative or used, log)
     row.update(
         verdict="",
         reason="",
@@ -559,6 +565,8 @@ def _verdict(p_adjusted: float, p_against: float, large_enough: bool, alpha: flo
 def _test_name(row: dict, claim: Claim, bootstrap: bool) -> str:
     if bootstrap:
         t = "bootstrap over policies"
+    elif row.get("_ratio"):
+        t = "one-sample t of log values (geometric mean; chosen after results)"
     else:
         t = "one-sample t" if _is_number(claim.b) else "Welch t"
     m = row["min_effect"]
@@ -599,12 +607,14 @@ def adjust(rows: list[dict], claims: dict[str, Claim], settings: Settings) -> No
             elif row["verdict"] == "not informative":
                 row["reason"] = "no variance within either arm on a task: the test is undefined"
             tasks, bootstrap = row.pop("_tasks_tested"), row.pop("_bootstrap", False)
+            row["_ratio"] = isinstance(c, ct.RatioContrast)
             row["seeds_needed"] = (
                 np.nan
                 if bootstrap
                 else _seeds_needed(c, claim, tasks, row["min_effect"], settings.alpha / m, settings.power)
             )
             row["test"] = _test_name(row, claim, bootstrap)
+            row.pop("_ratio")
     paper = [r for r in rows if r.get("origin") == "paper" and np.isfinite(r.get("p", np.nan))]
     if paper:
         n = len(paper)
@@ -618,6 +628,8 @@ def adjust(rows: list[dict], claims: dict[str, Claim], settings: Settings) -> No
 def _seeds_needed(c, claim: Claim, tasks: int, effect: float, alpha: float, power: float) -> float:
     """Runs per arm and task for power `power` at `alpha` when the true effect is the stated
     minimum (a priori). each: every task is its own test; some: one task, at alpha / T."""
+    if isinstance(c, ct.RatioContrast):  # planned on the log scale it is tested on
+        effect, c = c.log_effect(effect), c.log
     if claim.scope == "mean":
         return ct.seeds_needed(c.tasks, effect, c.sd, claim.expect, alpha, power, c.one_sample)
     alpha = alpha / tasks if claim.scope == "some" else alpha

@@ -186,6 +186,56 @@ def seeds_needed(
 
 
 @dataclass
+class RatioContrast:
+    """A one-sample contrast of strictly positive values against a constant c > 0 on the log
+    scale: the runs' geometric mean G against c, by the t test of mean(log x) - log c (the t test
+    of the arithmetic mean rejects far above its level on right-skewed positive data such as a
+    run's mean KL; docs/analysis.md, "Calibration"). Estimates and bounds are in the metric's unit,
+    G - c."""
+
+    log: Contrast
+    constant: float
+
+    diff = property(lambda self: self.constant * np.expm1(self.log.diff))
+    se = property(lambda self: self.log.se)
+    df = property(lambda self: self.log.df)
+    tasks = property(lambda self: self.log.tasks)
+    n_a = property(lambda self: self.log.n_a)
+    n_b = property(lambda self: self.log.n_b)
+    sd = property(lambda self: self.log.sd)  # on the log scale (see log_effect)
+    two_sd = property(lambda self: self.log.two_sd)
+    one_sample = property(lambda self: True)
+
+    def log_effect(self, effect: float) -> float:
+        """An effect in the metric's unit above c, as a log ratio."""
+        return float(np.log1p(effect / self.constant))
+
+    def _bound(self, bound: float) -> float:
+        return float(np.log1p(bound / self.constant)) if bound > -self.constant else -np.inf
+
+    def ci(self, confidence: float = 1 - ALPHA) -> tuple[float, float]:
+        low, high = self.log.ci(confidence)
+        return self.constant * np.expm1(low), self.constant * np.expm1(high)
+
+    def p_greater(self, bound: float = 0.0) -> float:
+        return self.log.p_greater(self._bound(bound))
+
+    def p_less(self, bound: float = 0.0) -> float:
+        return self.log.p_less(self._bound(bound))
+
+    def p_two_sided(self) -> float:
+        return self.log.p_two_sided()
+
+
+def log_contrast(a_tasks, constant: float) -> RatioContrast | None:
+    """RatioContrast of `a_tasks` against `constant`, or None where a value is not positive."""
+    values = [finite(x) for x in a_tasks]
+    if constant <= 0 or any((x <= 0).any() for x in values):
+        return None
+    return RatioContrast(contrast([np.log(x) for x in values], constant=float(np.log(constant))), constant)
+
+
+@dataclass
 class BootstrapContrast:
     """The difference of means of two samples of policies (or of one sample against a
     constant) with its percentile-bootstrap distribution `draws`: the initial action
@@ -253,7 +303,7 @@ class Decision:
     p_against: float
     large_enough: bool
     decided_by: str
-    shown: Contrast | BootstrapContrast  # the contrast whose estimate and interval the row shows
+    shown: Contrast | RatioContrast | BootstrapContrast  # the contrast the row shows
     per_task: dict
 
 
