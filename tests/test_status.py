@@ -219,12 +219,23 @@ def test_a_malformed_file_is_one_flagged_run_never_a_crash(synthetic, what, caps
 
 @pytest.mark.parametrize(
     "study_json",
-    [b"[]", b'{"jobs": 3}', b'{"jobs": [1, {"dir": 2}, {"dir": "../../etc"}, {"nodir": 1}]}', b"\xff\xfe"],
+    [
+        b"[]",
+        b'{"jobs": 3}',
+        b'{"jobs": [1, {"dir": 2}, {"dir": "../../etc"}, {"dir": ".."}, {"nodir": 1}]}',
+        b"\xff\xfe",
+    ],
 )
 def test_a_malformed_study_json_leaves_the_runs_on_disk(synthetic, study_json):
     (synthetic / "study.json").write_bytes(study_json)
     views = status.collect(synthetic, squeue=None)
     assert len(views) == 5 and not any(".." in v.dir for v in views)  # the queued ones are study.json's
+
+
+def test_study_json_job_names_with_lists_are_kept(synthetic):
+    (synthetic / "study.json").write_text(json.dumps({"jobs": [{"dir": "adaptive=[lrs,an],seed=0"}]}))
+    views = status.collect(synthetic, squeue=None)
+    assert "adaptive=[lrs,an],seed=0" in {v.dir for v in views}
 
 
 def test_fifos_and_folders_are_never_opened(synthetic):

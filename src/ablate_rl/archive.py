@@ -51,8 +51,9 @@ class Archived:
         why = Counter(w.split(":")[0] for _, w in self.left_out)
         left = ", ".join(f"{n} {w}" for w, n in sorted(why.items())) or "none"
         return (
-            f"archive: {self.runs} finished runs from {src} into {dest}: {self.files} files written "
-            f"({self.bytes / 1e6:.2f} MB, {len(self.written)} runs), {self.unchanged} unchanged; left out: {left}"
+            f"archive: {self.runs} finished runs from {src} into {dest}: {len(self.written)} runs written "
+            f"({self.files} files, {self.bytes / 1e6:.2f} MB), {self.runs - len(self.written)} runs unchanged "
+            f"({self.unchanged} files); left out: {left}"
         )
 
 

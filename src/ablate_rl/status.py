@@ -27,7 +27,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from ablate_rl.logger import is_regular, log_path, read_json, read_log
-from ablate_rl.names import unsafe
 from ablate_rl.record import DAMAGED, NEW, inspect
 
 STATES = ("completed", "running", "queued", "interrupted", "failed", "diverged", DAMAGED)
@@ -177,11 +176,11 @@ def first_line(text) -> str | None:
 
 
 def study_jobs(study_dir: Path) -> list[str]:
-    """The job folder names study.json lists (entries that are not a safe folder name are left out)."""
+    """The job folder names study.json lists (entries that are not one folder name are left out)."""
     study = read_json(study_dir / "study.json") or {}
     jobs = study.get("jobs")
     names = [j.get("dir") for j in jobs if isinstance(j, dict)] if isinstance(jobs, list) else []
-    return [n for n in names if isinstance(n, str) and unsafe(n) is None]
+    return [n for n in names if isinstance(n, str) and n not in ("", ".", "..") and not set(n) & {"/", "\0"}]
 
 
 def collect(study_dir: Path, squeue: set[str] | None = None) -> list[RunView]:
