@@ -74,12 +74,17 @@ sweep: install           ## make sweep S=<study> [SMOKE=1] [BUDGET=reduced] [LAU
 	$(PY) -m ablate_rl sweep=$(S) -m hydra/launcher=$(LAUNCHER) $(if $(filter 1,$(SMOKE)),debug=smoke,) \
 	  $(if $(BUDGET),budget=$(BUDGET),) $(if $(filter 1,$(DRY_RUN)),--dry-run,)
 
-# The reproduction (docs/reproduction.md): every study of src/ablate_rl/conf/sweep/ at budget=reduced, cheapest first
-# (cgp_init, beyond the paper, last), then the figures and the claims table. Resumable: rerun it.
-REPRODUCE ?= ppo_adaptive ppo_adaptive_extra trpo_init trpo_norm td3_init td3_warmstart td3_norm sac_init sac_norm cgp_init
+# The reproduction (docs/reproduction.md): every study at budget=reduced on local workers, the 1M-step
+# on-policy ones first; after each study its finished runs go into the results store (results/reduced/,
+# committed), and a run the store holds is not trained again; then the figures and the claims table
+# from the store. Resumable: rerun it (on any machine with a checkout).
+REPRODUCE ?= ppo_adaptive trpo_init trpo_norm ppo_adaptive_extra td3_init td3_norm sac_init sac_norm td3_warmstart \
+  cgp_init td3_layer_norm ppo_new_details
 reproduce: install       ## make reproduce [REPRODUCE="<studies>"]: a failed study is reported, the rest still run
-	@failed=""; for s in $(REPRODUCE); do $(MAKE) --no-print-directory sweep S=$$s BUDGET=reduced || failed="$$failed $$s"; done; \
-	$(MAKE) --no-print-directory figures RUNS=runs_reduced || failed="$$failed figures"; \
+	@failed=""; for s in $(REPRODUCE); do \
+	  $(MAKE) --no-print-directory sweep S=$$s BUDGET=reduced || failed="$$failed $$s"; \
+	  $(MAKE) --no-print-directory archive RUNS=runs_reduced/$$s || failed="$$failed archive:$$s"; done; \
+	$(MAKE) --no-print-directory figures RUNS=results/reduced || failed="$$failed figures"; \
 	if [ -n "$$failed" ]; then echo "error: failed:$$failed (relaunch to retry)"; exit 1; fi
 
 RESULTS ?= results
