@@ -92,7 +92,8 @@ def verdict_text(row) -> str:
             f" (power 0.8 for {m:g} needs {needed:.0f} seeds/arm/task, {run:.0f} run)" if _finite(needed) else ""
         )
     if _finite(needed) and not enough:
-        return f"not significant (needs {needed:.0f} seeds/arm/task for power 0.8 at the minimum effect, {run:.0f} run)"
+        ran = f", {run:.0f} run" if _finite(run) else ""
+        return f"not significant (needs {needed:.0f} seeds/arm/task for power 0.8 at the minimum effect{ran})"
     if needed == np.inf:
         return "not significant (needs > 10000 seeds)"
     if enough:
