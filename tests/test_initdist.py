@@ -2,6 +2,7 @@
 SAC starts at tanh(N(mean, 1)) whatever the scheme."""
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy import stats
 
@@ -50,3 +51,27 @@ def test_sac_kaiming_spreads_the_means_and_moves_mass_towards_the_limits():
     assert kaiming.mean_action_std.iloc[0] > 3 * naive.mean_action_std.iloc[0]
     outer = np.abs(kaiming.bin_center) > 0.9
     assert kaiming.density[outer].mean() > naive.density[outer].mean() + 0.1
+
+
+def test_each_policy_is_one_sample_of_the_statistics_the_claims_test():
+    from ablate_rl.initdist import EDGE_BAND, POLICY_STATISTICS, sample_policies
+
+    kw = dict(n_states=400, n_policies=8, seed=0, overrides=SAC_SMALL)
+    (hist_k, kaiming), (_, naive) = (sample_policies("sac", s, **kw) for s in ("kaiming", "naive"))
+    assert len(kaiming) == 8 and list(kaiming.columns) == ["algo", "scheme", "policy", *POLICY_STATISTICS]
+    assert hist_k["edge_mass"].iloc[0] == pytest.approx(kaiming["edge_mass"].mean())
+    assert hist_k["mass_at_limits"].iloc[0] == pytest.approx(kaiming["mass_at_limits"].mean())
+    # a tanh-squashed action reaches the band |a| > 0.9 (never the limit itself): Kaiming more often
+    assert (kaiming["edge_mass"] > 0).all() and kaiming["edge_mass"].mean() > naive["edge_mass"].mean() + 0.05
+    assert (kaiming["mass_at_limits"] < 0.01).all()
+    assert (kaiming["policy"].diff().dropna() == 1).all() and EDGE_BAND == 0.9
+
+
+def test_the_command_writes_the_histogram_and_the_policies(tmp_path):
+    from ablate_rl.initdist import main, policies_path
+
+    out = tmp_path / "data" / "initdist_ppo.csv"
+    main(["--algo", "ppo", "--schemes", "default", "--policies", "3", "--states", "50", "--out", str(out)])
+    policies = policies_path(out)
+    assert policies.name == "initdist_ppo_policies.csv"
+    assert len(pd.read_csv(out)) == 50 and len(pd.read_csv(policies)) == 3
