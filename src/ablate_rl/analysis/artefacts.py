@@ -164,7 +164,10 @@ def build_kl(ctx: Context, recipe: Recipe) -> Artefact:
     if metric is None:
         raise MissingData(f"study `{recipe.study}`: no train.csv column {wanted} in the usable runs")
     summary = scores.curve_summary(rows, metric, by=(recipe.hue, recipe.facets))
-    caption = band_caption(summary, recipe.hue, recipe.facets, f"the mean {metric} per update over seeds")
+    what = f"the mean {metric} per update over seeds"
+    if metric == "kl" and not recipe.metric:  # the paper plots approx_kl; docs/analysis.md, "Metrics"
+        what += " (the exact KL, chosen after results: approx_kl runs low on the batch just fitted)"
+    caption = band_caption(summary, recipe.hue, recipe.facets, what)
     fig = plots.plot_kl(
         summary,
         target=recipe.kl_target,
