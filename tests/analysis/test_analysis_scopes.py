@@ -271,6 +271,8 @@ def test_a_margin_above_the_studys_minimum_effect_is_refused():
     entries = [claim(id="d"), claim(id="e", expect="equivalent", min_effect=80)]
     with pytest.raises(cl.ClaimError, match=r"\(e\): margin 80 exceeds the smallest minimum effect 50"):
         cl.parse_claims({"claims": entries})
+    with pytest.raises(cl.ClaimError, match=r"\(e\): min_effect=-5; allowed: a number > 0"):
+        cl.parse_claims({"claims": [claim(id="e", expect="equivalent", min_effect=-5)]})
     with pytest.raises(cl.ClaimError, match="min_effect of \\['final'\\] is derived"):
         cl.parse_claims({"defaults": {"min_effect": {"final": 20}}, "claims": [claim()]})
 
@@ -502,3 +504,34 @@ def test_one_sample_calibration_on_skewed_positive_data():
         gamma = one_sample_calibration(4000, "gamma2", n, seed=1)  # log of a gamma is left-skewed:
         assert gamma["log_low"] < 0.025 and gamma["log_high"] < 0.055  # the high side runs to ~2x
         assert max(gamma["log_low"], gamma["log_high"]) < gamma["t_low"]
+
+
+@pytest.mark.parametrize(
+    "text, reason",
+    [
+        ("", "unreadable"),
+        ("algo,policy,action_sd\ntd3,0,0.1\n", "no column 'scheme'"),
+        ("algo,scheme,policy,edge_mass\ntd3,kaiming,0,0.1\n", "no column 'action_sd'"),
+        (
+            "algo,scheme,policy,action_sd\ntd3,kaiming,0,abc\ntd3,kaiming,1,0.2\ntd3,lecun,0,0.1\ntd3,lecun,1,0.1\n",
+            "fewer than 2",
+        ),
+    ],
+)
+def test_a_malformed_policies_file_is_one_reason_not_a_crash(tmp_path, text, reason):
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "initdist_td3_policies.csv").write_text(text)
+    entry = {
+        "id": "c",
+        "quote": "q",
+        "section": "§4.1",
+        "algo": "td3",
+        "metric": "action_sd",
+        "a": "kaiming",
+        "b": "lecun",
+    }
+    parsed, settings = cl.parse_claims({"claims": [entry]})
+    row = cl.evaluate(load_runs(tmp_path, use_cache=False), parsed, settings, search=[tmp_path], use_cache=False).iloc[
+        0
+    ]
+    assert row["verdict"] == "not run" and reason in row["reason"]

@@ -128,6 +128,8 @@ def _claim(entry, where: str) -> Claim:
         raise ClaimError(f"{name}: scope={claim.scope!r}; allowed: {list(ct.SCOPES)}")
     if claim.scope_words and _words(claim.scope_words) not in _words(claim.quote):
         raise ClaimError(f"{name}: scope_words={claim.scope_words!r} are not words of its quote")
+    if claim.min_effect is not None and not (_is_number(claim.min_effect) and claim.min_effect > 0):
+        raise ClaimError(f"{name}: min_effect={claim.min_effect!r}; allowed: a number > 0")
     if claim.two_sd_of not in (None, "paper"):
         raise ClaimError(f"{name}: two_sd_of={claim.two_sd_of!r}; allowed: ['paper']")
     if not claim.all_of and not claim.two_sd_of:
@@ -486,11 +488,20 @@ def _policy_values(claim: Claim, settings: Settings, search: list[Path]) -> tupl
     path = next((d / name for d in search if (d / name).is_file()), None)
     if path is None:
         return {}, None, f"no {name} (make figures writes it: python -m ablate_rl.initdist)"
-    frame = pd.read_csv(path)
-    if claim.metric not in frame:
-        return {}, path, f"{path.name} has no column {claim.metric!r} (written by an older initdist)"
-    groups = frame.groupby(frame["scheme"].astype(str))[claim.metric]
-    return {s: g.to_numpy(float) for s, g in groups}, path, ""
+    try:
+        frame = pd.read_csv(path)
+    except (OSError, ValueError, pd.errors.ParserError) as error:  # EmptyDataError is a ValueError
+        return {}, path, f"{path.name}: unreadable ({type(error).__name__})"
+    missing = [c for c in ("scheme", claim.metric) if c not in frame]
+    if missing:
+        return {}, path, f"{path.name} has no column {missing[0]!r} (written by an older initdist?)"
+    values = pd.to_numeric(frame[claim.metric], errors="coerce")
+    groups = values.groupby(frame["scheme"].astype(str))
+    out = {s: finite(g.to_numpy(float)) for s, g in groups}
+    short = sorted(s for s, v in out.items() if len(v) < 2)
+    if short:
+        return {}, path, f"{path.name}: fewer than 2 finite {claim.metric} values for {short}"
+    return out, path, ""
 
 
 def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
