@@ -116,7 +116,7 @@ def test_a_log_linking_out_of_the_source_is_never_read(runs, tmp_path):
     (run / "run.log").unlink()
     (run / "run.log").symlink_to(secret)
     done = archive(runs, tmp_path / "results")
-    assert any(r == str(run) and why.startswith("links outside") for r, why in done.left_out)
+    assert any(r == str(run) and "outside" in why and "not read" in why for r, why in done.left_out)
     assert not any(b"1\n" == p.read_bytes()[-2:] and "secret" in str(p) for p in (tmp_path / "results").rglob("*.csv"))
     assert not (tmp_path / "results" / "paper" / "demo" / run.name).exists()
 

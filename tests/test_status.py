@@ -29,7 +29,7 @@ def write_run(study, name, **fields):
     (study / name).mkdir(parents=True)
     (study / name / "status.json").write_text(json.dumps(fields))
     if fields.get("state") in ("completed", "diverged"):  # a finished run has its logs
-        (study / name / "eval.csv").write_text("step,return_mean,wall_time\n0,1.0,0.1\n")
+        (study / name / "eval.csv").write_text(f"step,return_mean,wall_time\n0,1.0,0.1\n{fields['step']},2.0,0.2\n")
         (study / name / "train.csv").write_text("step,update,wall_time\n")
 
 
@@ -201,13 +201,14 @@ HOSTILE = {  # what a file of one run holds -> the state status shows for that r
     "eval.csv is not UTF-8": ("eval.csv", b"step,wall_time\n\xff,\xfe\n", "running"),
     "eval.csv has inf in a step cell": ("eval.csv", b"step,wall_time\ninf,1.0\n1e999,2\n", "running"),
     "completed without eval.csv": ("eval.csv", None, "damaged"),
+    "completed, eval.csv cut short": ("eval.csv", b"step,return_mean,wall_time\n0,1.0,0.1\n", "damaged"),
 }
 
 
 @pytest.mark.parametrize("what", HOSTILE)
 def test_a_malformed_file_is_one_flagged_run_never_a_crash(synthetic, what, capsys):
     name, data, state = HOSTILE[what]
-    run = synthetic / ("algo=a,seed=0" if data is None else "algo=a,seed=1")
+    run = synthetic / ("algo=a,seed=0" if data is None or what.startswith("completed") else "algo=a,seed=1")
     if data is None:
         (run / name).unlink()
     else:
@@ -230,6 +231,16 @@ def test_a_malformed_study_json_leaves_the_runs_on_disk(synthetic, study_json):
     (synthetic / "study.json").write_bytes(study_json)
     views = status.collect(synthetic, squeue=None)
     assert len(views) == 5 and not any(".." in v.dir for v in views)  # the queued ones are study.json's
+
+
+def test_a_log_linking_outside_the_runs_folder_is_not_read(synthetic, tmp_path):
+    outside = tmp_path.parent / f"{tmp_path.name}_secret.csv"
+    outside.write_text("step,wall_time\n999999,1.0\n")
+    run = synthetic / "algo=a,seed=1"
+    (run / "eval.csv").unlink()
+    (run / "eval.csv").symlink_to(outside)
+    view = {v.dir: v for v in status.collect(synthetic, squeue=None)}["algo=a,seed=1"]
+    assert view.state == "damaged" and "outside" in view.error and view.step != 999999
 
 
 def test_study_json_job_names_with_lists_are_kept(synthetic):

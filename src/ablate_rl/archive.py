@@ -103,9 +103,12 @@ def archive(src: Path, dest: Path = DEFAULT_DEST) -> Archived:
     out = Archived(left_out=[("", f"links outside: {r}") for r in refused])
     studies: dict[Path, Path] = {}  # dest study folder -> source study.json
     for run in runs:
-        state = inspect(run).state()
+        record = inspect(run, root=src)
+        state = record.state()
         if state not in C.FINAL_STATES:
-            out.left_out.append((str(run), "no status" if state == NEW else state))
+            out.left_out.append(
+                (str(run), "no status" if state == NEW else f"{state}: {record.why}" if record.why else state)
+            )
             continue
         try:
             files = run_files(run, src)

@@ -21,7 +21,7 @@ def study_counts(study_dir: Path) -> dict[str, int]:
     names = study_jobs(study_dir) or [p.parent.name for p in study_dir.glob(f"*/{C.STATUS}")]
     counts: dict[str, int] = {}
     for name in names:
-        state = inspect(study_dir / name).state()
+        state = inspect(study_dir / name, root=study_dir.parent).state()
         counts[state] = counts.get(state, 0) + 1
     return counts
 

@@ -141,6 +141,38 @@ def read_log(path: Path) -> bytes:
     return data
 
 
+def number(value, kind=float):
+    """``value`` as a finite ``kind`` (``int``/``float``), or ``None`` (text, NaN, a list...)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return kind(x) if math.isfinite(x) and not isinstance(value, bool) else None
+
+
+def tail_row(path: Path) -> dict | None:
+    """The header and last complete row of a CSV, read from its two ends (a gzip log whole)."""
+    path = log_path(path)
+    if not is_regular(path):  # a FIFO would block
+        return None
+    try:
+        if path.name.endswith(".gz"):
+            text = read_log(path).decode(errors="replace")
+            header, lines = text.partition("\n")[0], text.split("\n")
+        else:
+            with open(path, "rb") as f:
+                header = f.readline().decode(errors="replace").rstrip("\n")
+                size = f.seek(0, os.SEEK_END)
+                f.seek(max(0, size - 65536))
+                lines = f.read().decode(errors="replace").split("\n")
+    except OSError:
+        return None
+    complete = [ln for ln in lines[:-1] if ln]  # the text after the last newline may be torn
+    if not header or not complete or complete[-1] == header:
+        return None
+    return dict(zip(header.split(","), complete[-1].split(",")))
+
+
 class CSVLog:
     """Append-only CSV with columns fixed by the first row; each row is flushed.
 

@@ -2,10 +2,11 @@
 
 A run's identity, its config hash, is recorded in ``status.json``, in ``model.pt`` (a completed
 run's weights) and, computably, in ``.hydra/config.yaml`` (read only when neither of the others
-records one: validating a config takes ~0.1 s). A run is finished (``completed`` or
-``diverged``) only when ``status.json`` says so, every record there agrees, and its logs
-(``eval.csv``, ``train.csv`` or its ``.gz`` form) are regular files; a logs-only run (no
-``model.pt``, as in the results store) is valid. Anything else that holds a record is
+records one: validating a config is slow). A run is finished (``completed`` or
+``diverged``) only when ``status.json`` says so, every record there agrees, its logs
+(``eval.csv``, ``train.csv`` or its ``.gz`` form) are regular files, and a completed run's last
+evaluation is at its final step; a logs-only run (no ``model.pt``, as in the results store) is
+valid. Anything else that holds a record is
 ``damaged`` (one line says why) and is never trained over without ``--retrain-damaged``;
 a folder whose records name another identity than a job's is that job's ``mismatch``.
 """
@@ -17,7 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ablate_rl import contract as C
-from ablate_rl.logger import is_regular, json_problem, log_path, read_json
+from ablate_rl.logger import is_regular, json_problem, log_path, number, read_json, tail_row
+from ablate_rl.names import inside
 
 NEW = "new"  # nothing recorded: the job has not run
 DAMAGED = "damaged"  # records that are unreadable, disagree, or a finished run without its logs
@@ -103,12 +105,35 @@ def hydra_hash(run_dir: Path) -> str | None:
         return None
 
 
-def inspect(run_dir: Path) -> Record:
-    """Read what ``run_dir`` records; never raises on a malformed file."""
+def last_evaluation_problem(run_dir: Path, status: dict) -> str | None:
+    """Why ``eval.csv`` disagrees with a completed ``status.json`` (the loop evaluates at the
+    final step, so its last complete row is at ``status["step"]``), or ``None``."""
+    step = number(status.get("step"), int)
+    row = tail_row(run_dir / C.EVAL_LOG)
+    last = number((row or {}).get("step"), int)
+    if row is None:
+        return f"completed, but {C.EVAL_LOG} holds no complete evaluation row"
+    if step is not None and last != step:
+        return f"completed at step {step}, but the last evaluation of {C.EVAL_LOG} is at step {row.get('step')}"
+    return None
+
+
+#: every file ``inspect`` may read
+READ = (C.STATUS, C.MODEL, C.EVAL_LOG, C.TRAIN_LOG, C.TRAIN_LOG + ".gz", ".hydra/config.yaml")
+
+
+def inspect(run_dir: Path, root: Path | None = None) -> Record:
+    """Read what ``run_dir`` records; never raises on a malformed file. With ``root``, a file
+    linking outside it is not read: the run is damaged."""
     run_dir = Path(run_dir)
     rec = Record(run_dir)
     if not os.path.lexists(run_dir):
         return rec
+    if root is not None:
+        out = [name for name in READ if os.path.lexists(run_dir / name) and not inside(run_dir / name, root)]
+        if out:
+            rec.problems.append(f"{out[0]} links to {os.path.realpath(run_dir / out[0])}, outside {root} (not read)")
+            return rec
     status_path = run_dir / C.STATUS
     problem = json_problem(status_path)
     status = read_json(status_path)
@@ -146,6 +171,10 @@ def inspect(run_dir: Path) -> Record:
                 )
                 rec.problems.append(f"{state}, but {name} is {what}")
                 rec.lost_logs.append(name)
+        if state == C.COMPLETED and not rec.lost_logs:
+            problem = last_evaluation_problem(run_dir, rec.status or {})
+            if problem:
+                rec.problems.append(problem)
     elif rec.status is None and not rec.problems and model is not None:
         rec.problems.append(f"{C.MODEL} is there but {C.STATUS} is missing")
     return rec

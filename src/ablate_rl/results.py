@@ -62,7 +62,7 @@ def stored_runs(results: Path, budget: str, study: str) -> dict[str, Path]:
     folders = sorted(base.glob(f"*/*/{C.STATUS}"), key=lambda p: (p.parent.parent.name != study, str(p)))
     for status_path in folders:
         run = status_path.parent
-        rec = inspect(run)
+        rec = inspect(run, root=results)
         if rec.state() in C.FINAL_STATES and C.STATUS in rec.hashes:
             index.setdefault(rec.hashes[C.STATUS], run)
     return index

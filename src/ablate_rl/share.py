@@ -34,7 +34,7 @@ def finished_runs(run_root: Path, exclude_study: str) -> dict[str, Path]:
         run = status_path.parent
         if run.parent.name == exclude_study or run.is_symlink() or run.parent.is_symlink():
             continue
-        rec = inspect(run)
+        rec = inspect(run, root=run_root)
         if rec.state() not in C.FINAL_STATES or (rec.status or {}).get("shared_from"):
             continue
         if C.STATUS in rec.hashes:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import shutil
 import socket
@@ -26,19 +25,10 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from ablate_rl.logger import is_regular, log_path, read_json, read_log
+from ablate_rl.logger import number, read_json, tail_row
 from ablate_rl.record import DAMAGED, NEW, inspect
 
 STATES = ("completed", "running", "queued", "interrupted", "failed", "diverged", DAMAGED)
-
-
-def number(value, kind=float):
-    """``value`` as a finite ``kind`` (``int``/``float``), or ``None`` (text, NaN, a list...)."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError, OverflowError):
-        return None
-    return kind(x) if math.isfinite(x) and not isinstance(value, bool) else None
 
 
 @dataclass
@@ -66,33 +56,10 @@ class ArmView:
     rate: float = 0.0  # env steps/s of its live runs together
 
 
-def tail_row(path: Path) -> dict | None:
-    """The header and last complete row of a CSV, read from its two ends (a gzip log whole)."""
-    path = log_path(path)
-    if not is_regular(path):  # a FIFO would block
-        return None
-    try:
-        if path.name.endswith(".gz"):
-            text = read_log(path).decode(errors="replace")
-            header, lines = text.partition("\n")[0], text.split("\n")
-        else:
-            with open(path, "rb") as f:
-                header = f.readline().decode(errors="replace").rstrip("\n")
-                size = f.seek(0, os.SEEK_END)
-                f.seek(max(0, size - 65536))
-                lines = f.read().decode(errors="replace").split("\n")
-    except OSError:
-        return None
-    complete = [ln for ln in lines[:-1] if ln]  # the text after the last newline may be torn
-    if not header or not complete or complete[-1] == header:
-        return None
-    return dict(zip(header.split(","), complete[-1].split(",")))
-
-
-def progress(run_dir: Path, status: dict) -> tuple[int, float]:
-    """(steps done, wall time) from the newest of status.json and the CSV tails."""
+def progress(run_dir: Path, status: dict, logs: bool = True) -> tuple[int, float]:
+    """(steps done, wall time) from the newest of status.json and (``logs``) the CSV tails."""
     step, wall = number(status.get("step"), int) or 0, number(status.get("wall_time")) or 0.0
-    for name in ("eval.csv", "train.csv"):
+    for name in ("eval.csv", "train.csv") if logs else ():
         row = tail_row(run_dir / name)
         if row is None:
             continue
@@ -191,14 +158,14 @@ def collect(study_dir: Path, squeue: set[str] | None = None) -> list[RunView]:
     host = socket.gethostname()
     views = []
     for name, arm in sorted(arms.items()):
-        record = inspect(study_dir / name)
+        record = inspect(study_dir / name, root=study_dir.parent)
         state = record.state()
         if state == NEW:
             views.append(RunView(name, arm, "queued"))
             continue
         status = record.status or {}
         stale = state == "running" and is_stale(status, host, squeue)
-        step, wall = progress(study_dir / name, status)
+        step, wall = progress(study_dir / name, status, logs=state != DAMAGED)  # a damaged run's may link out
         error = first_line(status.get("error")) if state in ("failed", "diverged") else None
         if state == DAMAGED:
             error = record.why

@@ -29,7 +29,7 @@ from ablate_rl import contract as C
 from ablate_rl.algos import registry as algos
 from ablate_rl.config import ConfigError, cores, validate
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
-from ablate_rl.logger import atomic_write_text, read_json, write_json
+from ablate_rl.logger import atomic_write_text, number, read_json, write_json
 from ablate_rl.record import DAMAGED, NEW, Record, inspect
 from ablate_rl.techniques import registry
 
@@ -91,7 +91,7 @@ class Job:
         return config_hash(self.run)
 
     def record(self) -> Record:
-        return inspect(self.dir)
+        return inspect(self.dir, root=self.dir.parent.parent)  # the run root: shares link inside it
 
     @property
     def state(self) -> str:
@@ -138,8 +138,6 @@ class Plan:
         return target
 
     def steps_done(self, job: Job) -> int:
-        from ablate_rl.status import number
-
         return number((read_json(job.dir / C.STATUS) or {}).get("checkpoint_step"), int) or 0
 
     def cost(self, rates=None, exclude: Collection[str] = frozenset()):
