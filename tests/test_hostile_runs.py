@@ -10,13 +10,14 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
-from ablate_rl import checkpoint, loop
+from ablate_rl import checkpoint, evaluate, loop
 from ablate_rl.loop import Run
 from ablate_rl.study import compose_run
-from helpers import cli, eval_frame, run_dirs
+from helpers import TINY, cli, eval_frame, run_dirs
 from test_faults import RESUMABLE
 
 
@@ -472,3 +473,201 @@ def test_the_searches_inside_an_update_and_evaluations_stop_once_the_stop_is_due
         opt.step()
     due.clear()
     opt.step()  # no stop due: nothing happens
+
+
+# -- evaluate, cost and tune on bad input (issue 31, cases 8, 9, 11, 13) ------------------------
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("trained")
+    cli(TINY, root)
+    (run_dir,) = run_dirs(root)
+    return run_dir
+
+
+def copied(run_dir: Path, tmp_path: Path) -> Path:
+    dst = tmp_path / "run"
+    shutil.copytree(run_dir, dst)
+    return dst
+
+
+def only_error(capsys) -> str:
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1 and err[0].startswith("error: ") and "Traceback" not in err[0], err
+    return err[0]
+
+
+@pytest.fixture
+def never_scored(monkeypatch):
+    """Fails the test if ``evaluate`` scores an episode."""
+
+    def refuse(*a, **k):
+        raise AssertionError("episodes were scored")
+
+    monkeypatch.setattr(evaluate, "episode_returns", refuse)
+
+
+def test_evaluate_caps_its_episodes_like_training_and_scores_one_without_a_ci(trained, tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        evaluate.main([str(trained), "--episodes", "100000"])
+    assert "--episodes=100000 is not allowed: a whole number in [1, 1000]" in capsys.readouterr().err
+    assert evaluate.main([str(trained), "--episodes", "1", "--out", str(tmp_path / "o")]) == 0
+    assert "no CI (one episode)" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "o" / "evaluate.json").read_text())
+    assert summary["episodes"] == 1 and summary["ci_low"] != summary["ci_low"]  # NaN
+    assert len(pd.read_csv(tmp_path / "o" / "evaluate.csv")) == 1
+
+
+@pytest.mark.parametrize(
+    "damage,said",
+    [
+        (lambda run: __import__("torch").save(__import__("torch").zeros(3), run / "model.pt"), "holds no agent"),
+        (lambda run: (run / ".hydra" / "config.yaml").write_bytes(b"algo: [\xff\n  : :"), "not a readable config"),
+        (lambda run: (run / ".hydra" / "config.yaml").write_text("- 1\n- 2\n"), "not a mapping"),
+        (lambda run: (run / ".hydra" / "config.yaml").write_text("algo: 3\n"), "algo"),
+    ],
+    ids=["bare-tensor-model", "garbled-config", "config-a-list", "algo-a-number"],
+)
+def test_evaluate_refuses_a_damaged_run_in_one_line(trained, tmp_path, capsys, never_scored, damage, said):
+    run = copied(trained, tmp_path)
+    damage(run)
+    assert evaluate.main([str(run), "--episodes", "2", "--out", str(tmp_path / "o")]) == 1
+    assert said in only_error(capsys)
+
+
+def test_evaluate_checks_its_out_before_scoring(trained, tmp_path, capsys, never_scored):
+    (tmp_path / "file").write_text("x")
+    for out in (tmp_path / "file", tmp_path / "file" / "below"):
+        assert evaluate.main([str(trained), "--episodes", "2", "--out", str(out)]) == 1
+        assert "--out" in only_error(capsys) or "cannot create" in only_error(capsys)
+    assert (tmp_path / "file").read_text() == "x"
+
+
+def test_evaluate_on_a_full_disk_keeps_the_earlier_results(trained, tmp_path, capsys, monkeypatch):
+    import errno
+
+    out = tmp_path / "o"
+    assert evaluate.main([str(trained), "--episodes", "2", "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    capsys.readouterr()
+
+    class Full:
+        def __init__(self, fd, mode):
+            os.close(fd)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def write(self, data):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(evaluate.os, "fdopen", Full)  # logger.atomic_write_bytes writes through it
+    assert evaluate.main([str(trained), "--episodes", "3", "--out", str(out)]) == 1
+    assert "No space left on device" in only_error(capsys)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # intact, no .tmp left
+
+
+def test_cost_check_flags_wrong_typed_status_fields_and_reports_the_rest(trained, tmp_path, capsys):
+    from ablate_rl import cost
+
+    study = tmp_path / "study"
+    shutil.copytree(trained, study / "good")
+    bad = {"wall_time": "abc", "started": [1], "cpu": "x86", "attempts": 1.5, "state": 3}
+    for key, value in bad.items():
+        shutil.copytree(trained, study / f"bad_{key}")
+        s = status(study / f"bad_{key}")
+        (study / f"bad_{key}" / "status.json").write_text(json.dumps({**s, key: value}))
+    (study / "bad_inf").mkdir()
+    (study / "bad_inf" / "status.json").write_text('{"state": "completed", "wall_time": Infinity}')
+    assert cost.main(["--check", str(study)]) == 0
+    out = capsys.readouterr().out
+    assert "| good |" in out and "1 runs compared, 6 left out" in out
+    for key in [*bad, "wall_time is inf"]:
+        assert any(ln.startswith("- bad_") and key in ln for ln in out.splitlines()), (key, out)
+
+
+@pytest.mark.parametrize(
+    "space,said",
+    [
+        ("algo.activation=choice:,", "no empty choice"),
+        ("algo.lr=log:1e-5:inf", "finite"),
+        ("algo.epochs=int:1.5:3", "whole numbers"),
+        ("algo.epochs=int:1e30:1e31", "algo.epochs=1000000000000000019884624838656 is not allowed"),
+        ("algo.epochs=int:1:1e30", "--param algo.epochs: the value 1000000000000000019884624838656"),
+        ("algo.activation=choice:tanh,sigmoid", "--param algo.activation: the value 'sigmoid'"),
+    ],
+)
+def test_tune_refuses_a_space_no_trial_could_run_before_any_trial(tmp_runs, capsys, space, said):
+    from ablate_rl import tune
+
+    assert tune.main(["t", "--param", space]) == 2
+    assert said in only_error(capsys)
+    assert not (tmp_runs / "runs").exists()
+
+
+def test_tune_checks_its_out_before_any_trial(tmp_runs, capsys):
+    from ablate_rl import tune
+
+    (tmp_runs / "folder").mkdir()
+    (tmp_runs / "file").write_text("x")
+    for out, said in (("folder", "is not a regular file"), ("file/best.yaml", "is in the way")):
+        assert tune.main(["t", "--param", "algo.lr=log:1e-4:1e-3", "--out", out]) == 2
+        assert said in only_error(capsys)
+    assert not (tmp_runs / "runs").exists()
+
+
+def test_tune_reads_a_bad_eval_csv_as_no_score(tmp_path):
+    from ablate_rl import tune
+
+    run = tmp_path / "run"
+    run.mkdir()
+    for data in (b"step,return_mean\n0,1.0\n1000,\xff\n", b"step,return_mean\ninf,1.0\n", b"\xff\xfe", b""):
+        (run / "eval.csv").write_bytes(data)
+        column = tune.eval_column(run)
+        assert column is None or not np.isfinite(column.iloc[-1])
+    (run / "eval.csv").unlink()
+    os.mkfifo(run / "eval.csv")  # never opened
+    assert tune.eval_column(run) is None
+
+
+@pytest.mark.slow
+def test_a_killed_tuner_takes_a_trial_inside_a_long_update_with_it(tmp_path):
+    """SIGKILL of the tuner while its trial's run is inside a long update: the launcher gets SIGTERM
+    (PR_SET_PDEATHSIG), the run stops where it is once ``loop.STOP_GRACE_S`` passes, and exits."""
+    cmd = [sys.executable, "-m", "ablate_rl.tune", "k", "--param", "algo.epochs=int:3000:4000", "--seeds", "1"]
+    cmd += ["--launcher", "local", "--", *[a for a in TINY if not a.startswith("algo.epochs")]]
+    with open(tmp_path / "tune.log", "w") as log:
+        proc = subprocess.Popen(cmd, cwd=tmp_path, env={**os.environ, "MUJOCO_GL": "disable"}, stdout=log, stderr=log)
+    try:
+        deadline = time.monotonic() + 300
+        trains = lambda: [r for r in run_dirs(tmp_path / "runs") if len(read(r / "train.csv").splitlines()) > 1]  # noqa: E731
+        while not trains():  # its first update is done: it is in the next rollout or update
+            assert time.monotonic() < deadline and proc.poll() is None, (tmp_path / "tune.log").read_text()
+            time.sleep(0.2)
+        (run_dir,) = trains()
+        pid = status(run_dir)["pid"]
+        proc.kill()
+        proc.wait()
+        deadline = time.monotonic() + loop.STOP_GRACE_S + 60
+        while status(run_dir)["state"] == "running" or alive(pid):
+            assert time.monotonic() < deadline, status(run_dir)
+            time.sleep(0.5)
+        assert status(run_dir)["state"] == "interrupted" and "SIGTERM" in status(run_dir)["error"]
+    finally:
+        proc.kill()
+
+
+def read(path: Path) -> str:
+    return path.read_text() if path.is_file() else ""
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True

@@ -98,7 +98,8 @@ def load_rates() -> Rates:
             source=f"the built-in table (the calibration cached in {cache_path()} is malformed: "
             f"run python -m ablate_rl.cost --calibrate)"
         )
-    return Rates(*tables, float(startup), source)
+    agent_s, env_s, eval_env_s = tables
+    return Rates(agent_s, env_s, eval_env_s, float(startup), source)
 
 
 def seconds(value) -> bool:
@@ -377,14 +378,13 @@ def mistyped(status: dict) -> str | None:
         value = status.get(key)
         if value is None:
             continue
-        number = isinstance(value, (int, float)) and not isinstance(value, bool)
         if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
-            return f"field {key} is {value!r}, not a {' or '.join(t.__name__ for t in types)}"
-        if number and not math.isfinite(value):
+            return f"field {key} is {value!r}, not of type {' or '.join(t.__name__ for t in types)}"
+        if isinstance(value, float) and not math.isfinite(value):
             return f"field {key} is {value!r}, not a finite number"
     model = (status.get("cpu") or {}).get("model")
     if model is not None and not isinstance(model, str):
-        return f"field cpu.model is {model!r}, not a str"
+        return f"field cpu.model is {model!r}, not of type str"
     return None
 
 

@@ -10,7 +10,7 @@ from ablate_rl.build import build
 from ablate_rl.config import ConfigError, validate
 from ablate_rl.techniques import registry
 
-SMALL = ["eval.episodes=1", "steps=1000", "eval.every=1000"]
+SMALL = ["eval.episodes=1", "steps=5000", "eval.every=1000"]  # steps: every default batch fits (TRPO 5000)
 OFF_POLICY = {"lrs", "grad_clip", "reward_scale", "critic_layer_norm"}
 #: the specification the registry's hooks must reproduce: which algorithm honours which technique
 HONOURS = {

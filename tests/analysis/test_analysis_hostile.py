@@ -221,3 +221,107 @@ def test_links_inside_the_root_are_followed_and_links_out_are_refused(study, tmp
     assert len(runset.runs) == 6 and runset.runs["usable"].all()
     assert runset.issues.empty
     assert np.isfinite(runset.evals["return_mean"]).all()
+
+
+# -- one bad file, one line (issue 31, cases 11, 13, 15) ----------------------------------------
+
+
+def edit_cell(run: Path, row: int, column: int, value: bytes) -> None:
+    lines = (run / "eval.csv").read_bytes().split(b"\n")
+    cells = lines[row].split(b",")
+    cells[column] = value
+    lines[row] = b",".join(cells)
+    (run / "eval.csv").write_bytes(b"\n".join(lines))
+
+
+def report(study: Path, out: Path) -> int:
+    return main(["report", str(study), "--out", str(out), "--no-cache", "--quiet", "--resamples", "100"])
+
+
+def test_a_byte_that_is_not_utf8_is_flagged_and_the_report_builds(study, tmp_path):
+    run = runs_of(study, "lecun")[0]
+    edit_cell(run, 4, 1, b"\xff")  # return_mean
+    runset = load.load_runs(study, use_cache=False)
+    issues = issues_of(runset, run)
+    assert "eval.csv: bytes that are not UTF-8 (read as U+FFFD)" in issues and not usable(runset, run)
+    assert sum(runset.runs["usable"]) == 5
+    assert report(study, tmp_path / "o") == 0 and (tmp_path / "o" / "report.md").exists()
+
+
+@pytest.mark.parametrize("step", [b"inf", b"-inf", b"nan", b"1e400", b"12.5", b"\xff"])
+def test_a_step_that_is_no_whole_number_is_flagged_and_the_report_builds(study, tmp_path, step):
+    run = runs_of(study, "lecun")[0]
+    edit_cell(run, 4, 0, step)
+    runset = load.load_runs(study, use_cache=False)
+    assert any("whose step is not a finite whole number (dropped)" in i for i in issues_of(runset, run))
+    assert not usable(runset, run) and sum(runset.runs["usable"]) == 5
+    assert np.isfinite(runset.evals["step"].astype(float)).all()
+    assert report(study, tmp_path / "o") == 0
+
+
+def test_an_eval_csv_linked_out_of_the_root_is_not_read(study, tmp_path):
+    run = runs_of(study, "lecun")[0]
+    outside = tmp_path / "outside.csv"
+    (run / "eval.csv").rename(outside)
+    (run / "eval.csv").symlink_to(outside)
+    (run / "status.json").rename(tmp_path / "status.json")
+    (run / "status.json").symlink_to(tmp_path / "status.json")
+    runset = load.load_runs(study, use_cache=False)
+    issues = issues_of(runset, run)
+    assert f"eval.csv: symbolic link to {outside}, outside the runs folder (not read)" in issues
+    assert any(i.startswith("status.json: symbolic link to") for i in issues)
+    assert not usable(runset, run) and sum(runset.runs["usable"]) == 5
+    rel = run.relative_to(study).as_posix()
+    assert not (runset.evals["run"] == rel).any()
+    (tmp_path / "train.csv").write_text("step,update,loss\n0,1,0.5\n")
+    (run / "train.csv").symlink_to(tmp_path / "train.csv")
+    train, train_issues = load.load_train(runset, use_cache=False)
+    assert train.empty and any("train.csv: symbolic link to" in i for i in train_issues["issue"])
+
+
+def test_report_out_that_is_a_file_is_one_line(study, tmp_path, capsys):
+    (tmp_path / "file").write_text("x")
+    for out in (tmp_path / "file", tmp_path / "file" / "below"):
+        assert report(study, out) == 1
+        err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+        assert len(err) == 1 and err[0].startswith("error: --out"), err
+    assert (tmp_path / "file").read_text() == "x"
+
+
+def outputs(out: Path) -> dict[str, bytes]:
+    return {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+
+
+def test_a_report_on_a_full_disk_keeps_the_previous_one(study, tmp_path, capsys, monkeypatch):
+    import errno
+    import shutil
+
+    out = tmp_path / "o"
+    assert report(study, out) == 0
+    before = outputs(out)
+    capsys.readouterr()
+    rewrite_eval(runs_of(study, "lecun")[0], lambda f: f.__setitem__("return_mean", f["return_mean"] + 1))
+    usage = shutil.disk_usage(out)
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: usage._replace(free=1000))  # no room: nothing written
+    assert report(study, out) == 1
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1 and "MB free on its disk" in err[0], err
+    assert outputs(out) == before
+    monkeypatch.undo()
+
+    real = os.fdopen
+
+    def fdopen(fd, mode="r", *a, **k):  # the disk fills while the completeness files are written
+        if "w" in mode and "completeness" in os.readlink(f"/proc/self/fd/{fd}"):
+            os.close(fd)
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(fd, mode, *a, **k)
+
+    monkeypatch.setattr(os, "fdopen", fdopen)
+    assert report(study, out) == 1
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert err[-1].startswith("error: cannot write") and "No space left on device" in err[-1], err
+    assert "Traceback" not in "\n".join(err)
+    after = outputs(out)
+    assert after["completeness.csv"] == before["completeness.csv"] and after["report.md"] == before["report.md"]
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp") or (p.is_file() and p.stat().st_size == 0)]
