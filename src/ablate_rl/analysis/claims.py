@@ -315,7 +315,7 @@ def _empty_row(claim: Claim, reason: str) -> dict:
         "b": _fmt_arm(claim.b) if claim.b is not None else "",
         "metric": claim.metric if not composite else "",
         "expect": claim.expect if not composite else ("all_of" if claim.all_of else "two_sd"),
-        "scope": claim.scope if not composite else "",
+        "scope": claim.scope if not (composite or claim.algo) else "",  # initdist: no tasks
         "verdict": "not run",
         "reason": reason,
         "revised_after_results": claim.revised_after_results or "",
@@ -526,7 +526,6 @@ def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
     decision = ct.decide({task: c}, "each", claim.expect, margin)
     row.update(
         verdict="",
-        scope="",  # no tasks: one set of shapes (cartpole-swingup's)
         a=a,
         b=f"{b:g}" if _is_number(b) else str(b),
         min_effect=margin,
