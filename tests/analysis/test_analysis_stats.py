@@ -32,6 +32,8 @@ def test_mean_difference_ci_matches_scipy_and_finds_a_planted_effect():
     assert stats.welch_p(x, y) == pytest.approx(sps.ttest_ind(x, y, equal_var=False).pvalue)
     assert stats.mann_whitney_p(x, y) == pytest.approx(sps.mannwhitneyu(x, y, alternative="two-sided").pvalue)
     assert stats.welch_p(x, y) < 0.01 and stats.two_sd_effect(x + 3, y)
+    assert stats.welch_p(np.zeros(4), np.zeros(5)) == 1.0  # constant arms: a tie is no evidence,
+    assert np.isnan(stats.welch_p(np.zeros(4), np.full(5, 9.0)))  # a gap has no t statistic (never p = 0)
 
 
 def test_constant_samples_do_not_break_the_bootstrap():

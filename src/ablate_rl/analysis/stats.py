@@ -123,8 +123,8 @@ def welch_p(x, y) -> float:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         p = stats.ttest_ind(x, y, equal_var=False).pvalue
-    if not np.isfinite(p):  # both samples constant: equal means are no evidence, unequal are
-        p = 1.0 if x.mean() == y.mean() else 0.0
+    if np.ptp(x) == 0 and np.ptp(y) == 0:  # both constant: equal means are no evidence, and unequal
+        p = 1.0 if x.mean() == y.mean() else np.nan  # ones have no t statistic (as contrast.Contrast)
     return float(p)
 
 
