@@ -277,6 +277,14 @@ def test_a_margin_above_the_studys_minimum_effect_is_refused():
         cl.parse_claims({"defaults": {"min_effect": {"final": 20}}, "claims": [claim()]})
 
 
+def test_settings_derive_every_minimum_effect():
+    defaults = {"kl_fraction": {"kl_mean": 0.5}, "score_range": [0, 100]}
+    _, settings = cl.parse_claims({"defaults": defaults, "claims": []})
+    assert settings.effect("kl_mean") == pytest.approx(0.005) and settings.effect("kl_peak") == pytest.approx(0.01)
+    assert settings.effect("final") == pytest.approx(5) and settings.effect("auc_spread") == pytest.approx(2.5)
+    assert settings.effect("edge_mass") == 0.05
+
+
 def test_scope_words_must_be_words_of_the_quote():
     with pytest.raises(cl.ClaimError, match="scope_words='for all environments' are not words of its quote"):
         cl.parse_claims({"claims": [claim(scope="each", scope_words="for all environments")]})

@@ -182,6 +182,7 @@ def parse_claims(data, where: str = "claims") -> tuple[list[Claim], Settings]:
         )
     if "score_range" in defaults:
         defaults["score_range"] = tuple(defaults["score_range"])
+    defaults["kl_fraction"] = {**Settings().kl_fraction, **(defaults.get("kl_fraction") or {})}
     settings = Settings(**{**defaults, "min_effect": {**FIXED_MIN_EFFECT, **(defaults.get("min_effect") or {})}})
     claims = [_claim(entry, f"{where}: claims[{i}]") for i, entry in enumerate(data["claims"])]
     ids = [c.id for c in claims]
