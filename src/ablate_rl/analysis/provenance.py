@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from ablate_rl.logger import atomic_write_text
+
 COLUMNS = (
     "study",
     "runs",
@@ -128,17 +130,16 @@ def write_provenance(runset, out: Path) -> list[Path]:
     frame = study_provenance(runset)
     out.mkdir(parents=True, exist_ok=True)
     csv, md = out / "provenance.csv", out / "provenance.md"
-    frame.to_csv(csv, index=False)
+    atomic_write_text(csv, frame.to_csv(index=False))
     lines = [
         "| study | runs (finished) | arms | tasks | seeds | steps | commits (runs) | CPUs (runs) | dates "
         "| library versions (runs) |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in frame.itertuples(index=False):
-        span = r.first_start if r.first_start == r.last_update else f"{r.first_start} to {r.last_update}"
-        lines.append(
-            f"| {r.study} | {r.runs} ({r.finished}) | {r.arms} | {r.tasks} | {r.seeds} | {r.steps} | {r.commits} "
-            f"| {r.cpus} | {span} | {r.versions} |"
-        )
-    md.write_text("\n".join(lines) + "\n")
+    for r in frame.to_dict("records"):
+        first, last = r["first_start"], r["last_update"]
+        span = first if first == last else f"{first} to {last}"
+        cells = [r["study"], f"{r['runs']} ({r['finished']})", r["arms"], r["tasks"], r["seeds"], r["steps"]]
+        lines.append("| " + " | ".join(str(c) for c in [*cells, r["commits"], r["cpus"], span, r["versions"]]) + " |")
+    atomic_write_text(md, "\n".join(lines) + "\n")
     return [csv, md]
