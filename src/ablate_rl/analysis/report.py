@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import datetime as _dt
 import os
 import sys
 import traceback
@@ -14,6 +13,7 @@ from ablate_rl.logger import atomic_write_text, read_log
 from . import completeness
 from .artefacts import KL_COLUMNS, Artefact, Context, build
 from .load import RunSet
+from .provenance import write_provenance
 from .recipes import FIGURE_KINDS, KINDS, Recipe, default_recipes
 from .verdicts import write_claims
 
@@ -85,8 +85,7 @@ def _section(artefact: Artefact, out_dir: Path) -> str:
 def write_report_md(runset: RunSet, artefacts: list[Artefact], out_dir: Path, claims_md: str = "") -> Path:
     """`report.md`: the claims table first, then completeness, what could not be built, and
     every artefact."""
-    now = _dt.datetime.now().strftime("%Y-%m-%d %H:%M")
-    parts = ["# ablate_rl analysis report", "", f"Generated {now} from `{runset.root}`.", ""]
+    parts = ["# ablate_rl analysis report", "", f"Built from `{runset.root.as_posix()}`.", ""]
     if claims_md:
         parts += [
             "## The paper's claims",
@@ -97,6 +96,9 @@ def write_report_md(runset: RunSet, artefacts: list[Artefact], out_dir: Path, cl
             "",
         ]
     parts += ["## Completeness", "", completeness.report_markdown(runset)]
+    provenance = Path(out_dir) / "provenance.md"
+    if provenance.is_file():
+        parts += ["## Provenance", "", "Each study's budget and where its runs were made.", "", provenance.read_text()]
     reasons: dict[str, list[str]] = {}
     for a in artefacts:
         if not a.files:
@@ -167,6 +169,7 @@ def build_all(
             print(f"  {recipe.name}: {status}", file=sys.stderr)
         artefacts.append(artefact)
     write_completeness(runset, out_dir)
+    write_provenance(runset, out_dir)
     claims_md = ""
     if claims is not None:
         chosen = [c for c in claims[0] if not studies or c.study in studies]
