@@ -125,7 +125,7 @@ def test_an_env_load_failure_is_recorded_counted_and_fails_the_launch(tmp_path):
         timeout=300,
     )
     assert proc.returncode == 1, proc.stdout + proc.stderr
-    assert "2 of 2 runs of study broken failed" in proc.stderr
+    assert "2 of 2 runs of study broken are not finished: 2 failed" in proc.stderr
     assert "0/2 finished; 2 failed" in proc.stdout
     runs = run_dirs(tmp_path)
     assert len(runs) == 2

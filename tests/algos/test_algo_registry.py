@@ -22,12 +22,22 @@ from ablate_rl.study import CONF_DIR, load_stored
 PINNED = json.loads((Path(__file__).parent / "composed_at_4a2579a.json").read_text())
 
 
+#: keys added after the pin that compute nothing: a bookkeeping key at its default, and the choice of
+#: an optional group (what it selects shows in the other keys)
+LATER = {"results_root": None}
+LATER_CHOICES = ("smoke_study",)
+
+
 def composed(overrides: list[str]) -> dict:
     load_stored()
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = OmegaConf.to_container(compose("config", overrides=overrides, return_hydra_config=True))
     hydra = cfg.pop("hydra")
-    return {**cfg, "_choices": hydra["runtime"]["choices"], "_sweeper": hydra["sweeper"]}
+    for key, default in LATER.items():
+        if cfg.get(key, default) == default:
+            cfg.pop(key, None)
+    choices = {k: v for k, v in hydra["runtime"]["choices"].items() if k not in LATER_CHOICES}
+    return {**cfg, "_choices": choices, "_sweeper": hydra["sweeper"]}
 
 
 def typed_json(d: dict) -> str:
