@@ -15,7 +15,7 @@ EXPECTED = {  # arms per study
     "td3_norm": 2,
     "sac_norm": 2,
     "ppo_adaptive": 4,
-    "ppo_adaptive_extra": 4,
+    "ppo_adaptive_extra": 5,  # with vanilla PPO, shared with ppo_adaptive
     "ppo_new_details": 3,  # beyond the paper: the registry's new techniques
     "td3_layer_norm": 2,
     "precision_td3_sac": 4,  # beyond the paper: algo.precision, TD3 and SAC at float32 and bfloat16
@@ -49,7 +49,9 @@ def test_smoke_keeps_the_grid_and_moves_it_to_runs_smoke():
 @pytest.mark.parametrize("study", sorted(EXPECTED))
 @pytest.mark.slow
 def test_the_reduced_budget_can_still_answer_the_claims(study):
-    """5+ seeds per arm, 2+ tasks, a non-cartpole task for the on-policy studies, its own runs folder."""
+    """5+ seeds per arm, 2+ tasks, a non-cartpole task for the on-policy studies, its own runs folder;
+    the treatments kept: the on-policy studies at the paper's steps (LRS anneals over its horizon),
+    a warm start at most 20% of its run."""
     launch = plan([f"sweep={study}", "budget=reduced"], multirun=True)
     assert launch.root.parts[0] == "runs_reduced"  # beside runs/: the analysis of runs/ never reads it
     envs = {j.run.env for j in launch.jobs}
@@ -59,7 +61,12 @@ def test_the_reduced_budget_can_still_answer_the_claims(study):
     if launch.jobs[0].run.algo.name in ("ppo", "trpo"):
         assert any(not e.startswith("cartpole") for e in envs)
     paper = plan([f"sweep={study}"], multirun=True)
-    assert launch.jobs[0].run.steps < paper.jobs[0].run.steps
+    if launch.jobs[0].run.algo.name in ("ppo", "trpo"):
+        assert launch.jobs[0].run.steps == paper.jobs[0].run.steps
+    else:
+        assert launch.jobs[0].run.steps < paper.jobs[0].run.steps
+    for job in launch.jobs:
+        assert getattr(job.run.algo, "warmup_steps", 0) <= 0.2 * job.run.steps
 
 
 def test_demo_is_small():
