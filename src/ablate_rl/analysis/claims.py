@@ -538,7 +538,7 @@ def _initdist_row(claim: Claim, settings: Settings, search: list[Path]) -> dict:
         sd=c.sd,
         tasks=task,
         n_tasks=1,
-        data=cast(Path, path).as_posix(),
+        data=settings.initdist.format(algo=claim.algo),  # as found in the search folders: no machine's path
     )
     _put_decision(row, decision, {task: c})
     row.update(decided_by="", _bootstrap=True)
