@@ -84,7 +84,7 @@ def test_finished_runs_cost_nothing_and_every_multirun_says_its_cost(tmp_path):
     assert len(run_dirs(tmp_path)) == 2
 
 
-@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (docs/development.md)
+@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (CONTRIBUTING.md)
 def test_a_calibration_measures_caches_and_is_used(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setattr(cost, "measure_startup", lambda: 7.0)  # a real one: the slow test below
@@ -129,7 +129,7 @@ def test_a_job_identity_is_the_config_hash_its_run_records(tmp_path):
     assert plan([*tiny, "seed=3", "study=elsewhere"], multirun=True).jobs[0].identity == recorded
 
 
-@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (docs/development.md)
+@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (CONTRIBUTING.md)
 def test_the_paper_grid_counts_runs_shared_between_studies():
     table = cost.grid_table(("td3_init", "td3_norm"), rates=cost.Rates())
     rows = {line.split("|")[1].strip(): line.split("|") for line in table.splitlines() if line.startswith("| td3")}

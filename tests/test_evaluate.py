@@ -188,7 +188,7 @@ def evaluate_cli(args, env_gl: str | None):
     )
 
 
-@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (docs/development.md)
+@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (CONTRIBUTING.md)
 def test_video_gif_shows_the_episode(ppo_run, tmp_path):
     """EGL is selected for rendering only (the package default is MUJOCO_GL=disable)."""
     from PIL import Image, ImageSequence
@@ -211,7 +211,7 @@ def test_video_gif_shows_the_episode(ppo_run, tmp_path):
     assert video["frames"] == 5 and video["return"] == pytest.approx(first, rel=1e-5)  # the filmed episode is episode 0
 
 
-@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (docs/development.md)
+@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (CONTRIBUTING.md)
 def test_rendering_unavailable_is_one_line(ppo_run, tmp_path):
     out = evaluate_cli([str(ppo_run), "--episodes", "2", "--video", str(tmp_path / "v.gif")], env_gl="osmesa")
     if out.returncode == 0:

@@ -92,7 +92,7 @@ def test_silent_surprises_are_refused(overrides, multirun, words):
     assert all(w in msg for w in words), msg
 
 
-@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (docs/development.md)
+@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (CONTRIBUTING.md)
 def test_a_key_given_twice_is_a_warning_naming_the_one_used(tmp_path):
     assert plan(["seed=1", "seed=2"], multirun=False).warnings == [
         "seed is given twice (seed=1, then seed=2): the last one, seed=2, is used"

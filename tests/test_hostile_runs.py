@@ -236,7 +236,7 @@ def test_sighup_is_treated_like_sigterm(tmp_path):
     assert status(run_dir)["state"] == "completed" and status(run_dir)["resumed_from"]
 
 
-@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (docs/development.md)
+@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (CONTRIBUTING.md)
 def test_a_double_sigint_is_an_interruption_in_one_line(tmp_path):
     proc = drive(tmp_path, SELF_SIGNAL_AFTER_FIRST_SAVE.format(sig="SIGINT", times=2), RESUMABLE)
     assert proc.returncode == 130
@@ -248,7 +248,7 @@ def test_a_double_sigint_is_an_interruption_in_one_line(tmp_path):
     assert status(run_dir)["state"] == "interrupted" and "second SIGINT" in status(run_dir)["error"]
 
 
-@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (docs/development.md)
+@pytest.mark.slow  # over 15 s; the default suite stays under 10 min (CONTRIBUTING.md)
 def test_a_sigterm_while_the_run_is_built_stops_it_with_a_status(tmp_path):
     patch = """
 import ablate_rl.loop as l

@@ -33,7 +33,7 @@ log:
   wandb: false        # W&B offline run in <run>/wandb/ (pip install -e '.[wandb]'); `wandb sync` it later
 
 hydra:
-  searchpath: [file://conf]  # the user's own configs, after these (ablate_rl.study.USER_CONF; docs/development.md)
+  searchpath: [file://conf]  # the user's own configs, after these (ablate_rl.study.USER_CONF; CONTRIBUTING.md)
   callbacks:
     study_progress:
       _target_: ablate_rl.callbacks.StudyProgress
