@@ -157,7 +157,7 @@ def test_the_largest_seed_builds(tmp_path):
     assert json.loads(status.read_text())["state"] == "completed"
 
 
-# -- the run store: no relaunch writes over a finished or foreign run (issue 31) -------------------
+# -- the run store: no relaunch writes over a finished or foreign run -------------------
 
 
 def _planned(tmp_path, monkeypatch, *extra):

@@ -312,7 +312,7 @@ def test_a_real_full_disk_fails_in_one_line_and_resumes_once_freed(small_tmpfs):
     assert status(run_dir)["state"] == "completed" and status(run_dir)["resumed_from"]
 
 
-# -- runs that never update, absurd updates (issue 31, cases 6-7) ---------------------------
+# -- runs that never update, absurd updates ---------------------------
 
 
 @pytest.mark.parametrize(
@@ -390,7 +390,7 @@ def test_a_huge_epochs_count_is_refused_by_the_cli_before_anything_is_made(tmp_p
     assert not list(tmp_path.iterdir())
 
 
-# -- a stop inside an update (issue 31, case 7) ---------------------------------------------
+# -- a stop inside an update ---------------------------------------------
 
 
 @pytest.fixture
@@ -475,7 +475,7 @@ def test_the_searches_inside_an_update_and_evaluations_stop_once_the_stop_is_due
     opt.step()  # no stop due: nothing happens
 
 
-# -- evaluate, cost and tune on bad input (issue 31, cases 8, 9, 11, 13) ------------------------
+# -- evaluate, cost and tune on bad input ------------------------
 
 
 @pytest.fixture(scope="module")

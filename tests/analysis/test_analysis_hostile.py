@@ -223,7 +223,7 @@ def test_links_inside_the_root_are_followed_and_links_out_are_refused(study, tmp
     assert np.isfinite(runset.evals["return_mean"]).all()
 
 
-# -- one bad file, one line (issue 31, cases 11, 13, 15) ----------------------------------------
+# -- one bad file, one line ----------------------------------------
 
 
 def edit_cell(run: Path, row: int, column: int, value: bytes) -> None:

@@ -31,16 +31,16 @@ defaults:
     mass_at_limits: 0.05
 
 
-# Revisions after the first verdicts (2026-12-19, the issue-30 audit of the claims machinery).
+# Revisions after the first verdicts (2026-12-19, an audit of the registry against the paper's wording).
 x-revisions:
-  - &rev_each "2026-12-19: scope each, stated from the quote (was the mean over tasks, where opposite per-task effects cancel); minimum effect 5% of the score range; final = mean of the last 3 evaluations (was the last 10%); a directional claim needs the minimum effect. Why: issue-30 audit of the first verdicts."
-  - &rev_some "2026-12-19: scope some, stated from the quote (was the mean over tasks); minimum effect 5% of the score range; final = mean of the last 3 evaluations (was the last 10%); a directional claim needs the minimum effect. Why: issue-30 audit of the first verdicts."
-  - &rev_mean "2026-12-19: scope mean now stated from the quote (the paper speaks of the whole); minimum effect 5% of the score range; final = mean of the last 3 evaluations (was the last 10%). Why: issue-30 audit of the first verdicts."
-  - &rev_equiv "2026-12-19: scope each (was the mean over tasks); margin 5% of the score range; tasks where no arm leaves its initial return are not informative (were counted as equivalent); final = mean of the last 3 evaluations. Why: issue-30 audit of the first verdicts."
-  - &rev_kl "2026-12-19: scope stated from the quote (was the mean over tasks); KL minimum effects from the 0.01 target (kl_mean 0.0025, was 0.005 = LRS's observed effect; kl_peak 0.01, was 0.05, above every observed peak); runs that diverge before their first update count by the survivorship rule; against 0.01, the runs' geometric mean on the log scale (the mean's t test over-rejects on skewed KL); the exact KL (chosen after results: approx_kl runs low). Why: issue-30 audit."
-  - &rev_init "2026-12-19: a bootstrap over the sampled policies with a minimum effect (was a comparison of two averages without a test); edges = |a| > 0.9 (was |a| >= 1 - 1e-6, which a tanh-squashed action never reaches). Why: issue-30 audit."
-  - &rev_new "2026-12-19: registered after the first verdicts (the issue-30 audit found the paper's sentence registered nowhere)."
-  - &rev_origin "2026-12-19: moved to the project's own claims (counted apart from the paper's); scope each; margin 5% of the score range; final = last 3 evaluations. Why: issue-30 audit."
+  - &rev_each "2026-12-19: scope each, stated from the quote (was the mean over tasks, where opposite per-task effects cancel); minimum effect 5% of the score range; final = mean of the last 3 evaluations (was the last 10%); a directional claim needs the minimum effect. Why: audit of the registry against the paper's wording of the first verdicts."
+  - &rev_some "2026-12-19: scope some, stated from the quote (was the mean over tasks); minimum effect 5% of the score range; final = mean of the last 3 evaluations (was the last 10%); a directional claim needs the minimum effect. Why: audit of the registry against the paper's wording of the first verdicts."
+  - &rev_mean "2026-12-19: scope mean now stated from the quote (the paper speaks of the whole); minimum effect 5% of the score range; final = mean of the last 3 evaluations (was the last 10%). Why: audit of the registry against the paper's wording of the first verdicts."
+  - &rev_equiv "2026-12-19: scope each (was the mean over tasks); margin 5% of the score range; tasks where no arm leaves its initial return are not informative (were counted as equivalent); final = mean of the last 3 evaluations. Why: audit of the registry against the paper's wording of the first verdicts."
+  - &rev_kl "2026-12-19: scope stated from the quote (was the mean over tasks); KL minimum effects from the 0.01 target (kl_mean 0.0025, was 0.005 = LRS's observed effect; kl_peak 0.01, was 0.05, above every observed peak); runs that diverge before their first update count by the survivorship rule; against 0.01, the runs' geometric mean on the log scale (the mean's t test over-rejects on skewed KL); the exact KL (chosen after results: approx_kl runs low). Why: an audit of the registry against the paper's wording."
+  - &rev_init "2026-12-19: a bootstrap over the sampled policies with a minimum effect (was a comparison of two averages without a test); edges = |a| > 0.9 (was |a| >= 1 - 1e-6, which a tanh-squashed action never reaches). Why: an audit of the registry against the paper's wording."
+  - &rev_new "2026-12-19: registered after the first verdicts (an audit found the paper's sentence registered nowhere)."
+  - &rev_origin "2026-12-19: moved to the project's own claims (counted apart from the paper's); scope each; margin 5% of the score range; final = last 3 evaluations. Why: an audit of the registry against the paper's wording."
 
 claims:
   # --- §4.1 the initial action distribution (Fig. histInit; initdist CSVs, no training) ------
@@ -451,7 +451,7 @@ claims:
     metric: final
     expect: less
     tasks: [cartpole_swingup, cheetah_run]
-    revised_after_results: "2026-12-19: one claim with scope each over the two named tasks (were two one-task claims); minimum effect 5% of the score range; final = last 3 evaluations. Why: issue-30 audit."
+    revised_after_results: "2026-12-19: one claim with scope each over the two named tasks (were two one-task claims); minimum effect 5% of the score range; final = last 3 evaluations. Why: an audit of the registry against the paper's wording."
 
   # --- §4.2 input normalisation (Figs. TRPONorm, TD3Norm) -------------------------------------
   - id: trpo_norm.normalisation_helps_complex_tasks.final
@@ -872,12 +872,12 @@ claims:
     quote: *normconc
     all_of: [trpo_norm.normalisation_helps_complex_tasks.final, td3_norm.normalisation_no_gain.final, sac_norm.normalisation_no_gain.final]
     note: '"improved the performance of TRPO" summarises §4.2, which names the tasks: the complex ones.'
-    revised_after_results: "2026-12-19: TRPO's part is §4.2's claim on the complex tasks (was a separate claim over the mean of every task). Why: issue-30 audit."
+    revised_after_results: "2026-12-19: TRPO's part is §4.2's claim on the complex tasks (was a separate claim over the mean of every task). Why: an audit of the registry against the paper's wording."
   - id: conclusion.ppo_needs_adaptive_techniques
     section: §4.3, §5
     quote: "In general, it can be seen that without these techniques, PPO is unable to solve the benchmark tasks. [...] Our experiments show that the algorithm could not achieve state-of-the-art performance without such methods."
     all_of: [ppo_adaptive.lrs_an_beats_vanilla.final, ppo_adaptive_extra.combination_beats_vanilla.final]
-    revised_after_results: "2026-12-19: adds vanilla PPO against the recommended combination (ppo_adaptive_extra now has the vanilla arm). Why: issue-30 audit."
+    revised_after_results: "2026-12-19: adds vanilla PPO against the recommended combination (ppo_adaptive_extra now has the vanilla arm). Why: an audit of the registry against the paper's wording."
   - id: conclusion.best_ppo_combination
     section: §5
     quote: *best
