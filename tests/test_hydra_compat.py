@@ -13,7 +13,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
-from ablate_rl.study import CONF_DIR
+from ablate_rl.study import CONF_DIR, load_stored
 
 PARSE = OverridesParser.create().parse_overrides
 
@@ -35,6 +35,7 @@ def test_overrides_dirname_sorts_the_lines_and_leaves_out_the_excluded_keys():
 
 
 def test_overrides_dirname_is_the_one_hydra_composes():
+    load_stored()  # the algorithms' configs live in the ConfigStore, not in conf/algo/
     lines = ["seed=3", "algo=td3", "init=orthogonal", "study=s", "threads=2"]
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=lines, return_hydra_config=True)
