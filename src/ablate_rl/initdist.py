@@ -28,6 +28,7 @@ import torch
 
 from ablate_rl.algos import registry
 from ablate_rl.build import make_techniques
+from ablate_rl.logger import atomic_write_text
 
 LIMIT_TOL = 1e-6  # an action this close to ±1 was clipped (reachable only by clipping)
 EDGE_BAND = 0.9  # "at the edges": the outer 5% of the action range on each side
@@ -122,9 +123,9 @@ def main(argv: list[str] | None = None) -> None:
     ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     out = pd.concat([h for h, _ in pairs], ignore_index=True)
-    out.to_csv(args.out, index=False)
+    atomic_write_text(args.out, out.to_csv(index=False))
     policies = pd.concat([p for _, p in pairs], ignore_index=True)
-    policies.to_csv(policies_path(args.out), index=False)
+    atomic_write_text(policies_path(args.out), policies.to_csv(index=False))
     print(policies.groupby("scheme", sort=False)[["action_sd", "edge_mass", "mass_at_limits"]].mean().to_string())
 
 

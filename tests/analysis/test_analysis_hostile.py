@@ -325,3 +325,27 @@ def test_a_report_on_a_full_disk_keeps_the_previous_one(study, tmp_path, capsys,
     after = outputs(out)
     assert after["completeness.csv"] == before["completeness.csv"] and after["report.md"] == before["report.md"]
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp") or (p.is_file() and p.stat().st_size == 0)]
+
+
+def test_a_disk_that_fills_during_a_figure_or_table_keeps_the_previous_files(study, tmp_path, monkeypatch):
+    import errno
+
+    out = tmp_path / "o"
+    assert report(study, out) == 0
+    before = outputs(out)
+    rewrite_eval(runs_of(study, "lecun")[0], lambda f: f.__setitem__("return_mean", f["return_mean"] + 1))
+    real = os.fdopen
+
+    def fdopen(fd, mode="r", *a, **k):  # no room for any figure or effects table
+        name = os.readlink(f"/proc/self/fd/{fd}")
+        if "w" in mode and (".pdf." in name or ".png." in name or "_effects." in name):
+            os.close(fd)
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(fd, mode, *a, **k)
+
+    monkeypatch.setattr(os, "fdopen", fdopen)
+    report(study, out)
+    after = outputs(out)
+    figures = [k for k in before if k.endswith((".png", ".pdf")) or "_effects." in k]
+    assert figures and all(after[k] == before[k] for k in figures)
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp") or (p.is_file() and p.stat().st_size == 0)]

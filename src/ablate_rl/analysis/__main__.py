@@ -14,6 +14,8 @@ import shutil
 import sys
 from pathlib import Path
 
+from ablate_rl.logger import atomic_write_bytes, atomic_write_text
+
 from . import completeness
 from .claims import METRICS, ClaimError, evaluate, load_claims, parse_claims
 from .contrast import EXPECTATIONS
@@ -176,8 +178,8 @@ def analyse(p: argparse.ArgumentParser, args) -> int:
     if args.command == "load":
         if args.out:
             args.out.mkdir(parents=True, exist_ok=True)
-            runset.evals.to_parquet(args.out / "evals.parquet", index=False)
-            runset.runs.to_csv(args.out / "runs.csv", index=False)
+            atomic_write_bytes(args.out / "evals.parquet", runset.evals.to_parquet(index=False))
+            atomic_write_text(args.out / "runs.csv", runset.runs.to_csv(index=False))
             write_completeness(runset, args.out)
             print(f"wrote {args.out}/evals.parquet, runs.csv, completeness.csv, missing.csv, issues.csv")
         return 0

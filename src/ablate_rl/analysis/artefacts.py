@@ -9,6 +9,8 @@ from typing import cast
 import numpy as np
 import pandas as pd
 
+from ablate_rl.logger import atomic_write_text
+
 from . import aggregate, outcomes, plots, scores
 from .effects import effect_table, resolve_baseline
 from .load import RunSet, load_train
@@ -151,7 +153,7 @@ def build_curves(ctx: Context, recipe: Recipe) -> Artefact:
     )
     notes.insert(0, caption)
     files = plots.save_figure(fig, ctx.out_dir, recipe.name)
-    summary.to_csv(ctx.out_dir / f"{recipe.name}.data.csv", index=False)
+    atomic_write_text(ctx.out_dir / f"{recipe.name}.data.csv", summary.to_csv(index=False))
     return Artefact(recipe, [*files, ctx.out_dir / f"{recipe.name}.data.csv"], notes=notes)
 
 

@@ -6,6 +6,7 @@ Figure; `save_figure` writes PNG and PDF. The Agg backend is selected on import.
 
 from __future__ import annotations
 
+import io
 import math
 import textwrap
 from pathlib import Path
@@ -16,6 +17,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+
+from ablate_rl.logger import atomic_write_bytes  # noqa: E402
 
 STEP_LABEL = "environment steps"
 
@@ -242,11 +245,15 @@ def plot_aggregate(
 
 def save_figure(fig, out_dir: Path, name: str) -> list[Path]:
     """Write `name.png` (150 dpi) and `name.pdf`, close the figure, return the paths. The PDF
-    carries no creation date, so redrawing the same data rewrites the same bytes."""
+    carries no creation date, so redrawing the same data rewrites the same bytes. Each file is
+    replaced whole (a full disk leaves the previous one)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [out_dir / f"{name}.png", out_dir / f"{name}.pdf"]
-    fig.savefig(paths[0], dpi=150)
-    fig.savefig(paths[1], metadata={"CreationDate": None})
+    png, pdf = io.BytesIO(), io.BytesIO()
+    fig.savefig(png, format="png", dpi=150)
+    fig.savefig(pdf, format="pdf", metadata={"CreationDate": None})
+    for path, buffer in zip(paths, (png, pdf)):
+        atomic_write_bytes(path, buffer.getvalue())
     plt.close(fig)
     return paths

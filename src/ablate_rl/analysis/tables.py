@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from ablate_rl.logger import atomic_write_text
+
 
 def format_cell(value, digits: int = 3) -> str:
     """A compact cell: 3 significant digits for floats, blank for missing, ✓ for True."""
@@ -52,7 +54,7 @@ def write_table(
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = [out_dir / f"{name}.{ext}" for ext in ("csv", "md", "tex")]
     shown = frame[columns] if columns else frame
-    frame.to_csv(paths[0], index=False)
-    paths[1].write_text(to_markdown(shown))
-    paths[2].write_text(to_latex(shown, caption=caption, label=f"tab:{name}"))
+    atomic_write_text(paths[0], frame.to_csv(index=False))
+    atomic_write_text(paths[1], to_markdown(shown))
+    atomic_write_text(paths[2], to_latex(shown, caption=caption, label=f"tab:{name}"))
     return paths

@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ablate_rl.logger import atomic_write_text
+
 from .claims import VERDICTS, Claim, Settings, evaluate, evaluate_one
 from .load import RunSet
 from .tables import format_cell, to_markdown
@@ -245,7 +247,7 @@ def write_claims(
     out_dir.mkdir(parents=True, exist_ok=True)
     frame = evaluate(runset, claims, settings, search=[out_dir, *search], use_cache=use_cache)
     by_id = {c.id: c for c in claims}
-    frame.to_csv(out_dir / "claims.csv", index=False)
+    atomic_write_text(out_dir / "claims.csv", frame.to_csv(index=False))
     paper, own = frame[frame["origin"] == "paper"], frame[frame["origin"] == "project"]
     table = to_markdown(display(paper, by_id, out_dir))
     head = f"{len(paper)} claims of the paper: {_summary(paper)}."
@@ -271,5 +273,5 @@ def write_claims(
             "",
             to_markdown(demo),
         ]
-    (out_dir / "claims.md").write_text("\n".join(parts) + "\n")
+    atomic_write_text(out_dir / "claims.md", "\n".join(parts) + "\n")
     return [out_dir / "claims.csv", out_dir / "claims.md"], "\n\n".join(filter(None, [head, wide, LEGEND, table]))
