@@ -159,11 +159,14 @@ def test_a_local_launch_with_bfloat16_runs_to_train_fails_before_any_run_without
     study = ["sweep=precision_td3_sac", "budget=reduced", f"run_root={tmp_path}", "hydra/launcher=local"]
     (finished,) = [j for j in plan(study, multirun=True).jobs if j.dir.name.startswith("algo.precision=bfloat16")][:1]
     finished.dir.mkdir(parents=True)
-    (finished.dir / "status.json").write_text('{"state": "completed"}')  # a finished run is not trained again
+    # a folder with a record is not trained again (this one, a bare status.json, is reported damaged)
+    (finished.dir / "status.json").write_text('{"state": "completed"}')
     with pytest.raises(SystemExit) as e:
         main([*study, "-m"])
-    err = capsys.readouterr().err
-    assert e.value.code == 2 and err.startswith("error: 19 of the 39 runs to train ask for bfloat16, which this CPU")
+    errors = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
+    assert e.value.code == 2 and errors[0].startswith(
+        "error: 19 of the 39 runs to train ask for bfloat16, which this CPU"
+    )
     assert not list(tmp_path.glob("*/*/.hydra"))  # nothing was launched
     main([*study, "-m", "--dry-run"])  # a dry run says so, and still shows the plan and its cost
     out, err = capsys.readouterr()
