@@ -19,8 +19,10 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the synthetic runs fixture
 
-from ablate_rl.analysis import aggregate, claims, completeness, effects, load, scores, synthetic  # noqa: E402
+import synthetic  # noqa: E402
+from ablate_rl.analysis import aggregate, claims, completeness, effects, load, scores  # noqa: E402
 from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS  # noqa: E402
 
 ENVS = ("cartpole_balance", "cartpole_swingup", "acrobot_swingup", "cheetah_run", "hopper_hop", "walker_run")

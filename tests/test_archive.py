@@ -10,8 +10,8 @@ import os
 
 import pytest
 
+import synthetic
 from ablate_rl import archive as archive_module
-from ablate_rl.analysis import synthetic
 from ablate_rl.analysis.__main__ import DEFAULT_RECIPES
 from ablate_rl.analysis.__main__ import main as analysis
 from ablate_rl.archive import archive, main

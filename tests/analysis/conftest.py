@@ -14,7 +14,7 @@ try:
 except ImportError:  # not installed: test the checkout
     sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "src"))
 
-from ablate_rl.analysis import synthetic  # noqa: E402
+import synthetic  # noqa: E402
 
 INIT_ARMS = {"lecun": {"init": "lecun"}, "orthogonal": {"init": "orthogonal"}}
 

@@ -14,7 +14,8 @@ import pytest
 import yaml
 from scipy import stats
 
-from ablate_rl.analysis import artefacts, completeness, outcomes, synthetic
+import synthetic
+from ablate_rl.analysis import artefacts, completeness, outcomes
 from ablate_rl.analysis import claims as cl
 from ablate_rl.analysis import contrast as ct
 from ablate_rl.analysis import verdicts as verdicts_module

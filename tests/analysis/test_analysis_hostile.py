@@ -11,7 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ablate_rl.analysis import load, synthetic
+import synthetic
+from ablate_rl.analysis import load
 from ablate_rl.analysis.__main__ import main
 from ablate_rl.analysis.recipes import RecipeError, make_recipe
 

@@ -11,7 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ablate_rl.analysis import completeness, factors, load, scores, synthetic
+import synthetic
+from ablate_rl.analysis import completeness, factors, load, scores
 
 
 def _issues(runset, path: Path) -> list[str]:

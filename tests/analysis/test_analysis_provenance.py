@@ -7,7 +7,7 @@ import os
 
 import pandas as pd
 
-from ablate_rl.analysis import synthetic
+import synthetic
 from ablate_rl.analysis.load import load_runs
 from ablate_rl.analysis.provenance import study_provenance, write_provenance
 

@@ -9,7 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ablate_rl.analysis import artefacts, load, synthetic
+import synthetic
+from ablate_rl.analysis import artefacts, load
 from ablate_rl.analysis.__main__ import DEFAULT_RECIPES, main
 from ablate_rl.analysis.recipes import RecipeError, load_recipes, parse_recipes
 from ablate_rl.analysis.report import build_all

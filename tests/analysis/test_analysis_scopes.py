@@ -11,9 +11,9 @@ import pandas as pd
 import pytest
 from scipy import stats
 
+import synthetic
 from ablate_rl.analysis import claims as cl
 from ablate_rl.analysis import contrast as ct
-from ablate_rl.analysis import synthetic
 from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS
 from ablate_rl.analysis.load import load_runs
 from ablate_rl.analysis.stats import benjamini_hochberg

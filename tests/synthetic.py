@@ -1,4 +1,5 @@
-"""Synthetic run folders written exactly per docs/run_contract.md (tests, benchmark, demos).
+"""Synthetic run folders written exactly per docs/run_contract.md: a fixture of the tests and of
+benchmarks/bench_analysis.py, kept out of the package.
 
 `make_study` writes a study folder with `study.json` and one run per (arm, env, seed);
 each arm's final return is planted, so the statistics have a known answer.
@@ -14,7 +15,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .factors import GROUP_KEYS
+from ablate_rl.analysis.factors import GROUP_KEYS
 
 _Dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 EVAL_HEADER = "step,return_mean,return_std,return_min,return_max,episodes,wall_time"
