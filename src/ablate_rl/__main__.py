@@ -9,6 +9,8 @@ from __future__ import annotations
 import os
 import sys
 
+from ablate_rl.cli import quiet_on_closed_pipe
+
 MULTIRUN_FLAGS = ("-m", "--multirun")
 
 
@@ -43,6 +45,7 @@ def check_install() -> None:
         sys.exit(2)
 
 
+@quiet_on_closed_pipe
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
     dry_run, retrain = DRY_RUN in argv, RETRAIN_DAMAGED in argv

@@ -28,6 +28,7 @@ from pathlib import Path
 
 from ablate_rl import __version__, slurm
 from ablate_rl import contract as C
+from ablate_rl.cli import quiet_on_closed_pipe
 from ablate_rl.status import duration
 from ablate_rl.versions import cpu_info, library_versions
 
@@ -428,6 +429,7 @@ def grid_table(
     return "\n".join(lines) + f"\n\nRates: {rates.source}. Nodes of {cores_per_node} cores, one core per run.\n"
 
 
+@quiet_on_closed_pipe
 def main(argv: list[str] | None = None) -> int:
     from ablate_rl.algos import registry
     from ablate_rl.envs import TASKS

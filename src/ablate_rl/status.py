@@ -25,6 +25,7 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from ablate_rl.cli import quiet_on_closed_pipe
 from ablate_rl.logger import number, read_json, tail_row
 from ablate_rl.record import DAMAGED, NEW, inspect
 
@@ -256,6 +257,7 @@ def render(study_dir: Path, views: list[RunView]) -> str:
     return "\n".join(lines)
 
 
+@quiet_on_closed_pipe
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m ablate_rl.status", description=__doc__.splitlines()[0])
     p.add_argument("study_dir", type=Path, help="runs/<study>")

@@ -14,6 +14,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from ablate_rl.cli import quiet_on_closed_pipe
 from ablate_rl.logger import atomic_write_bytes, atomic_write_text
 
 from . import completeness
@@ -147,11 +148,14 @@ def out_problem(out: Path) -> str | None:
     return None
 
 
+@quiet_on_closed_pipe
 def main(argv=None) -> int:
     p = parser()
     args = p.parse_args(argv)
     try:
         return analyse(p, args)
+    except BrokenPipeError:  # stdout's reader is gone, not a disk: quiet_on_closed_pipe ends it
+        raise
     except OSError as error:  # a disk that fills while writing: the files written whole so far stay
         where = error.filename or args.out or args.runs_dir
         print(f"error: cannot write {where}: {error.strerror or error}", file=sys.stderr)
