@@ -1,14 +1,17 @@
 """The built wheel works on its own: installed into a fresh venv, it runs a small study from an
 unrelated folder, with the shipped configs and an option from that folder's conf/, and analyses
-it with the shipped recipes; the source tree is never imported."""
+it with the shipped recipes; the source tree is never imported. The wheel ships no test fixture."""
 
 from __future__ import annotations
 
+import ast
+import importlib.util
 import os
 import shutil
 import subprocess
 import sys
 import sysconfig
+import zipfile
 from pathlib import Path
 
 import pandas as pd
@@ -18,6 +21,8 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 UV = shutil.which("uv", path=str(Path(sys.executable).parent))
 FOLDERS = [f"+tuned=tiny,algo=ppo,env=cartpole_balance,seed={s}" for s in (0, 1)]
+#: the tests' own modules (synthetic run folders, CLI helpers): they live in tests/, never in the wheel
+FIXTURES = {p.stem for p in (ROOT / "tests").rglob("*.py") if not p.stem.startswith(("test_", "conftest"))}
 WHERE = """
 import ablate_rl, ablate_rl.analysis.__main__ as a, ablate_rl.study as s
 print(ablate_rl.__file__, s.CONF_DIR / 'config.yaml', a.DEFAULT_RECIPES, a.DEFAULT_CLAIMS, sep='\\n')
@@ -38,6 +43,27 @@ def fresh_venv(path: Path) -> Path:
     site = run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], path, {})
     Path(site.strip(), "test_libraries.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     return python
+
+
+def absolute_imports(path: Path) -> set[str]:
+    """The top-level names a module imports absolutely (`import x.y`, `from x import y`: `x`)."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name.split(".")[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def test_the_package_holds_and_imports_no_test_fixture():
+    """The wheel ships every module under src/ (packages.find): none is a module of tests/, and none
+    imports one (it would fail once installed)."""
+    assert {"synthetic", "helpers"} <= FIXTURES
+    shipped = list((ROOT / "src").rglob("*.py"))
+    assert [p for p in shipped if p.stem in FIXTURES] == []
+    assert [p for p in shipped if absolute_imports(p) & FIXTURES] == []
+    assert importlib.util.find_spec("ablate_rl.analysis.synthetic") is None
 
 
 @pytest.mark.slow
@@ -66,6 +92,10 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
         env,
     )
     (wheel,) = (tmp_path / "dist").glob("ablate_rl-*.whl")
+    with zipfile.ZipFile(wheel) as whl:
+        files = [Path(name) for name in whl.namelist()]
+    assert [f for f in files if f.parts[0] != "ablate_rl" and not f.parts[0].endswith(".dist-info")] == []
+    assert [f for f in files if f.suffix == ".py" and f.stem in FIXTURES] == []
     venv = tmp_path / "venv"
     python = fresh_venv(venv)
     run([UV, "pip", "install", "--offline", "--no-deps", "--python", python, wheel], tmp_path, env)
