@@ -290,3 +290,35 @@ def test_the_precision_of_a_run_from_before_it_was_recorded_is_read_from_its_con
     assert label(None, {"algo": {"name": "cgp"}}) == "networks=float32 search=float32"  # before cem_precision
     assert label(None, {"algo": {"name": "cgp", "cem_precision": "bfloat16"}}) == "networks=float32 search=bfloat16"
     assert label(None, None) is None
+
+
+def test_load_study_writes_only_that_studys_rows(broken_tree, tmp_path, capsys):
+    """``load --study norm_b --out``: each file is the whole tree's file restricted to norm_b."""
+    from ablate_rl.analysis.__main__ import main
+
+    whole, only = tmp_path / "whole", tmp_path / "only"
+    assert main(["load", str(broken_tree["root"]), "--out", str(whole), "--no-cache", "--quiet"]) == 0
+    assert main(["load", str(broken_tree["root"]), "--study", "norm_b", "--out", str(only), "--no-cache"]) == 0
+    assert "init_a" not in capsys.readouterr().out  # the printed report is narrowed too
+    for name in ("runs.csv", "completeness.csv", "missing.csv", "issues.csv"):
+        expected = pd.read_csv(whole / name)
+        expected = expected[expected["study"] == "norm_b"].reset_index(drop=True)
+        got = pd.read_csv(only / name)
+        assert len(got) == len(expected) and (name != "runs.csv" or len(got) == 5), name
+        pd.testing.assert_frame_equal(got, expected, check_dtype=False)
+    evals, expected = pd.read_parquet(only / "evals.parquet"), pd.read_parquet(whole / "evals.parquet")
+    expected = expected[expected["study"] == "norm_b"].reset_index(drop=True)
+    assert list(evals["study"].cat.categories) == ["norm_b"]
+    pd.testing.assert_frame_equal(evals.astype(str), expected.astype(str))
+    assert len(pd.read_csv(only / "missing.csv")) == 1  # norm_b's deleted seed
+
+
+def test_load_a_study_that_is_not_there_fails_in_one_line(broken_tree, tmp_path, capsys):
+    from ablate_rl.analysis.__main__ import main
+
+    out = tmp_path / "out"
+    assert main(["load", str(broken_tree["root"]), "--study", "nope", "--out", str(out), "--quiet"]) == 1
+    assert (
+        capsys.readouterr().err == "error: study nope has no usable run (no runs); see the completeness report above\n"
+    )
+    assert pd.read_csv(out / "runs.csv").empty

@@ -1,6 +1,6 @@
 """Analyse a runs folder: completeness report, figures, effect tables and report.md.
 
-`python -m ablate_rl.analysis {load,curves,effects,report} RUNS_DIR [--out DIR] [--recipes FILE]`;
+`python -m ablate_rl.analysis {load,curves,effects,report} RUNS_DIR [--out DIR] [--study S] [--recipes FILE]`;
 `python -m ablate_rl.analysis contrast RUNS_DIR --study S --a ARM --b ARM [--metric M]`: any pair of arms.
 Exit status 0 also when studies or data files are missing (they are reported); 1 when a study
 named with ``--study`` has no usable run; 2 for bad arguments or an unusable recipes file.
@@ -12,7 +12,10 @@ import argparse
 import os
 import shutil
 import sys
+from dataclasses import replace
 from pathlib import Path
+
+import pandas as pd
 
 from ablate_rl.cli import quiet_on_closed_pipe
 from ablate_rl.logger import atomic_write_bytes, atomic_write_text
@@ -20,7 +23,7 @@ from ablate_rl.logger import atomic_write_bytes, atomic_write_text
 from . import completeness
 from .claims import METRICS, ClaimError, evaluate, load_claims, parse_claims
 from .contrast import EXPECTATIONS
-from .load import load_runs
+from .load import RunSet, load_runs
 from .recipes import FIGURE_KINDS, KINDS, TABLE_KINDS, RecipeError, load_recipes
 from .report import build_all, write_completeness
 from .tables import to_markdown
@@ -175,10 +178,13 @@ def analyse(p: argparse.ArgumentParser, args) -> int:
     recipes, base_dir = _recipes(args, p) if args.command not in ("load", "contrast") else ([], Path("."))
     claims = _claims(args, p) if args.command == "report" else None
     runset = load_runs(args.runs_dir, use_cache=not args.no_cache, progress=not args.quiet)
+    if args.command == "load" and args.study:
+        runset = only_studies(runset, args.study)
     if not args.quiet:
         print(completeness.report_text(runset, limit=50))
     if args.command == "contrast":
         return _contrast(args, p, runset)
+    states = ("completed", "running", "interrupted") if args.include_running else ("completed",)
     if args.command == "load":
         if args.out:
             args.out.mkdir(parents=True, exist_ok=True)
@@ -186,8 +192,7 @@ def analyse(p: argparse.ArgumentParser, args) -> int:
             atomic_write_text(args.out / "runs.csv", runset.runs.to_csv(index=False))
             write_completeness(runset, args.out)
             print(f"wrote {args.out}/evals.parquet, runs.csv, completeness.csv, missing.csv, issues.csv")
-        return 0
-    states = ("completed", "running", "interrupted") if args.include_running else ("completed",)
+        return 1 if unusable_studies(runset, args.study or [], states) else 0
     out = args.out or Path("figures")
     report = build_all(
         runset,
@@ -217,6 +222,26 @@ def analyse(p: argparse.ArgumentParser, args) -> int:
         names = ", ".join(a.recipe.name for a in report.failed)
         print(f"error: {len(report.failed)} recipe(s) failed ({names}); tracebacks above", file=sys.stderr)
     return 1 if unusable_studies(runset, args.study or [], states) or report.failed else 0
+
+
+def only_studies(runset: RunSet, studies: list[str]) -> RunSet:
+    """``runset`` narrowed to ``studies``: its runs, evaluations, expected jobs, issues and study.json."""
+    return replace(
+        runset,
+        runs=_rows_of(runset.runs, studies),
+        evals=_rows_of(runset.evals, studies),
+        issues=_rows_of(runset.issues, studies),
+        expected=_rows_of(runset.expected, studies),
+        studies={name: data for name, data in runset.studies.items() if name in studies},
+        arm_keys={name: keys for name, keys in runset.arm_keys.items() if name in studies},
+    )
+
+
+def _rows_of(frame: pd.DataFrame, studies: list[str]) -> pd.DataFrame:
+    rows = frame[frame["study"].astype(str).isin(studies)].reset_index(drop=True)
+    for column in rows.select_dtypes("category"):  # no other study's name left in a column's categories
+        rows[column] = rows[column].cat.remove_unused_categories()
+    return rows
 
 
 def unusable_studies(runset, studies: list[str], states) -> list[str]:
