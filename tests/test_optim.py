@@ -1,10 +1,12 @@
 """LeanAdam against torch's own fused Adam: the same bits, step after step."""
 
 import copy
+import warnings
 
 import pytest
 import torch
 
+from ablate_rl import optim
 from ablate_rl.optim import LeanAdam, adam
 
 
@@ -114,3 +116,91 @@ def test_lean_adam_covers_a_param_group_added_later():
         assert torch.equal(a, b)
     lean.zero_grad()
     assert all(p.grad is None for p in lean_params)
+
+
+def _no_kernel(monkeypatch):
+    monkeypatch.delattr(torch, "_fused_adam_")
+
+
+def _another_call_form(monkeypatch):
+    def _fused_adam_(params, grads, exp_avgs, exp_avg_sqs, state_steps, lr, beta1, beta2):  # a future torch's form
+        raise AssertionError("not reached: the keywords do not match")
+
+    monkeypatch.setattr(torch, "_fused_adam_", _fused_adam_)
+
+
+def _a_kernel_that_does_nothing(monkeypatch):
+    monkeypatch.setattr(torch, "_fused_adam_", lambda *args, **kwargs: None)
+
+
+@pytest.fixture
+def fresh_probe():
+    optim.kernel_problem.cache_clear()
+    yield
+    optim.kernel_problem.cache_clear()  # the next test probes the real kernel again
+
+
+@pytest.mark.parametrize("break_kernel", [_no_kernel, _another_call_form, _a_kernel_that_does_nothing])
+def test_lean_adam_falls_back_to_torch_adam_when_the_private_kernel_fails_its_probe(
+    fresh_probe, monkeypatch, break_kernel
+):
+    break_kernel(monkeypatch)
+    ref_net, lean_net = _nets(6), _nets(6)
+    ref = torch.optim.Adam(ref_net.parameters(), lr=1e-2, weight_decay=0.1)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        lean = adam(lean_net.parameters(), lr=1e-2, weight_decay=0.1)
+        LeanAdam(_nets(7).parameters(), lr=1e-3)  # the probe ran once: no second warning
+    expected = f"LeanAdam: torch {torch.__version__}'s private torch._fused_adam_ does not work on cpu torch.float32"
+    assert [str(w.message).split(" (")[0] for w in caught] == [expected]
+    assert isinstance(lean, LeanAdam) and lean.param_groups[0]["foreach"] and not lean.param_groups[0]["fused"]
+    assert lean.param_groups[0]["lr"] == 1e-2 and lean.param_groups[0]["weight_decay"] == 0.1
+    for step in range(3):
+        for net in (ref_net, lean_net):
+            _grads(net, step, skip_first_layer=step == 0)
+        ref.step()
+        lean.step()
+    # resumed from its state_dict, then on
+    saved = copy.deepcopy(lean.state_dict())
+    lean = LeanAdam(lean_net.parameters(), lr=1e-2, weight_decay=0.1)
+    lean.load_state_dict(saved)
+    assert lean.state_dict()["state"].keys() == saved["state"].keys()
+    for step in range(3, 6):
+        for net in (ref_net, lean_net):
+            _grads(net, step, False)
+        ref.step()
+        lean.step()
+    for a, b in zip(ref_net.parameters(), lean_net.parameters()):
+        torch.testing.assert_close(a, b)
+
+
+def test_a_state_saved_with_the_kernel_resumes_without_it(fresh_probe, monkeypatch):
+    """A checkpoint of the fused path loads into the fallback (a run resumed under another torch)."""
+    ref_net, net = _nets(8), _nets(8)
+    ref = torch.optim.Adam(ref_net.parameters(), lr=1e-2)
+    lean = LeanAdam(net.parameters(), lr=1e-2)
+    for step in range(3):
+        for n in (ref_net, net):
+            _grads(n, step, False)
+        ref.step()
+        lean.step()
+    saved = copy.deepcopy(lean.state_dict())
+    _no_kernel(monkeypatch)
+    optim.kernel_problem.cache_clear()  # another process: it probes anew
+    with pytest.warns(RuntimeWarning, match="does not work on cpu"):
+        resumed = LeanAdam(net.parameters(), lr=1e-2)
+    resumed.load_state_dict(saved)
+    assert resumed.param_groups[0]["foreach"] and not resumed.param_groups[0]["fused"]  # not the saved flags
+    for step in range(3, 6):
+        for n in (ref_net, net):
+            _grads(n, step, False)
+        ref.step()
+        resumed.step()
+    for a, b in zip(ref_net.parameters(), net.parameters()):
+        torch.testing.assert_close(a, b)
+
+
+def test_the_probe_passes_on_this_torch():
+    """The locked torch has the kernel: runs take the lean fused path (bit-identical, tests above)."""
+    assert optim.kernel_problem(torch.device("cpu"), torch.float32) is None
+    assert LeanAdam(_nets(9).parameters(), lr=1e-3)._lean
