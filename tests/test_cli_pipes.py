@@ -30,8 +30,7 @@ def first_line_then_close(args: list[str], cwd: Path) -> tuple[bytes, str, int]:
     """
     read_end, write_end = os.pipe()
     fcntl.fcntl(write_end, fcntl.F_SETPIPE_SZ, PIPE_BYTES)
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
-    proc = subprocess.Popen(args, stdout=write_end, stderr=subprocess.PIPE, cwd=cwd, env=env)
+    proc = subprocess.Popen(args, stdout=write_end, stderr=subprocess.PIPE, cwd=cwd)
     os.close(write_end)
     line = b""
     while not line.endswith(b"\n"):
