@@ -31,11 +31,12 @@ def study_grid(evals: pd.DataFrame) -> np.ndarray:
 
 def _padding(runs: pd.DataFrame, evals: pd.DataFrame, grid: np.ndarray, metric: str, floor: float) -> pd.DataFrame:
     """Floor-valued rows for the grid steps after the last evaluation of each run in `runs`."""
-    last = evals.groupby("run")["step"].max()
+    # a plain mapping: looking a run up in a categorical index of few codes can overflow them
+    last = {str(k): v for k, v in evals.groupby("run", observed=True)["step"].max().items()}
     rows = []
     for run in runs.itertuples(index=False):
-        after = grid[grid > last.get(run.run, -np.inf)]
-        if len(after) == 0 and run.run not in last.index:
+        after = grid[grid > last.get(str(run.run), -np.inf)]
+        if len(after) == 0 and str(run.run) not in last:
             after = np.array([0.0])
         rows.append(
             pd.DataFrame(
