@@ -165,13 +165,18 @@ def test_lean_adam_falls_back_to_torch_adam_when_the_private_kernel_fails_its_pr
     lean = LeanAdam(lean_net.parameters(), lr=1e-2, weight_decay=0.1)
     lean.load_state_dict(saved)
     assert lean.state_dict()["state"].keys() == saved["state"].keys()
-    for step in range(3, 6):
-        for net in (ref_net, lean_net):
-            _grads(net, step, False)
-        ref.step()
-        lean.step()
+    _step_both((ref_net, lean_net), (ref, lean), range(3, 6))
     for a, b in zip(ref_net.parameters(), lean_net.parameters()):
         torch.testing.assert_close(a, b)
+
+
+def _step_both(nets, optimisers, steps) -> None:
+    """The same gradients into each net, then a step of each optimiser, for every step."""
+    for step in steps:
+        for net in nets:
+            _grads(net, step, False)
+        for optimiser in optimisers:
+            optimiser.step()
 
 
 def test_a_state_saved_with_the_kernel_resumes_without_it(fresh_probe, monkeypatch):
@@ -179,11 +184,7 @@ def test_a_state_saved_with_the_kernel_resumes_without_it(fresh_probe, monkeypat
     ref_net, net = _nets(8), _nets(8)
     ref = torch.optim.Adam(ref_net.parameters(), lr=1e-2)
     lean = LeanAdam(net.parameters(), lr=1e-2)
-    for step in range(3):
-        for n in (ref_net, net):
-            _grads(n, step, False)
-        ref.step()
-        lean.step()
+    _step_both((ref_net, net), (ref, lean), range(3))
     saved = copy.deepcopy(lean.state_dict())
     _no_kernel(monkeypatch)
     optim.kernel_problem.cache_clear()  # another process: it probes anew
@@ -191,11 +192,7 @@ def test_a_state_saved_with_the_kernel_resumes_without_it(fresh_probe, monkeypat
         resumed = LeanAdam(net.parameters(), lr=1e-2)
     resumed.load_state_dict(saved)
     assert resumed.param_groups[0]["foreach"] and not resumed.param_groups[0]["fused"]  # not the saved flags
-    for step in range(3, 6):
-        for n in (ref_net, net):
-            _grads(n, step, False)
-        ref.step()
-        resumed.step()
+    _step_both((ref_net, net), (ref, resumed), range(3, 6))
     for a, b in zip(ref_net.parameters(), net.parameters()):
         torch.testing.assert_close(a, b)
 
