@@ -415,6 +415,21 @@ def test_the_rank_test_is_only_asked_when_the_favoured_arm_diverged_more(tmp_pat
     assert np.isnan(row["p_against_rank"]) and row["verdict"] == "not significant"
 
 
+def test_divergence_counts_only_the_runs_the_statistics_read(tmp_path):
+    """A diverged run of another budget is left out of the scores: it must not be counted as a
+    divergence of its arm either (nor its seed as an ended run)."""
+    import json
+
+    root = plant(tmp_path, {"x": {"t1": 495}, "y": {"t1": 500}}, state={("x", "t1", 0): "diverged"})
+    counted = verdicts(root, [claim(scope="each")]).loc["c"]
+    assert (counted["div_a"], counted["ended_a"]) == (1, 5)
+    run = next((root / "s").glob("*init=x*seed=0*"))
+    status = json.loads((run / "status.json").read_text())
+    (run / "status.json").write_text(json.dumps({**status, "steps": 20000}))
+    row = verdicts(root, [claim(scope="each")]).loc["c"]
+    assert (row["div_a"], row["ended_a"], row["div_b"], row["ended_b"]) == (0, 4, 0, 5)
+
+
 def test_rank_against_by_scope_against_scipy():
     x = [np.arange(5.0), np.arange(5.0) + 10]
     y = [np.arange(5.0) + 3, np.arange(5.0) + 8]

@@ -23,7 +23,7 @@ from scipy import stats as sps
 from . import contrast as ct
 from .effects import resolve_baseline
 from .load import RunSet, load_train
-from .outcomes import ENDED_BADLY, divergence, flags, run_outcomes
+from .outcomes import ENDED_BADLY, divergence, flags, left_out, run_outcomes
 from .scores import KL_COLUMNS
 from .stats import benjamini_hochberg, finite, holm
 
@@ -423,6 +423,7 @@ def evaluate_one(
     used = list(contrasts)
     sub = values[values["arm"].isin(arms_used) & values["env"].isin(used)]
     arm_flags = flags(sub, "value", evals=runset.evals[runset.evals["run"].isin(set(sub["run"]))])
+    counted = runs[runs["env"].isin(used) & ~runs["run"].astype(str).isin(left_out(runset))]  # as the statistics
     mean_c, _ = evaluate_contrast(values, a, b, informative or used, log)
     row.update(
         verdict="",
@@ -440,11 +441,11 @@ def evaluate_one(
         flags="; ".join(
             [
                 *(f"{arm}: {f}" for arm in arms_used for f in arm_flags.get(arm, [])),
-                *_failed_flags(runs[runs["env"].isin(used)], arms_used),
+                *_failed_flags(counted, arms_used),
             ]
         ),
     )
-    row.update(divergence(runs[runs["env"].isin(used)], a, b_arm))
+    row.update(divergence(counted, a, b_arm))
     if claim.expect in ct.DIRECTIONAL and b_arm is not None:
         favoured, other = ("div_a", "div_b") if claim.expect == "greater" else ("div_b", "div_a")
         if row[favoured] > row[other]:  # the arm the claim favours diverged more: ranks too
