@@ -10,6 +10,7 @@ import os
 import sys
 
 from ablate_rl.cli import quiet_on_closed_pipe
+from ablate_rl.progress import evaluation_suffix
 
 MULTIRUN_FLAGS = ("-m", "--multirun")
 
@@ -119,12 +120,14 @@ def main(argv: list[str] | None = None) -> None:
             launch.write_study_json(prepared.shared, prepared.restored)
             for job in launch.jobs:  # not launched: Hydra would rewrite their .hydra/ and run.log
                 if not prepared.launches(job.overrides):
-                    print(f"[skipped] {job.dir} ({job.state})")
+                    print(f"[skipped] {job.dir} ({job.state}){evaluation_suffix(job.dir, job.state)}")
             argv += launch.hydra_overrides
         else:
             state = launch.jobs[0].state
             if state in FINAL_STATES:
-                print(f"[skipped] {launch.jobs[0].dir} is {state} already")
+                print(
+                    f"[skipped] {launch.jobs[0].dir} is {state} already{evaluation_suffix(launch.jobs[0].dir, state)}"
+                )
                 return
             if state == "damaged":
                 if not retrain:

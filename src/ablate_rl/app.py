@@ -13,6 +13,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from ablate_rl import contract as C
+from ablate_rl.progress import evaluation_suffix
 from ablate_rl.study import CONF_DIR, load_stored  # also registers the ${job_dir:} resolver
 
 load_stored()  # the algorithms' and techniques' config entries (Hydra's ConfigStore), before @hydra.main composes
@@ -34,10 +35,11 @@ def hydra_main(cfg: DictConfig) -> str:
     torch.set_num_threads(run.threads)
     hc = HydraConfig.get()
     interactive = sys.stderr.isatty() and hc.mode == RunMode.RUN
-    progress = interactive if run.progress is None else run.progress
+    bar = interactive if run.progress is None else run.progress
+    lines = run.progress is None and not interactive  # SLURM, nohup, a pipe, a multirun's workers
     out = hc.runtime.output_dir
     try:
-        state = Run(run, out, progress).execute()
+        state = Run(run, out, progress=bar, lines=lines).execute()
     except KeyboardInterrupt:  # a second Ctrl-C: status.json says interrupted; stop the launch
         print(
             f"error: run {out} stopped at once by a second SIGINT (status interrupted; relaunch to resume)",
@@ -61,7 +63,7 @@ def hydra_main(cfg: DictConfig) -> str:
         if hc.mode == RunMode.RUN:
             sys.exit(1)
         return "failed"
-    print(f"[{state}] {out}", flush=True)
+    print(f"[{state}] {out}{evaluation_suffix(out, state)}", flush=True)
     if state != C.INTERRUPTED and os.environ.get("SUBMITIT_EXECUTOR") == "slurm":
         # The run is over: a time-limit USR2 from now on would kill the exiting process (Python
         # restores the default action of handled signals at shutdown, not of ignored ones) and

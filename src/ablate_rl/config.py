@@ -16,7 +16,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from ablate_rl.checks import ConfigError, bounded_update, check, positive, whole
+from ablate_rl.checks import ConfigError, bounded_update, check, positive, unit_interval, whole
 from ablate_rl.names import unsafe
 
 SEED_MAX = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
@@ -63,9 +63,15 @@ class LogConfig:
     train_every: int = 0  # 0: one train.csv row per update; else mean metrics every N env steps
     tensorboard: bool = False  # live sinks fed from the CSV rows (src/ablate_rl/sinks.py)
     wandb: bool = False  # W&B in offline mode
+    # a run without a progress bar logs a progress line every this fraction of its steps or this
+    # many minutes, whichever comes first (ablate_rl.progress)
+    progress_fraction: float = 0.05
+    progress_minutes: float = 10.0
 
     def __post_init__(self):
         whole("log.train_every", self.train_every, 0)
+        unit_interval("log.progress_fraction", self.progress_fraction)
+        positive("log.progress_minutes", self.progress_minutes)
         from ablate_rl.sinks import check_installed
 
         check_installed(self)

@@ -34,7 +34,7 @@ STUDY = "study.json"  # the study folder's plan
 #: top-level config keys left out of ``config_hash`` (how a run is run, not what it computes)
 HASH_EXCLUDED = ("progress", "threads", "run_root", "study", "results_root")
 #: ``log.*`` keys left out of ``config_hash``
-HASH_EXCLUDED_LOG = ("train_every", "tensorboard", "wandb")
+HASH_EXCLUDED_LOG = ("train_every", "tensorboard", "wandb", "progress_fraction", "progress_minutes")
 #: (section, key) -> value: keys added since the identities were pinned (890b011,
 #: tests/test_identity_pins.py), left out of ``config_hash`` at the value that computes what every
 #: run before them computed, so those runs keep their identity; any other value is hashed
@@ -71,6 +71,8 @@ FOLDER_EXCLUDED = (
     "log.tensorboard",
     "log.wandb",
     "results_root",
+    "log.progress_fraction",
+    "log.progress_minutes",
 )
 #: overrides that never define an arm of the analysis: bookkeeping, budget and run-time keys
 NON_FACTOR_KEYS = frozenset(
@@ -87,6 +89,8 @@ NON_FACTOR_KEYS = frozenset(
         "threads",
         "debug",
         "log.train_every",
+        "log.progress_fraction",
+        "log.progress_minutes",
         "checkpoint.every",
     }
 )

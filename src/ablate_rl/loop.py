@@ -40,6 +40,7 @@ from ablate_rl.build import Built, build
 from ablate_rl.config import RunConfig, to_dict
 from ablate_rl.envs import VecEnv
 from ablate_rl.logger import CSVLog, MetricMean, complete_rows, read_json, write_json
+from ablate_rl.progress import ProgressLines, final_evaluation
 from ablate_rl.schedule import Every, Until
 from ablate_rl.sinks import open_sinks
 from ablate_rl.versions import cpu_info, differences, library_versions
@@ -259,8 +260,11 @@ class Loop:
 class Run:
     """A run folder and the training loop that fills it."""
 
-    def __init__(self, run: RunConfig, run_dir: Path | str, progress: bool = False):
+    def __init__(self, run: RunConfig, run_dir: Path | str, progress: bool = False, lines: bool = False):
+        """``progress``: a tqdm bar on stderr; ``lines``: progress lines instead (ablate_rl.progress)."""
         self.cfg, self.dir, self.progress = run, Path(run_dir), progress
+        self.lines: ProgressLines | None = None
+        self._want_lines = lines
         self.hash = config_hash(run)
         self.status: dict = {}
         self.stop = StopRequest()
@@ -379,6 +383,7 @@ class Run:
         self.set_status(C.RUNNING)
         until_trained = Until(cfg.steps)
         bar = self._progress_bar(loop.step)
+        self.lines = self._progress_lines(loop.step)
         try:
             with self.stop as stop:
                 while True:
@@ -387,6 +392,8 @@ class Run:
                     if not until_trained(loop.step):
                         if loop.mean.updates:  # the last, partly filled logging interval
                             self._write_train_row(loop, agent, loop.mean.pop())
+                        if self.lines is not None:
+                            self.lines.report(loop.step)
                         break
                     if envs.at_episode_start and (loop.every_checkpoint(loop.step) or stop.requested):
                         self._checkpoint(agent, envs, loop)
@@ -399,6 +406,8 @@ class Run:
                     if agent.ready():
                         self._update(loop, agent)
                         bar.set_postfix(ret=f"{loop.last_return:.1f}", refresh=False)
+                    if self.lines is not None and until_trained(loop.step) and self.lines.due(loop.step):
+                        self.lines.report(loop.step)
         except StopNow:  # the stop came due inside an update or an evaluation
             return self._stop_where_it_is(loop)
         except Diverged as e:
@@ -475,18 +484,19 @@ class Run:
         ret = evaluate(agent, eval_envs, loop.evals)
         loop.evals += 1
         loop.last_return = float(ret.mean())
-        loop.eval_log.write(
-            {
-                "step": loop.step,
-                "return_mean": loop.last_return,
-                "return_std": float(ret.std()),
-                "return_min": float(ret.min()),
-                "return_max": float(ret.max()),
-                "episodes": len(ret),
-                "train_return": float(np.mean(loop.train_returns)) if loop.train_returns else math.nan,
-                "wall_time": round(loop.wall(), 3),
-            }
-        )
+        row = {
+            "step": loop.step,
+            "return_mean": loop.last_return,
+            "return_std": float(ret.std()),
+            "return_min": float(ret.min()),
+            "return_max": float(ret.max()),
+            "episodes": len(ret),
+            "train_return": float(np.mean(loop.train_returns)) if loop.train_returns else math.nan,
+            "wall_time": round(loop.wall(), 3),
+        }
+        loop.eval_log.write(row)
+        if self.lines is not None:
+            self.lines.evaluated(row)
         loop.train_returns = []
         if not agent.parameters_finite():
             raise Diverged("parameters", loop.step, math.nan)
@@ -590,6 +600,18 @@ class Run:
             loop.step,
         )
         self.set_status(C.RUNNING, step=loop.step, wall_time=wall_time, checkpoint_step=loop.step)
+
+    def _progress_lines(self, step: int) -> ProgressLines | None:
+        if not self._want_lines:
+            return None
+        return ProgressLines(
+            name=f"{self.dir.parent.name}/{self.dir.name}",
+            steps=self.cfg.steps,
+            step=step,
+            fraction=self.cfg.log.progress_fraction,
+            minutes=self.cfg.log.progress_minutes,
+            last_eval=final_evaluation(self.dir),  # a resumed run's newest kept evaluation
+        )
 
     def _progress_bar(self, step: int):
         from tqdm import tqdm

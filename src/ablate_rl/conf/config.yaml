@@ -21,7 +21,7 @@ results_root: null   # the results store (docs/run_contract.md); null: results/ 
 seed: 0
 steps: 1000000        # total env steps of training
 threads: 1            # torch threads per run (many runs share the cores)
-progress: null        # progress bar: null = on interactive single runs; true; false
+progress: null        # null: a bar on interactive single runs, progress lines (log.progress_*) otherwise; true: a bar; false: neither
 eval:
   every: 10000        # env steps between offline evaluations (also at 0 and at the end)
   episodes: 10        # deterministic policy, separate eval envs
@@ -31,6 +31,8 @@ log:
   train_every: 0      # 0: one train.csv row per update; N: mean metrics every N env steps
   tensorboard: false  # live curves in <run>/tensorboard/ (pip install -e '.[tensorboard]'); the CSVs stay the record
   wandb: false        # W&B offline run in <run>/wandb/ (pip install -e '.[wandb]'); `wandb sync` it later
+  progress_fraction: 0.05  # a progress line (run.log, stderr) every 5% of steps ...
+  progress_minutes: 10     # ... or every 10 minutes, whichever comes first
 
 hydra:
   searchpath: [file://conf]  # the user's own configs, after these (ablate_rl.study.USER_CONF; CONTRIBUTING.md)
@@ -48,4 +50,5 @@ hydra:
       override_dirname:
         exclude_keys: [sweep, budget, study, run_root, progress, threads, debug, hydra.launcher, hydra/launcher,
                        hydra.launcher.n_jobs, hydra.launcher.partition, hydra.launcher.timeout_min,
-                       hydra.sweep.dir, hydra.run.dir, log.train_every, log.tensorboard, log.wandb, results_root]
+                       hydra.sweep.dir, hydra.run.dir, log.train_every, log.tensorboard, log.wandb, results_root,
+                       log.progress_fraction, log.progress_minutes]

@@ -1,4 +1,5 @@
-# Hydra's default job logging to the console and run.log; tracebacks of failed runs go to run.log only.
+# Hydra's default job logging to the console and run.log; tracebacks of failed runs go to run.log only,
+# progress lines to stderr and run.log.
 version: 1
 formatters:
   simple:
@@ -8,6 +9,10 @@ handlers:
     class: logging.StreamHandler
     formatter: simple
     stream: ext://sys.stdout
+  stderr:
+    class: logging.StreamHandler
+    formatter: simple
+    stream: ext://sys.stderr
   file:
     class: ablate_rl.logger.RunLogHandler   # a full disk costs one warning line, not a traceback per record
     formatter: simple
@@ -20,4 +25,8 @@ loggers:
   ablate_rl.trace:
     level: INFO
     handlers: [file]
+    propagate: false
+  ablate_rl.progress:   # progress lines of a run without a bar (ablate_rl.progress)
+    level: INFO
+    handlers: [stderr, file]
     propagate: false
