@@ -21,8 +21,11 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 UV = shutil.which("uv", path=str(Path(sys.executable).parent))
 FOLDERS = [f"+tuned=tiny,algo=ppo,env=cartpole_balance,seed={s}" for s in (0, 1)]
-#: the tests' own modules (synthetic run folders, CLI helpers): they live in tests/, never in the wheel
-FIXTURES = {p.stem for p in (ROOT / "tests").rglob("*.py") if not p.stem.startswith(("test_", "conftest"))}
+#: the tests' own modules (synthetic run folders, CLI helpers, the example plugin of tests/plugin_pkg/):
+#: they live in tests/, never in the wheel
+FIXTURES = {p.stem for p in (ROOT / "tests").rglob("*.py") if not p.stem.startswith(("test_", "conftest", "__"))}
+#: the wheel's top-level names: the package, and the hook that puts study plugins on Hydra's path
+SHIPPED = {"ablate_rl", "hydra_plugins"}
 WHERE = """
 import ablate_rl, ablate_rl.analysis.__main__ as a, ablate_rl.study as s
 print(ablate_rl.__file__, s.CONF_DIR / 'config.yaml', a.DEFAULT_RECIPES, a.DEFAULT_CLAIMS, sep='\\n')
@@ -59,11 +62,12 @@ def absolute_imports(path: Path) -> set[str]:
 def test_the_package_holds_and_imports_no_test_fixture():
     """The wheel ships every module under src/ (packages.find): none is a module of tests/, and none
     imports one (it would fail once installed)."""
-    assert {"synthetic", "helpers"} <= FIXTURES
+    assert {"synthetic", "helpers", "reward_center", "td3_no_delay"} <= FIXTURES
     shipped = list((ROOT / "src").rglob("*.py"))
     assert [p for p in shipped if p.stem in FIXTURES] == []
     assert [p for p in shipped if absolute_imports(p) & FIXTURES] == []
     assert importlib.util.find_spec("ablate_rl.analysis.synthetic") is None
+    assert importlib.util.find_spec("ablate_rl_example_plugin") is None  # installed only by tests/test_plugins.py
 
 
 @pytest.mark.slow
@@ -94,7 +98,8 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
     (wheel,) = (tmp_path / "dist").glob("ablate_rl-*.whl")
     with zipfile.ZipFile(wheel) as whl:
         files = [Path(name) for name in whl.namelist()]
-    assert [f for f in files if f.parts[0] != "ablate_rl" and not f.parts[0].endswith(".dist-info")] == []
+    assert [f for f in files if f.parts[0] not in SHIPPED and not f.parts[0].endswith(".dist-info")] == []
+    assert [f for f in files if f.parts[0] == "hydra_plugins" and f.parts[1] != "ablate_rl_studies"] == []
     assert [f for f in files if f.suffix == ".py" and f.stem in FIXTURES] == []
     venv = tmp_path / "venv"
     python = fresh_venv(venv)

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ablate_rl.config import EPISODES_MAX  # the episodes run at once, one simulator each, as in training
+from ablate_rl.plugins import load_or_exit
 
 if TYPE_CHECKING:
     from ablate_rl.algos.base import Agent
@@ -312,6 +313,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
+    load_or_exit()  # the plugins' techniques and algorithms the run may use (ablate_rl.plugins)
     if args.video is not None:
         use_renderer()
     try:

@@ -50,8 +50,11 @@ warnings.filterwarnings(
 
 
 def conf_dirs() -> list[Path]:
-    """The config folders Hydra searches, in its order."""
-    return [CONF_DIR, USER_CONF]
+    """The config folders Hydra searches, in its order: the shipped ones, the study plugins'
+    (``plugins.conf_dirs``; ``hydra_plugins/ablate_rl_studies`` puts them on Hydra's path), the user's."""
+    from ablate_rl import plugins
+
+    return [CONF_DIR, *plugins.conf_dirs(), USER_CONF]
 
 
 #: the config groups whose options are registered in code (Hydra's ConfigStore), not files

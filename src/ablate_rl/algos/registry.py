@@ -9,7 +9,8 @@ file. The option is a ``_global_`` node: besides ``algo`` it holds ``settings`` 
 it sets, e.g. ``log.train_every``) and a defaults list with ``overrides`` (the options it picks
 in other groups, e.g. ``init: orthogonal``), exactly what a ``# @package _global_`` YAML file of
 group ``algo`` would hold. ``load()`` imports every module of ``ablate_rl.algos``, so a new
-module is found without being listed anywhere.
+module is found without being listed anywhere, and every module an installed plugin names
+(``ablate_rl.plugins``).
 """
 
 from __future__ import annotations
@@ -74,11 +75,14 @@ def register(algorithm: Algorithm) -> Algorithm:
 
 
 def load() -> dict[str, Algorithm]:
-    """Every registered algorithm (importing each module of ``ablate_rl.algos`` once)."""
+    """Every registered algorithm (importing each module of ``ablate_rl.algos`` once, then the
+    plugins' ones: ``plugins.ALGOS``)."""
     import ablate_rl.algos as package
+    from ablate_rl import plugins
 
     for info in pkgutil.iter_modules(package.__path__):
         importlib.import_module(f"{package.__name__}.{info.name}")
+    plugins.load(plugins.ALGOS, ALGORITHMS)
     return ALGORITHMS
 
 

@@ -21,7 +21,8 @@ Hooks (what an agent that exposes one calls, and when):
 A technique that is not selected is absent: a slot holds its identity version, a pipeline is
 empty (an agent skips an empty one on its hot path). A selected technique's object is
 checkpointed with the agent when it has ``state_dict``/``load_state_dict``.
-Technique modules register on import; ``load()`` imports every module of this package.
+Technique modules register on import; ``load()`` imports every module of this package, and every
+module an installed plugin names (``ablate_rl.plugins``).
 """
 
 from __future__ import annotations
@@ -64,14 +65,16 @@ def register(technique: Technique) -> Technique:
 
 
 def load() -> dict[str, Technique]:
-    """Every registered technique (importing each module of ``ablate_rl.techniques`` once), in the
-    order of their modules' names and, within a module, of registration: the same whichever module
-    was imported first."""
+    """Every registered technique (importing each module of ``ablate_rl.techniques`` once, then the
+    plugins' ones: ``plugins.TECHNIQUES``), in the order of their modules' names and, within a
+    module, of registration (the plugins' after them): the same whichever module was imported first."""
     import ablate_rl.techniques as package
+    from ablate_rl import plugins
 
     modules = [f"{package.__name__}.{info.name}" for info in pkgutil.iter_modules(package.__path__)]
     for module in modules:
         importlib.import_module(module)
+    plugins.load(plugins.TECHNIQUES, TECHNIQUES)
     rank = {module: i for i, module in enumerate(modules)}
     return dict(sorted(TECHNIQUES.items(), key=lambda item: rank.get(item[1].config.__module__, len(rank))))
 
