@@ -43,3 +43,16 @@ def quiet_on_closed_pipe(main: Callable[P, R]) -> Callable[P, R]:
             raise SystemExit(CLOSED_PIPE_EXIT) from None
 
     return wrapper
+
+
+def positive_int(text: str) -> int:
+    """An argparse ``type``: an integer of at least 1 (argparse names the option in its one-line error)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer >= 1")
+    return value

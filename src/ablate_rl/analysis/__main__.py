@@ -17,13 +17,14 @@ from pathlib import Path
 
 import pandas as pd
 
-from ablate_rl.cli import quiet_on_closed_pipe
+from ablate_rl.cli import positive_int, quiet_on_closed_pipe
 from ablate_rl.logger import atomic_write_bytes, atomic_write_text
 
 from . import completeness
 from .claims import METRICS, ClaimError, evaluate, load_claims, parse_claims
 from .contrast import EXPECTATIONS
 from .load import RunSet, load_runs
+from .pool import default_jobs
 from .recipes import FIGURE_KINDS, KINDS, TABLE_KINDS, RecipeError, load_recipes
 from .report import build_all, write_completeness
 from .tables import to_markdown
@@ -56,6 +57,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--no-cache", action="store_true", help="neither read nor write the Parquet cache")
     p.add_argument("--resamples", type=int, default=2000, help="bootstrap resamples (default 2000)")
     p.add_argument("--quiet", action="store_true", help="do not print the completeness report")
+    p.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        help="worker processes drawing the figures and tables (default: the usable cores, at most 4; "
+        "1: in this process); the files are the same for any value",
+    )
     p.add_argument("--claims", type=Path, default=None, help=f"claims file (default {DEFAULT_CLAIMS} if present)")
     p.add_argument("--no-claims", action="store_true", help="report: no claims.md / claims.csv")
     g = p.add_argument_group("contrast (any pair of arms)")
@@ -208,6 +216,7 @@ def analyse(p: argparse.ArgumentParser, args) -> int:
         n_resamples=args.resamples,
         verbose=not args.quiet,
         claims=claims,
+        jobs=args.jobs or default_jobs(),
     )
     print(
         f"built {len(report.built)} of {len(report.artefacts)} recipes into {out}/"

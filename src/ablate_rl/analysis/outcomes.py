@@ -136,11 +136,19 @@ def mixed_grids(evals: pd.DataFrame) -> list[str]:
     return sorted(out)
 
 
-def _curves_identical(runs: pd.Series, evals: pd.DataFrame, metric: str = "return_mean") -> bool:
-    """Whether these runs wrote the same evaluation curve, step for step."""
+def _curve_keys(evals: pd.DataFrame, runs, metric: str = "return_mean") -> dict[str, bytes]:
+    """Each run's whole evaluation curve (steps and `metric`), as bytes to compare."""
     sub = evals[evals["run"].isin(set(runs))].sort_values(["run", "step"], kind="stable")
-    curves = sub.groupby("run", sort=False)[["step", metric]].apply(lambda c: c.to_numpy(dtype=float).tobytes())
-    return len(curves) > 1 and curves.nunique() == 1
+    return {
+        str(run): curve.to_numpy(dtype=float).tobytes()
+        for run, curve in sub.groupby("run", sort=False, observed=True)[["step", metric]]
+    }
+
+
+def _curves_identical(runs: pd.Series, keys: dict[str, bytes]) -> bool:
+    """Whether these runs wrote the same evaluation curve, step for step (`keys`: `_curve_keys`)."""
+    curves = [keys[r] for r in runs.astype(str) if r in keys]
+    return len(curves) > 1 and len(set(curves)) == 1
 
 
 def flags(
@@ -153,13 +161,14 @@ def flags(
     (1000 on cartpole_balance) or a KL never above its threshold is the same for every seed
     without any bug. Without them it falls back to the value itself."""
     out: dict[str, list[str]] = {}
+    keys = _curve_keys(evals, per_run["run"]) if evals is not None else {}
     for (arm, env), sub in per_run.groupby(["arm", task], sort=True):
         x = sub[value].to_numpy(dtype=float)
         x = x[np.isfinite(x)]
         if len(x) < MIN_SEEDS:
             out.setdefault(str(arm), []).append(f"{len(x)} seed(s) on {env}")
             continue
-        identical = _curves_identical(sub["run"], evals) if evals is not None else np.ptp(x) == 0
+        identical = _curves_identical(sub["run"], keys) if evals is not None else np.ptp(x) == 0
         if identical:
             out.setdefault(str(arm), []).append(f"identical across seeds on {env}")
     for arm in mixed_grids(evals) if evals is not None else []:

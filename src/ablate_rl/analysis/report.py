@@ -3,16 +3,15 @@
 from __future__ import annotations
 
 import os
-import sys
-import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
 from ablate_rl.logger import atomic_write_text, read_log
 
-from . import completeness
-from .artefacts import KL_COLUMNS, Artefact, Context, build
+from . import completeness, marginal
+from .artefacts import KL_COLUMNS, Artefact, Context
 from .load import RunSet
+from .pool import RecipeBuilds
 from .provenance import write_provenance
 from .recipes import FIGURE_KINDS, KINDS, Recipe, default_recipes
 from .verdicts import write_claims
@@ -33,9 +32,17 @@ def logs_kl(runset: RunSet, study: str) -> bool:
 
 def auto_recipes(runset: RunSet, recipes: list[Recipe]) -> list[Recipe]:
     """Default recipes for each study found that no recipe mentions."""
-    covered = {r.study for r in recipes}
+    covered = {r.study for r in recipes} | set(marginal.design_studies(runset))  # a design: marginal.build
     found = sorted(set(runset.runs["study"].astype(str)) | set(runset.studies))
     return [r for study in found if study not in covered for r in default_recipes(study, kl=logs_kl(runset, study))]
+
+
+def claims_concern(runset: RunSet, claims: list) -> bool:
+    """Whether ``claims`` are about this runs folder: one is about a study found there, or the folder
+    holds no study at all (the paper's reproduction before its first run). A folder of other studies
+    gets no claims section, claims.csv or claims.md."""
+    found = set(runset.runs["study"].astype(str)) | set(runset.studies)
+    return bool(claims) and (not found or any(c.study in found for c in claims))
 
 
 def select_recipes(recipes: list[Recipe], kinds=KINDS, studies=None) -> list[Recipe]:
@@ -147,35 +154,33 @@ def build_all(
     n_resamples: int = 2000,
     verbose: bool = False,
     claims: tuple | None = None,
+    jobs: int = 1,
 ) -> Report:
     """Build the selected recipes (plus automatic ones for uncovered studies) into `out_dir`;
-    with `claims` (`(claims, settings)` of `claims.load_claims`), also claims.csv and claims.md."""
+    with `claims` (`(claims, settings)` of `claims.load_claims`), also claims.csv and claims.md;
+    `jobs` worker processes build the recipes (1: in this process)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     recipes = list(recipes) + (auto_recipes(runset, recipes) if auto else [])
     ctx = Context(runset, out_dir, tuple(states), Path(base_dir), n_resamples, use_cache)
-    artefacts = []
-    for recipe in select_recipes(recipes, kinds, studies):
-        if studies and recipe.kind in FIGURE_KINDS and recipe.study is None:
-            continue
-        try:
-            artefact = build(ctx, recipe)
-        except Exception as error:  # one broken figure must not cost the others and the claims
-            print(f"error: recipe {recipe.name} failed:", file=sys.stderr)
-            traceback.print_exc()
-            artefact = Artefact(recipe, notes=[f"failed: {type(error).__name__}: {error}"], failed=True)
-        if verbose:
-            status = f"{len(artefact.files)} file(s)" if artefact.files else "not built: " + "; ".join(artefact.notes)
-            print(f"  {recipe.name}: {status}", file=sys.stderr)
-        artefacts.append(artefact)
-    write_completeness(runset, out_dir)
-    write_provenance(runset, out_dir)
-    claims_md = ""
-    if claims is not None:
-        chosen = [c for c in claims[0] if not studies or c.study in studies]
-        ids = {c.id for c in chosen}
-        chosen += [c for c in claims[0] if c.all_of and c.id not in ids and set(c.all_of) <= ids]
-        chosen = [c for c in claims[0] if c in chosen]  # file order
-        _, claims_md = write_claims(runset, chosen, claims[1], out_dir, search=[Path(base_dir)], use_cache=use_cache)
+    chosen_recipes = [
+        r
+        for r in select_recipes(recipes, kinds, studies)
+        if not (studies and r.kind in FIGURE_KINDS and r.study is None)
+    ]
+    with RecipeBuilds(ctx, chosen_recipes, jobs) as builds:  # workers draw while the claims are computed
+        write_completeness(runset, out_dir)
+        write_provenance(runset, out_dir)
+        claims_md = ""
+        if claims is not None:
+            chosen = [c for c in claims[0] if not studies or c.study in studies]
+            ids = {c.id for c in chosen}
+            chosen += [c for c in claims[0] if c.all_of and c.id not in ids and set(c.all_of) <= ids]
+            chosen = [c for c in claims[0] if c in chosen]  # file order
+            if claims_concern(runset, chosen):
+                search = [Path(base_dir)]
+                _, claims_md = write_claims(runset, chosen, claims[1], out_dir, search=search, use_cache=use_cache)
+        artefacts = builds.results(verbose)
+    artefacts += marginal.build_all(ctx, studies)  # each random design's own analysis (docs/designs.md)
     path = write_report_md(runset, artefacts, out_dir, claims_md) if write_md else None
     return Report(artefacts, path)
