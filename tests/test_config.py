@@ -7,7 +7,7 @@ import pytest
 from ablate_rl import study
 from ablate_rl.algos import registry as algos
 from ablate_rl.config import ConfigError
-from ablate_rl.loop import config_hash
+from ablate_rl.contract import config_hash
 from ablate_rl.study import CONF_DIR, plan
 from helpers import cli, compose_run, run_dirs
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from ablate_rl.config import ConfigError
+from ablate_rl.cost import plan_cost
 from ablate_rl.study import plan
 from helpers import TINY, cli
 
@@ -240,7 +241,7 @@ def test_the_planner_survives_malformed_status_files(tmp_path, monkeypatch):
     assert "4 damaged" in launch.summary()
     fields = {"state": "running", "checkpoint_step": "abc", "config_hash": launch.jobs[0].identity}
     paths[0].write_text(json.dumps(fields))  # a wrong-typed field of a readable status
-    assert launch.jobs[0].state == "running" and launch.cost().text("basic", 1).startswith("cost: 4 runs to train")
+    assert launch.jobs[0].state == "running" and plan_cost(launch).text("basic", 1).startswith("cost: 4 runs to train")
 
 
 def test_n_jobs_beyond_the_cores_is_capped_and_costed_as_capped(tmp_path, monkeypatch):
@@ -249,7 +250,7 @@ def test_n_jobs_beyond_the_cores_is_capped_and_costed_as_capped(tmp_path, monkey
     launch = _planned(tmp_path, monkeypatch, "hydra/launcher=local", "hydra.launcher.n_jobs=200")
     assert launch.workers == cores and launch.hydra_overrides == [f"hydra.launcher.n_jobs={cores}"]
     assert any("n_jobs=200" in w and f"capped at {cores}" in w for w in launch.warnings)
-    assert f"on {cores} local worker" in launch.cost().text(launch.launcher, launch.workers)
+    assert f"on {cores} local worker" in plan_cost(launch).text(launch.launcher, launch.workers)
 
 
 def test_names_too_long_for_the_filesystem_and_files_in_the_way_are_refused_when_planning(tmp_path, monkeypatch):

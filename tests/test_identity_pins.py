@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from ablate_rl.loop import config_hash
+from ablate_rl.contract import config_hash
 from ablate_rl.study import plan
 
 PINS = [  # overrides -> (first job's folder name, its config_hash, jobs)

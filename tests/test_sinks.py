@@ -14,7 +14,7 @@ import types
 import pytest
 
 from ablate_rl import sinks
-from ablate_rl.loop import config_hash
+from ablate_rl.contract import config_hash
 from ablate_rl.study import plan
 from tests.helpers import TINY, cli, compose_run, run_dirs
 

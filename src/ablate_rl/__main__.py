@@ -61,13 +61,16 @@ def main(argv: list[str] | None = None) -> None:
     if is_plain(argv):
         from ablate_rl.config import ConfigError
         from ablate_rl.contract import FINAL_STATES
+        from ablate_rl.cost import plan_cost
         from ablate_rl.precision import check_launch
+        from ablate_rl.sinks import check_installed
         from ablate_rl.study import plan, prepare
 
         overrides = [a for a in argv if a not in MULTIRUN_FLAGS]
         try:
             launch = plan(overrides, multirun)
             launch.check_folders()  # a folder recording another run is never written into
+            check_installed(*(j.run.log for j in launch.jobs if j.run is not None))  # the sinks they select
         except ConfigError as e:
             if os.environ.get("HYDRA_FULL_ERROR") == "1":
                 raise
@@ -113,7 +116,7 @@ def main(argv: list[str] | None = None) -> None:
                 )
             )
             idle = prepared.not_trained | {j.dir.name for j, _ in prepared.damaged}  # damaged: not trained either
-            print(launch.cost(exclude=idle).text(launch.launcher, launch.workers), flush=True)
+            print(plan_cost(launch, exclude=idle).text(launch.launcher, launch.workers), flush=True)
         if dry_run:
             print("dry run: nothing was started")
             return
@@ -142,9 +145,12 @@ def main(argv: list[str] | None = None) -> None:
                 launch.set_aside(launch.jobs[0])
     if multirun:  # the local launcher's workers stop if this process dies (loop.follow_launcher)
         os.environ["ABLATE_RL_LAUNCHER_PID"] = str(os.getpid())
-    from ablate_rl.app import hydra_main
+    from ablate_rl.app import PLANNED, hydra_main
     from ablate_rl.hydra_compat import launching_only
+    from ablate_rl.study import task_key
 
+    if launch is not None:  # validated by the planner: a job run in this process is not validated again
+        PLANNED.update({task_key(j.overrides): j.run for j in launch.jobs if j.run is not None})
     sys.argv = [sys.argv[0]] + argv
     with launching_only(prepared.launches if prepared is not None else lambda job: True):
         hydra_main()  # the jobs that are done are not launched: Hydra would rewrite their .hydra/ and run.log

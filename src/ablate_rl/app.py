@@ -13,27 +13,34 @@ from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from ablate_rl import contract as C
+from ablate_rl.config import ConfigError, RunConfig, validate
 from ablate_rl.progress import evaluation_suffix
-from ablate_rl.study import CONF_DIR, load_stored  # also registers the ${job_dir:} resolver
+from ablate_rl.sinks import check_installed
+from ablate_rl.study import CONF_DIR, load_stored, task_key  # also registers the ${job_dir:} resolver
 
 load_stored()  # the algorithms' and techniques' config entries (Hydra's ConfigStore), before @hydra.main composes
+
+#: the runs this process's launch planned and validated (``python -m ablate_rl``), by their task
+#: overrides (``study.task_key``): a job Hydra runs in this process is not validated again; a worker
+#: process (local or SLURM) validates the config it is given
+PLANNED: dict[tuple[str, ...], RunConfig] = {}
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def hydra_main(cfg: DictConfig) -> str:
-    import torch
+    import torch  # deferred, as the loop: training code, which --cfg and --help never need
 
-    from ablate_rl.config import ConfigError, validate
     from ablate_rl.loop import Run, RunLocked, follow_launcher, orphaned
 
+    hc = HydraConfig.get()
     try:
-        run = validate(cfg)
+        run = PLANNED.get(task_key(list(hc.overrides.task))) or validate(cfg)
+        check_installed(run.log)  # where the run runs
     except ConfigError as e:  # a launch the planner did not see (Hydra flags): still one line
         print(f"error: {e}", file=sys.stderr, flush=True)
         sys.exit(2)
     follow_launcher()
     torch.set_num_threads(run.threads)
-    hc = HydraConfig.get()
     interactive = sys.stderr.isatty() and hc.mode == RunMode.RUN
     bar = interactive if run.progress is None else run.progress
     lines = run.progress is None and not interactive  # SLURM, nohup, a pipe, a multirun's workers

@@ -16,8 +16,11 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
+from ablate_rl.algos import registry as algos
 from ablate_rl.checks import ConfigError, bounded_update, check, positive, unit_interval, whole
+from ablate_rl.envs.tasks import task_of
 from ablate_rl.names import unsafe
+from ablate_rl.techniques import registry
 
 SEED_MAX = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
 EPISODES_MAX = 1000  # eval.episodes: one simulator each, all built up front
@@ -72,9 +75,6 @@ class LogConfig:
         whole("log.train_every", self.train_every, 0)
         unit_interval("log.progress_fraction", self.progress_fraction)
         positive("log.progress_minutes", self.progress_minutes)
-        from ablate_rl.sinks import check_installed
-
-        check_installed(self)
 
 
 @dataclass
@@ -187,10 +187,7 @@ def typed(schema: type, node: Any, key: str):
 
 def validate(cfg: DictConfig) -> RunConfig:
     """Turn a composed config into a ``RunConfig``, or raise a one-line ``ConfigError``."""
-    from ablate_rl.algos import registry as algos  # lazily: keeps `import ablate_rl.config` torch-free
-    from ablate_rl.envs.tasks import task_of
-    from ablate_rl.techniques import registry
-    from ablate_rl.techniques.init import InitScheme
+    from ablate_rl.techniques.init import InitScheme  # deferred: torch; `import ablate_rl.config` stays torch-free
 
     unknown = {str(k) for k in cfg.keys()} - TOP_LEVEL
     check(
@@ -248,8 +245,6 @@ def first_update(algo: Any, family: str) -> tuple[int, str]:
 def check_updates(run: RunConfig) -> None:
     """Reject a run that would never update within ``steps``, or whose replay updates are absurd
     (the algorithms' other per-update loops are bounded by their own configs)."""
-    from ablate_rl.algos import registry as algos
-
     family = algos.load()[run.algo.name].family
     step, when = first_update(run.algo, family)
     if step > run.steps:
@@ -273,9 +268,6 @@ def check_updates(run: RunConfig) -> None:
 
 def check_compatible(run: RunConfig) -> None:
     """Reject arms that would silently do nothing for the selected algorithm."""
-    from ablate_rl.algos import registry as algos
-    from ablate_rl.techniques import registry
-
     agent = algos.agent_class(run.algo.name)
     uses = registry.supported(agent.HOOKS)
     for name in run.adaptive:

@@ -1,10 +1,17 @@
-"""The run contract's names, in one place: run states, the files of a run folder, and the
-keys that are bookkeeping rather than part of what a run computes (docs/run_contract.md).
+"""The run contract, in one place: run states, the files of a run folder, the keys that are
+bookkeeping rather than part of what a run computes, and a run's identity built from them: its
+config hash and its folder name (docs/run_contract.md).
 
-Imported by the loop, the study planner, the callbacks and the analysis; it imports nothing.
+Imported by the loop, the study planner, the callbacks, the tools and the analysis; it imports
+only the standard library, so any of them can name a run without importing the training code.
 """
 
 from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from typing import Any
 
 # -- run states (``status.json`` "state") ------------------------------------------------------
 RUNNING = "running"
@@ -49,6 +56,19 @@ def without_new_keys(cfg: dict) -> dict:
     return cfg
 
 
+def config_hash(run: Any) -> str:
+    """A run's identity: what it computes, i.e. its whole config (a ``config.RunConfig``) less the
+    bookkeeping keys above, as 16 hex digits. Equal across studies; pinned by
+    tests/test_identity_pins.py."""
+    d = dataclasses.asdict(run)
+    for k in HASH_EXCLUDED:
+        d.pop(k, None)
+    for k in HASH_EXCLUDED_LOG:
+        d.get("log", {}).pop(k, None)
+    without_new_keys(d)
+    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
 #: overrides left out of a job's folder name (``hydra.job.config.override_dirname.exclude_keys``
 #: in conf/config.yaml, which must list exactly these). ``checkpoint.every`` is not among them:
 #: runs launched before it could be excluded keep their folder names and hashes.
@@ -74,6 +94,15 @@ FOLDER_EXCLUDED = (
     "log.progress_fraction",
     "log.progress_minutes",
 )
+
+
+def folder_name(override_dirname: str) -> str:
+    """A run's folder name in its study folder: ``hydra.job.override_dirname`` (its overrides
+    less ``FOLDER_EXCLUDED``, sorted), ``default`` when that is empty. The ``${job_dir:}`` resolver
+    of conf/config.yaml and the planner both name folders with it."""
+    return override_dirname or "default"
+
+
 #: overrides that never define an arm of the analysis: bookkeeping, budget and run-time keys
 NON_FACTOR_KEYS = frozenset(
     {

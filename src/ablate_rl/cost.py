@@ -23,6 +23,7 @@ import json
 import math
 import os
 import time
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +31,7 @@ from ablate_rl import __version__, slurm
 from ablate_rl import contract as C
 from ablate_rl.cli import quiet_on_closed_pipe
 from ablate_rl.status import duration
+from ablate_rl.study import Plan, compose_run, plan
 from ablate_rl.versions import cpu_info, library_versions
 
 EPISODE_STEPS = slurm.EPISODE_STEPS
@@ -152,10 +154,9 @@ def measure_agent(algo: str, seconds: float = 20.0, env: str = CALIBRATION_ENV) 
     Off-policy agents are timed once updates run (after ``learning_starts``); on-policy ones over
     whole batches. The env's own step cost is not subtracted here (see ``calibrate``).
     """
-    import torch
+    import torch  # deferred, as the two below: torch and dm_control, for calibrating only
 
     from ablate_rl.build import build
-    from ablate_rl.study import compose_run
 
     torch.set_num_threads(1)
     run = compose_run([f"algo={algo}", f"env={env}", "steps=1000000"])
@@ -291,6 +292,19 @@ def estimate(jobs, rates: Rates | None = None) -> Estimate:
     return Estimate(seconds, skipped, rates, uncalibrated)
 
 
+def plan_cost(launch: Plan, rates: Rates | None = None, exclude: Collection[str] = frozenset()) -> Estimate:
+    """The estimated cost of a plan's runs still to train; ``exclude``: job folder names that will
+    not train (shared with another study's finished run, restored from the results store)."""
+    return estimate(
+        [
+            (j.run, C.COMPLETED if j.dir.name in exclude else j.state, launch.steps_done(j))
+            for j in launch.jobs
+            if j.run is not None
+        ],
+        rates,
+    )
+
+
 PAPER_STUDIES = (
     "td3_init",
     "sac_init",
@@ -394,8 +408,6 @@ def grid_table(
 ) -> str:
     """Markdown: each study's runs, the runs it shares with a study above it (same config hash:
     trained once), core-hours before and after sharing, and wall-clock on 1/10/100 nodes."""
-    from ablate_rl.study import plan
-
     rates = rates or load_rates()
     seen: set[str] = set()
     head = (

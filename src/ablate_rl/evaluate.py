@@ -122,7 +122,7 @@ def load_policy(run_dir: Path) -> Policy:
     """The run's config and its agent with the newest intact weights; raises ``EvaluateError``."""
     from ablate_rl.build import build
     from ablate_rl.config import ConfigError
-    from ablate_rl.loop import config_hash
+    from ablate_rl.contract import config_hash
 
     run_dir = Path(run_dir)
     if not run_dir.is_dir():

@@ -15,8 +15,6 @@ submitit's requeue.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import os
 import signal
@@ -37,7 +35,8 @@ from ablate_rl import __version__, checkpoint
 from ablate_rl import contract as C
 from ablate_rl.algos.base import StopNow
 from ablate_rl.build import Built, build
-from ablate_rl.config import RunConfig, to_dict
+from ablate_rl.config import RunConfig
+from ablate_rl.contract import config_hash
 from ablate_rl.envs import VecEnv
 from ablate_rl.logger import CSVLog, MetricMean, complete_rows, read_json, write_json
 from ablate_rl.progress import ProgressLines, final_evaluation
@@ -87,17 +86,6 @@ def attempt_history(previous: dict | None) -> list[dict]:
 def first_line(e: BaseException) -> str:
     text = str(e).strip()
     return f"{type(e).__name__}: {text.splitlines()[0]}" if text else type(e).__name__
-
-
-def config_hash(run: RunConfig) -> str:
-    """Identity of what a run computes: everything but bookkeeping keys."""
-    d = to_dict(run)
-    for k in C.HASH_EXCLUDED:
-        d.pop(k, None)
-    for k in C.HASH_EXCLUDED_LOG:
-        d.get("log", {}).pop(k, None)
-    C.without_new_keys(d)
-    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def git_rev() -> str:

@@ -76,7 +76,7 @@ def model_hash(path: Path) -> str | None:
 
 
 def _load_model_hash(path: Path) -> str:
-    import torch
+    import torch  # deferred: only a run folder holding model.pt needs it
 
     try:
         saved = torch.load(path, weights_only=True, map_location="cpu", mmap=True)
@@ -95,12 +95,11 @@ def hydra_hash(run_dir: Path) -> str | None:
         return None
     from omegaconf import DictConfig, OmegaConf
 
-    from ablate_rl.config import validate
-    from ablate_rl.loop import config_hash
+    from ablate_rl.config import validate  # deferred: validating loads the algorithms (torch)
 
     try:
         cfg = OmegaConf.load(path)
-        return config_hash(validate(cfg)) if isinstance(cfg, DictConfig) else None
+        return C.config_hash(validate(cfg)) if isinstance(cfg, DictConfig) else None
     except Exception:  # an older or hand-edited config: not a record this code can read
         return None
 

@@ -81,9 +81,7 @@ def restore_run(job, source: Path) -> None:
             if is_regular(source / name):
                 atomic_write_bytes(job.dir / name, (source / name).read_bytes())
     else:  # another study's run: this study's factors
-        from ablate_rl.study import write_hydra_files
-
-        write_hydra_files(job)
+        job.write_hydra_files()
     atomic_write_bytes(job.dir / C.STATUS, (source / C.STATUS).read_bytes())
 
 

@@ -1,14 +1,14 @@
 """Runs shared across studies: a job that computes exactly what a finished run of another study
 computed is not trained again.
 
-A run's identity is its config hash (``loop.config_hash``: the whole config minus bookkeeping
+A run's identity is its config hash (``contract.config_hash``: the whole config minus bookkeeping
 keys, the study name among them). Before a multirun starts, each of its jobs that has not run
 yet is looked up among the finished runs (``completed`` or ``diverged``, their records agreeing:
 ``record.inspect``) of the other studies under the same run root. A match becomes a *shared* run
 folder: its own ``status.json`` (the source's, with ``shared_from`` naming the source folder,
 relative), hard links to the source's ``eval.csv``, ``train.csv`` and ``model.pt`` (copies where
 the filesystem has no hard links), so deleting the source study loses nothing, and its own
-``.hydra/`` (``study.write_hydra_files``: this study's factors). The analysis reads it like any
+``.hydra/`` (``study.Job.write_hydra_files``: this study's factors). The analysis reads it like any
 run, so it counts as a member of both studies; relaunching skips it like any finished run. A
 share made by an earlier version (symbolic links) whose source is gone is set aside and shared
 or trained anew (``study.prepare``).
@@ -79,9 +79,7 @@ def share(jobs, run_root: Path, study: str, dry_run: bool = False, also_new=froz
         source = index.get(job.identity)
         if source is not None:
             if not dry_run:
-                from ablate_rl.study import write_hydra_files
-
-                write_hydra_files(job)  # before the status: a kill in between leaves a job that is new
+                job.write_hydra_files()  # before the status: a kill in between leaves a job that is new
                 materialize(job.dir, source)
             shared[job.dir.name] = source.relative_to(run_root).as_posix()
     return shared

@@ -23,15 +23,21 @@ import math
 import shutil
 from pathlib import Path
 
+from ablate_rl.checks import ConfigError
+from ablate_rl.config import to_dict
+from ablate_rl.contract import config_hash
+from ablate_rl.status import arm_from_dirname
+
 EXTRAS = {"tensorboard": "tensorboard", "wandb": "wandb"}  # log.<key> -> the module it needs
 
 
-def check_installed(log) -> None:
-    """A selected sink whose package is missing fails in one line, before anything runs."""
-    from ablate_rl.config import ConfigError
-
+def check_installed(*logs) -> None:
+    """A sink selected by any of ``logs`` (runs' ``config.LogConfig``) whose package is missing fails
+    in one line. Checked where runs are launched (``python -m ablate_rl``, before any job starts, and
+    in the process that runs each), not when a config is read: a tool reading a finished run's config
+    needs no sink."""
     for key, module in EXTRAS.items():
-        if getattr(log, key) and importlib.util.find_spec(module) is None:
+        if any(getattr(log, key) for log in logs) and importlib.util.find_spec(module) is None:
             raise ConfigError(
                 f"log.{key}=true needs the {module} package, which is not installed: "
                 f"pip install -e '.[{key}]' (or set log.{key}=false)"
@@ -62,7 +68,7 @@ def csv_rows(path: Path) -> list[dict]:
 
 class TensorBoardSink:
     def __init__(self, run_dir: Path):
-        from torch.utils.tensorboard import SummaryWriter
+        from torch.utils.tensorboard import SummaryWriter  # the optional tensorboard extra (and torch)
 
         self.dir = Path(run_dir) / "tensorboard"
         shutil.rmtree(self.dir, ignore_errors=True)  # a restart rewrites it from the CSVs
@@ -79,11 +85,7 @@ class TensorBoardSink:
 
 class WandbSink:
     def __init__(self, run_dir: Path, cfg):
-        import wandb
-
-        from ablate_rl.config import to_dict
-        from ablate_rl.loop import config_hash
-        from ablate_rl.status import arm_from_dirname
+        import wandb  # the optional wandb extra
 
         run_dir = Path(run_dir)
         shutil.rmtree(run_dir / "wandb", ignore_errors=True)  # a restart rewrites it from the CSVs

@@ -9,10 +9,11 @@ which lets a relaunch say how many runs are done, partial, failed or new.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import warnings
-from collections.abc import Callable, Collection, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -27,10 +28,13 @@ from omegaconf.errors import OmegaConfBaseException
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
 from ablate_rl import contract as C
 from ablate_rl.algos import registry as algos
-from ablate_rl.config import ConfigError, cores, validate
+from ablate_rl.analysis.factors import normalize_value
+from ablate_rl.config import ConfigError, check_seed, cores, validate
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
 from ablate_rl.logger import atomic_write_text, number, read_json, write_json
 from ablate_rl.record import DAMAGED, NEW, Record, inspect
+from ablate_rl.results import restore
+from ablate_rl.share import share
 from ablate_rl.techniques import registry
 
 if TYPE_CHECKING:
@@ -67,11 +71,7 @@ def load_stored() -> None:
         load()
 
 
-def job_dir_name(override_dirname: str) -> str:
-    return override_dirname or "default"
-
-
-OmegaConf.register_new_resolver("job_dir", job_dir_name, replace=True)
+OmegaConf.register_new_resolver("job_dir", C.folder_name, replace=True)
 
 
 def task_key(job: list[str]) -> tuple[str, ...]:
@@ -87,14 +87,16 @@ class Job:
 
     @property
     def identity(self) -> str:
-        """What this job computes (``loop.config_hash`` of its config): equal across studies."""
-        from ablate_rl.loop import config_hash
-
+        """What this job computes (``contract.config_hash`` of its config): equal across studies."""
         assert self.run is not None, "a planned job has its config"
-        return config_hash(self.run)
+        return C.config_hash(self.run)
 
     def record(self) -> Record:
         return inspect(self.dir, root=self.dir.parent.parent)  # the run root: shares link inside it
+
+    def write_hydra_files(self) -> None:
+        """Its ``.hydra/`` as Hydra would write it, for a job that is not launched (``write_hydra_files``)."""
+        write_hydra_files(self)
 
     @property
     def state(self) -> str:
@@ -142,20 +144,6 @@ class Plan:
 
     def steps_done(self, job: Job) -> int:
         return number((read_json(job.dir / C.STATUS) or {}).get("checkpoint_step"), int) or 0
-
-    def cost(self, rates=None, exclude: Collection[str] = frozenset()):
-        """The estimated cost of the runs still to train (``cost.Estimate``); ``exclude``: job folder
-        names that will not train (shared with another study's finished run)."""
-        from ablate_rl.cost import estimate
-
-        return estimate(
-            [
-                (j.run, C.COMPLETED if j.dir.name in exclude else j.state, self.steps_done(j))
-                for j in self.jobs
-                if j.run is not None
-            ],
-            rates,
-        )
 
     def counts(self) -> dict[str, int]:
         out: dict[str, int] = {}
@@ -253,9 +241,6 @@ def prepare(launch: Plan, dry_run: bool = False, retrain_damaged: bool = False) 
     """Before a multirun: set damaged runs aside to train anew (on request; a share whose source
     is gone always), share new jobs with finished runs of other studies, restore new jobs from
     the results store, and tell the sweeper which jobs not to launch."""
-    from ablate_rl.results import restore
-    from ablate_rl.share import share
-
     out = Prepared()
     for job, why in launch.damaged():
         rec = job.record()
@@ -398,7 +383,7 @@ def check_paths(root: Path, jobs: list[Job]) -> None:
 def _job_dir(parser, job: list[str], exclude: list[str], root: Path) -> str:
     """The job's folder name exactly as Hydra will make it; refused when it would leave ``root``."""
     task_overrides = [o for o in parser.parse_overrides(job) if not o.is_hydra_override()]
-    name = job_dir_name(overrides_dirname(task_overrides, exclude))
+    name = C.folder_name(overrides_dirname(task_overrides, exclude))
     if "/" in name or name in (".", "..") or "\0" in name:
         raise ConfigError(
             f"the run folder name {name!r} would leave {root}: override values that become "
@@ -419,11 +404,6 @@ def _seed_of(job: list[str], default) -> int | None:
 def _check_jobs(job_overrides: list[list[str]], base) -> list:
     """Validate each distinct config once (the seed never changes it), each seed, and that no two
     jobs compute the same run; returns each job's validated ``RunConfig``."""
-    import dataclasses
-
-    from ablate_rl.config import check_seed
-    from ablate_rl.loop import config_hash
-
     validated: dict[tuple, RunConfig] = {}
     computes: dict[tuple, list[str]] = {}
     runs = []
@@ -431,11 +411,12 @@ def _check_jobs(job_overrides: list[list[str]], base) -> list:
         seed = _seed_of(job, base.get("seed"))
         key = tuple(o for o in job if not o.lstrip("+").startswith("seed=")) if seed is not None else tuple(job)
         if key not in validated:
-            validated[key] = _validate(_compose(job))
+            composed = base if job == list(base.hydra.overrides.task) else _compose(job)  # a single run: once
+            validated[key] = _validate(composed)
         if seed is None:
             seed = validated[key].seed
         check_seed(seed)
-        identity = (config_hash(dataclasses.replace(validated[key], seed=0)), seed)
+        identity = (C.config_hash(dataclasses.replace(validated[key], seed=0)), seed)
         if identity in computes:
             raise ConfigError(
                 f"jobs [{' '.join(computes[identity])}] and [{' '.join(job)}] compute the same run "
@@ -481,8 +462,6 @@ def check_one_folder(overrides) -> None:
 
 def check_baseline(baseline: dict, expanded) -> None:
     """``sweep_info.baseline`` names a factor of the study and one of its values."""
-    from ablate_rl.analysis.factors import normalize_value
-
     if not baseline:
         return
     values: dict[str, set] = {}

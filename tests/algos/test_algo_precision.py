@@ -10,7 +10,7 @@ from test_algo_offpolicy import OFF_POLICY, feed, make
 from ablate_rl import precision
 from ablate_rl.build import build
 from ablate_rl.checks import ConfigError
-from ablate_rl.loop import config_hash
+from ablate_rl.contract import config_hash
 from ablate_rl.nets import MLP, TanhGaussianActor, TwinQ
 from ablate_rl.study import compose_run
 
