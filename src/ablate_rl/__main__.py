@@ -152,7 +152,8 @@ def main(argv: list[str] | None = None) -> None:
     if launch is not None:  # validated by the planner: a job run in this process is not validated again
         PLANNED.update({task_key(j.overrides): j.run for j in launch.jobs if j.run is not None})
     sys.argv = [sys.argv[0]] + argv
-    with launching_only(prepared.launches if prepared is not None else lambda job: True):
+    design_jobs = launch.launched_jobs() if launch is not None and multirun else None  # a random design's
+    with launching_only(prepared.launches if prepared is not None else lambda job: True, design_jobs):
         hydra_main()  # the jobs that are done are not launched: Hydra would rewrite their .hydra/ and run.log
     if launch is not None and multirun:
         c = launch.counts()

@@ -106,6 +106,8 @@ TOP_LEVEL = {
     "normalization",
     "adaptive",
     "sweep_info",
+    "design",  # a random design's study metadata (ablate_rl.design): not part of any run
+    "choices",
 }
 
 

@@ -28,10 +28,11 @@ def expand_sweep(overrides: list[Override]) -> list[list[str]]:
 
 
 @contextmanager
-def launching_only(keep: Callable[[list[str]], bool]) -> Iterator[None]:
+def launching_only(keep: Callable[[list[str]], bool], jobs: list[list[str]] | None = None) -> Iterator[None]:
     """While inside, BasicSweeper hands its launcher only the jobs (lists of task overrides) that
-    ``keep`` accepts. Hydra loads sweepers only from its ``hydra_plugins`` package, so the planner
-    filters the stock one instead of shipping its own."""
+    ``keep`` accepts; with ``jobs`` (a random design's), those jobs in place of its own grid. Hydra
+    loads sweepers only from its ``hydra_plugins`` package, so the planner filters the stock one
+    instead of shipping its own."""
     from hydra.core.plugins import Plugins
 
     # the class Hydra instantiates: its plugin scan imports the module anew, so not _BasicSweeper
@@ -42,6 +43,10 @@ def launching_only(keep: Callable[[list[str]], bool]) -> Iterator[None]:
     def setup(self, *args, **kwargs) -> None:
         original(self, *args, **kwargs)
         launch = self.launcher.launch
+        if jobs is not None:  # sweep() batches its grid with split_arguments: the design's jobs instead
+            self.split_arguments = lambda overrides, max_batch_size: list(
+                _BasicSweeper.split_overrides_to_chunks([list(j) for j in jobs], max_batch_size)
+            )
 
         def launch_kept(job_overrides, initial_job_idx):
             kept = [o for o in job_overrides if keep(list(o))]

@@ -27,6 +27,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
 from ablate_rl import contract as C
+from ablate_rl import design as designs
 from ablate_rl.algos import registry as algos
 from ablate_rl.analysis.factors import normalize_value
 from ablate_rl.config import ConfigError, check_seed, cores, validate
@@ -117,6 +118,12 @@ class Plan:
     hydra_overrides: list[str] = field(default_factory=list)  # appended to the launch (a capped n_jobs)
     budget: str = "paper"  # the Hydra budget choice: results/<budget>/ of the results store
     results: Path = Path("results")  # the results root (``results_root``)
+    design: dict = field(default_factory=dict)  # a random design's record (``design.Design.as_json``)
+
+    def launched_jobs(self) -> list[list[str]] | None:
+        """The task overrides Hydra's sweeper launches in place of its own grid (a random design's
+        jobs), or None: the sweeper expands the study's grid itself."""
+        return [list(task_key(j.overrides)) for j in self.jobs] if self.design else None
 
     def check_folders(self) -> None:
         """Refuse, in one line, a launch that would write into a folder recording another run."""
@@ -161,6 +168,7 @@ class Plan:
             f"{c.get('completed', 0)} completed, {c.get('diverged', 0)} diverged), "
             f"{resume} to resume, {c.get('failed', 0)} failed to re-run, {c.get(NEW, 0)} new"
             + (f", {damaged} damaged (not trained: see above)" if damaged else "")
+            + (designs.summary(self.design) if self.design else "")
         )
 
     def write_study_json(self, shared: dict[str, str] | None = None, restored: dict[str, str] | None = None) -> Path:
@@ -197,6 +205,7 @@ class Plan:
                 "shared": shared,
                 **({"restored": restored} if restored else {}),
                 "baseline": self.baseline or previous.get("baseline", {}),
+                **({"design": self.design} if self.design else {}),
                 "factors": factors,
                 "jobs": list(jobs.values()),
             },
@@ -287,7 +296,8 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
         base = _compose(fixed)
         sweeper_params = base.hydra.sweeper.get("params")
         params = cast(dict, OmegaConf.to_container(sweeper_params)) if multirun and sweeper_params else {}
-        lines = [f"{k}={v}" for k, v in params.items()] + list(overrides)
+        design = _design(base, params, parsed, multirun)
+        lines = [f"{k}={v}" for k, v in params.items()] + list(overrides) + design_seeds(design, parsed)
         for line in lines[: len(params)]:
             try:
                 parser.parse_overrides([line])
@@ -306,7 +316,14 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
             raise ConfigError(f"the sweep {' '.join(overrides)!r} expands to no job (an empty range() or list?)")
         root = Path(str(base.hydra.sweep.dir)) if multirun else Path(base.run_root) / str(base.study)
         exclude = list(base.hydra.job.config.override_dirname.exclude_keys)
-        arms = _check_jobs(job_overrides, base)
+        drawn = None
+        if design is not None:
+            validate_job = lambda job: _validate(_compose(job))  # noqa: E731
+            drawn = designs.expand(design, job_overrides, validate_job, lambda job: _seed_of(job, base.get("seed")))
+            job_overrides, arms = drawn.jobs, drawn.runs
+            warnings += drawn.dropped
+        else:
+            arms = _check_jobs(job_overrides, base)
         jobs = [Job(job, root / _job_dir(parser, job, exclude, root), run) for job, run in zip(job_overrides, arms)]
         check_paths(root, jobs)
         launcher, workers = _launcher(base.hydra.launcher)
@@ -319,7 +336,7 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
             workers = cores()
             hydra_overrides.append(f"hydra.launcher.n_jobs={workers}")
         info = base.get("sweep_info") or {}
-        baseline = cast(dict, OmegaConf.to_container(info.get("baseline", {}))) if info else {}
+        baseline = cast(dict, OmegaConf.to_container(info.baseline)) if info and info.get("baseline") else {}
         check_baseline(baseline, expanded)
         sweep = next((o.split("=", 1)[1] for o in fixed if o.lstrip("+").startswith("sweep=")), None)
         budget = str(base.hydra.runtime.choices.get("budget") or "paper")
@@ -335,7 +352,40 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
         hydra_overrides=hydra_overrides,
         budget=budget,
         results=results_root(base.get("results_root"), base.run_root),
+        design=drawn.record if drawn is not None else {},
     )
+
+
+def _design(base, params: dict, parsed, multirun: bool) -> designs.Design | None:
+    """A study file's random design (``design:`` and ``choices:``), checked against the overrides
+    that fix or sweep a key: none may set a choice, and its seeds are ``design.seeds``."""
+    if base.get("design") is None:
+        if base.get("choices") is not None:
+            raise ConfigError("choices is not allowed without design: add design: {kind: random, ...}")
+        return None
+    if not multirun:
+        raise ConfigError(f"study {base.study} has a design: launch it with -m/--multirun")
+    design = designs.load(base, lambda name: group_options(name) if is_group(name) else None)
+    given = {f"{k}": "hydra.sweeper.params" for k in params} | {
+        o.key_or_group.lstrip("+~"): "the command line" for o in parsed
+    }
+    for choice in design.choices:
+        key = choice.key.split(".", 1)[0] if choice.kind == "switch" else choice.key
+        if key in given:
+            raise ConfigError(
+                f"choices.{choice.key} is not allowed: {given[key]} also sets {key}; a key is a design choice "
+                f"or a fixed or swept value, not both"
+            )
+    if given.get("seed") == "hydra.sweeper.params":
+        raise ConfigError("hydra.sweeper.params.seed is not allowed in a study with a design: set design.seeds")
+    return design
+
+
+def design_seeds(design: designs.Design | None, parsed) -> list[str]:
+    """``seed=range(design.seeds)``, unless the command line gives the seeds."""
+    if design is None or any(o.key_or_group.lstrip("+~") == "seed" for o in parsed):
+        return []
+    return [f"seed=range({design.seeds})"]
 
 
 def results_root(value: str | None, run_root: str) -> Path:
@@ -530,6 +580,11 @@ def group_options(group: str) -> list[str]:
     """The options of a config group: its files, and for algorithms and techniques the registered ones."""
     stored = STORED[group]() if group in STORED else {}
     return sorted({p.stem for d in conf_dirs() for p in (d / group).glob("*.yaml")} | set(stored))
+
+
+def is_group(name: str) -> bool:
+    """Whether ``name`` is a config group (a folder of options, or one registered in code)."""
+    return "." not in name and (any((d / name).is_dir() for d in conf_dirs()) or name in STORED)
 
 
 def check_group_choices(overrides) -> None:
