@@ -74,3 +74,48 @@ def test_a_recipe_that_raises_becomes_a_failed_artefact(runset, tmp_path, monkey
     with RecipeBuilds(pool.Context(runset, tmp_path), [recipe], jobs=1) as builds:
         (artefact,) = builds.results()
     assert artefact.failed and artefact.notes == ["failed: RuntimeError: drawing failed"]
+
+
+def test_an_unchanged_study_is_reused_and_a_changed_one_rebuilt(tmp_path, monkeypatch):
+    from ablate_rl.analysis import pool
+
+    root = tmp_path / "runs"
+    synthetic.make_study(
+        root,
+        "td3_init",
+        {a: {"init": a} for a in ("naive", "kaiming", "orthogonal")},
+        {"naive": 500.0, "kaiming": 350.0, "orthogonal": 750.0},
+        algo="td3",
+        seed=1,
+    )
+    recipes = [r for r in load_recipes(DEFAULT_RECIPES) if r.study == "td3_init"]
+    out = tmp_path / "out"
+    first = build_all(load.load_runs(root), recipes, out, studies=["td3_init"], n_resamples=200)
+    assert first.built
+    written = files(out)
+
+    def explode(ctx, recipe):
+        raise RuntimeError("drawn again")
+
+    monkeypatch.setattr(pool, "build", explode)
+    again = build_all(load.load_runs(root), recipes, out, studies=["td3_init"], n_resamples=200)
+    assert not any(a.failed for a in again.artefacts) and files(out) == written  # nothing drawn again
+    assert [a.files for a in again.artefacts] == [a.files for a in first.artefacts]
+
+    png = next(out.glob("*.png"))
+    png.write_bytes(b"edited")  # an output edited by hand: its recipe is built again
+    edited = build_all(load.load_runs(root), recipes, out, studies=["td3_init"], n_resamples=200)
+    assert [a.recipe.name for a in edited.artefacts if a.failed] == [png.stem]
+
+    run = next(root.glob("td3_init/*seed=0*"))
+    (run / "eval.csv").write_text((run / "eval.csv").read_text().replace(".", "1", 1))  # the data changed
+    changed = build_all(load.load_runs(root), recipes, out, studies=["td3_init"], n_resamples=200)
+    assert all(a.failed for a in changed.artefacts)  # every recipe of the study is built again
+
+
+def test_no_cache_means_no_reuse(runset, tmp_path, monkeypatch):
+    from ablate_rl.analysis import pool, reuse
+
+    recipe = next(r for r in load_recipes(DEFAULT_RECIPES) if r.study == "td3_init")
+    assert reuse.key(pool.Context(runset, tmp_path, use_cache=False), recipe) is None
+    assert reuse.key(pool.Context(runset, tmp_path), recipe) is not None

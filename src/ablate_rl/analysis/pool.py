@@ -14,6 +14,7 @@ import traceback
 from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
 
+from . import reuse
 from .artefacts import Artefact, Context, build
 from .recipes import Recipe
 
@@ -49,37 +50,50 @@ def _build_in_worker(recipe: Recipe) -> Artefact:
 
 
 class RecipeBuilds:
-    """``with RecipeBuilds(ctx, recipes, jobs) as builds: ...; builds.results()``: with ``jobs > 1``
-    the recipes start building on entry; with 1 they are built in-process by ``results``."""
+    """``with RecipeBuilds(ctx, recipes, jobs) as builds: ...; builds.results()``: recipes whose
+    artefact is still valid (``reuse``) are taken as they are; with ``jobs > 1`` the others start
+    building on entry, with 1 they are built in-process by ``results``."""
 
     def __init__(self, ctx: Context, recipes: list[Recipe], jobs: int = 1):
         self.ctx, self.recipes = ctx, recipes
-        self.jobs = max(1, min(jobs, len(recipes)))
+        self.jobs = max(1, jobs)
         self.executor: ProcessPoolExecutor | None = None
-        self.futures: list[Future] = []
+        self.keys = [reuse.key(ctx, r) for r in recipes]
+        self.reused = [reuse.lookup(ctx, r, k) for r, k in zip(recipes, self.keys)]
+        self.futures: dict[int, Future] = {}
 
     def __enter__(self) -> RecipeBuilds:
-        if self.jobs > 1:
+        todo = [i for i, artefact in enumerate(self.reused) if artefact is None]
+        jobs = min(self.jobs, len(todo))
+        if jobs > 1:
             self.executor = ProcessPoolExecutor(
-                self.jobs, mp_context=get_context("spawn"), initializer=_init, initargs=(self.ctx,)
+                jobs, mp_context=get_context("spawn"), initializer=_init, initargs=(self.ctx,)
             )
-            self.futures = [self.executor.submit(_build_in_worker, r) for r in self.recipes]
+            self.futures = {i: self.executor.submit(_build_in_worker, self.recipes[i]) for i in todo}
         return self
 
     def results(self, verbose: bool = False) -> list[Artefact]:
         """Every recipe's artefact, in recipe order (``verbose``: one line each on stderr)."""
         out = []
         for i, recipe in enumerate(self.recipes):
-            try:
-                artefact = self.futures[i].result() if self.futures else build_safely(self.ctx, recipe)
-            except Exception as error:  # the worker itself died (killed, out of memory)
-                artefact = Artefact(recipe, notes=[f"failed: worker: {type(error).__name__}: {error}"], failed=True)
+            artefact = self.reused[i]
+            if artefact is None:
+                artefact = self._built(i)
+                reuse.store(self.ctx, recipe, self.keys[i], artefact)
             if verbose:
                 built = f"{len(artefact.files)} file(s)"
                 status = built if artefact.files else "not built: " + "; ".join(artefact.notes)
                 print(f"  {recipe.name}: {status}", file=sys.stderr)
             out.append(artefact)
         return out
+
+    def _built(self, i: int) -> Artefact:
+        if i not in self.futures:
+            return build_safely(self.ctx, self.recipes[i])
+        try:
+            return self.futures[i].result()
+        except Exception as error:  # the worker itself died (killed, out of memory)
+            return Artefact(self.recipes[i], notes=[f"failed: worker: {type(error).__name__}: {error}"], failed=True)
 
     def __exit__(self, *exc) -> None:
         if self.executor is not None:
