@@ -209,3 +209,26 @@ def test_a_malformed_design_record_is_a_note_not_a_failure(tmp_path):
     report = build_all(load_runs(tmp_path / "runs", use_cache=False), [], tmp_path / "out", n_resamples=100)
     (artefact,) = [a for a in report.artefacts if a.recipe.name == "ppo_random_marginal"]
     assert not artefact.files and not artefact.failed and "design.choices[0]" in artefact.notes[0]
+
+
+def test_the_design_is_set_against_the_one_factor_studies_of_the_runs_folder(tmp_path):
+    """`an` helps by 250 in both; `lrs` helps by 200 in the one-factor study, by nothing in the design."""
+    from synthetic import make_study
+
+    write_design(tmp_path / "runs")
+    arms = {"none": {"adaptive": []}, "an": {"adaptive": ["an"]}, "lrs": {"adaptive": ["lrs"]}}
+    make_study(
+        tmp_path / "runs",
+        "ppo_adaptive",
+        arms,
+        {"none": 300, "an": 550, "lrs": 500},
+        envs=("cartpole_swingup",),
+        seeds=range(5),
+        baseline={"adaptive": "none"},
+    )
+    build_all(load_runs(tmp_path / "runs", use_cache=False), [], tmp_path / "out", n_resamples=200)
+    table = pd.read_csv(tmp_path / "out" / "ppo_random_marginal_vs_one_factor.csv").set_index("choice")
+    assert set(table.index) == {"adaptive.an", "adaptive.lrs"} and set(table["vs"]) == {"none"}
+    assert table.loc["adaptive.an", "same_verdict"] and table.loc["adaptive.an", "cis_overlap"]
+    assert table.loc["adaptive.an", "design_effect"] == pytest.approx(250, abs=30)
+    assert not table.loc["adaptive.lrs", "same_verdict"] and not table.loc["adaptive.lrs", "cis_overlap"]

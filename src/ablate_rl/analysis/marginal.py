@@ -392,6 +392,92 @@ def plot_marginals(
     return plots._finish(fig, axes, (list(handles.values()), list(handles)), title, caption)
 
 
+# -- against the one-factor studies -----------------------------------------------------------------
+def _arm_values(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per run: algo, init, normalization and the set of adaptive techniques."""
+    out = pd.DataFrame({"run": runs["run"], "study": runs["study"], "arm": runs["arm"].astype(str)})
+    for key in ("algo", "init", "normalization"):
+        out[key] = runs[key].astype(str) if key in runs else "?"
+    techniques = runs["adaptive"] if "adaptive" in runs else pd.Series("none", index=runs.index)
+    out["techniques"] = techniques.map(lambda v: frozenset(adaptive_label(v).split("+")) - {"none"})
+    return out
+
+
+def _pairs(arms: pd.DataFrame, choice: Choice) -> list[tuple[str, str, str]]:
+    """(value, arm with it, arm without it) for the arms of one study that differ in ``choice`` alone:
+    a technique added to an otherwise equal arm, or a group option against the choice's reference."""
+    found = []
+    rows = arms.drop_duplicates("arm").to_dict("records")
+    for a, b in itertools.permutations(rows, 2):
+        same = a["algo"] == b["algo"]
+        if choice.kind == "switch":
+            name = choice.key.split(".", 1)[1]
+            same = same and a["init"] == b["init"] and a["normalization"] == b["normalization"]
+            if same and a["techniques"] == b["techniques"] | {name} and name not in b["techniques"]:
+                found.append(("on", a["arm"], b["arm"]))
+        elif choice.kind == "group" and choice.key in ("init", "normalization"):
+            other = "normalization" if choice.key == "init" else "init"
+            same = same and a[other] == b[other] and a["techniques"] == b["techniques"]
+            if same and a[choice.key] in choice.levels and b[choice.key] == str(choice.reference) != a[choice.key]:
+                found.append((a[choice.key], a["arm"], b["arm"]))
+    return found
+
+
+def one_factor(runset, study: str, choices: list[Choice], coef: pd.DataFrame, env: str, states) -> pd.DataFrame:
+    """The design's main effect of each value next to the same contrast in every other study of the
+    runs folder that varies that choice alone on ``env`` with the design's algorithm (its arm with the
+    value against its arm without, Welch 95% CI): where they agree and where they do not. The design's
+    effect is averaged over the other choices' draws; a one-factor contrast holds them at one setting."""
+    runs = runset.runs
+    mine = runs[runs["study"] == study]
+    algos = set(mine["algo"].astype(str)) if "algo" in mine else set()
+    rows = []
+    for other in sorted(set(runs["study"].astype(str)) - {study}):
+        arms = _arm_values(runs[runs["study"] == other])
+        arms = arms[arms["algo"].isin(algos)]
+        if arms.empty:
+            continue
+        scored = None
+        for c in choices:
+            for value, with_it, without in _pairs(arms, c):
+                if scored is None:
+                    scored = outcomes.run_outcomes(runset, other, "return_mean", "floor", 0.0, None, None, states)
+                    scored = scored[scored["env"].astype(str) == env]
+                x = scored.loc[scored["arm"].astype(str) == with_it, "final"]
+                y = scored.loc[scored["arm"].astype(str) == without, "final"]
+                if len(x) < 2 or len(y) < 2:
+                    continue
+                d = coef[(coef["choice"] == c.key) & (coef["value"] == value)]
+                test = sps.ttest_ind(x, y, equal_var=False)
+                low, high = test.confidence_interval(CONFIDENCE)
+                design = d.iloc[0] if len(d) else None
+                rows.append(
+                    {
+                        "env": env,
+                        "choice": c.key,
+                        "value": value,
+                        "study": other,
+                        "arm": with_it,
+                        "vs": without,
+                        "n": f"{len(x)}, {len(y)}",
+                        "diff": float(x.mean() - y.mean()),
+                        "ci_low": float(low),
+                        "ci_high": float(high),
+                        "design_effect": design["coef"] if design is not None else np.nan,
+                        "design_low": design["ci_low"] if design is not None else np.nan,
+                        "design_high": design["ci_high"] if design is not None else np.nan,
+                    }
+                )
+    frame = pd.DataFrame(rows)
+    if frame.empty:
+        return frame
+    overlap = (frame["ci_low"] <= frame["design_high"]) & (frame["design_low"] <= frame["ci_high"])
+    sign = lambda lo, hi: np.sign(lo.clip(lower=0)) + np.sign(hi.clip(upper=0))  # noqa: E731  (0: CI spans 0)
+    frame["same_verdict"] = sign(frame["ci_low"], frame["ci_high"]) == sign(frame["design_low"], frame["design_high"])
+    frame["cis_overlap"] = overlap
+    return frame
+
+
 # -- the artefact ----------------------------------------------------------------------------------
 def is_design(runset, study: str) -> bool:
     return isinstance((runset.studies.get(study) or {}).get("design"), dict)
@@ -421,7 +507,7 @@ def analyse(runset, study: str, out_dir, n_resamples: int = 2000, states=("compl
     configs = config_table(runs, choices)
     min_effect = Settings().effect("final")
     table = marginals(configs, choices, n_resamples)
-    files, parts, coefs, ranks, pairs = [], [], [], [], []
+    files, parts, coefs, ranks, pairs, versus = [], [], [], [], [], []
     caption = CAPTION.format(p=PERCENTILE, alpha=ALPHA)
     for env, part in configs.groupby("env", sort=True):
         part = part.reset_index(drop=True)
@@ -432,6 +518,8 @@ def analyse(runset, study: str, out_dir, n_resamples: int = 2000, states=("compl
                 f"{env}: {len(part)} configurations: too few for the regression on every choice "
                 f"(its {design_matrix(part, choices)[0].shape[1]} coefficients + {MIN_DF}); marginals only"
             )
+        if len(coef):
+            versus.append(one_factor(runset, study, choices, coef, str(env), states))
         coefs.append(coef.assign(env=env))
         ranks.append(ranking.assign(env=env))
         pairs.append(inter.assign(env=env))
@@ -454,7 +542,19 @@ def analyse(runset, study: str, out_dir, n_resamples: int = 2000, states=("compl
         )
     name = f"{study}_marginal"
     files += write_table(table, out_dir, name, caption=f"{study}: marginal distributions per choice and value")
-    for suffix, frames in (("effects", coefs), ("ranking", ranks), ("interactions", pairs)):
+    compared = [f for f in versus if len(f)]
+    if compared:
+        table_vs = pd.concat(compared, ignore_index=True)
+        parts.append(
+            "Against the one-factor studies of the runs folder (same_verdict: both CIs exclude 0 on the same "
+            "side, or both include it)\n\n" + to_markdown(table_vs)
+        )
+    for suffix, frames in (
+        ("effects", coefs),
+        ("ranking", ranks),
+        ("interactions", pairs),
+        ("vs_one_factor", versus),
+    ):
         frame = (
             pd.concat([f for f in frames if len(f)], ignore_index=True)
             if any(len(f) for f in frames)
