@@ -336,7 +336,7 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
             workers = cores()
             hydra_overrides.append(f"hydra.launcher.n_jobs={workers}")
         info = base.get("sweep_info") or {}
-        baseline = cast(dict, OmegaConf.to_container(info.baseline)) if info and info.get("baseline") else {}
+        baseline = cast(dict, OmegaConf.to_container(info["baseline"])) if info and info.get("baseline") else {}
         check_baseline(baseline, expanded)
         sweep = next((o.split("=", 1)[1] for o in fixed if o.lstrip("+").startswith("sweep=")), None)
         budget = str(base.hydra.runtime.choices.get("budget") or "paper")

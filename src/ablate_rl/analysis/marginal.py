@@ -127,7 +127,7 @@ def config_table(runs: pd.DataFrame, choices: list[Choice]) -> pd.DataFrame:
     keys = [c.key for c in choices]
     grouped = runs.groupby(["env", *keys], sort=True, dropna=False)["final"]
     frame = grouped.agg(score="mean", seeds="size").reset_index()
-    frame["scores"] = [np.asarray(g, dtype=float) for _, g in grouped]
+    frame["scores"] = pd.Series([np.asarray(g, dtype=float) for _, g in grouped], dtype=object)
     return frame
 
 
@@ -358,7 +358,7 @@ def plot_marginals(
     fig, axes = plots.facet_axes(len(choices), ncols=4, size=(3.4, 3.0))
     p_holm = dict(zip(ranking["choice"], ranking["p_holm"])) if len(ranking) else {}
     rng = np.random.default_rng(0)
-    handles = {}
+    handles: dict[str, object] = {}
     for ax, c in zip(axes, choices):
         rows = table[table["choice"] == c.key].reset_index(drop=True)
         for i, (level, mask) in enumerate(_levels(configs, c)):
