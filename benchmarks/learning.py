@@ -1,23 +1,33 @@
 """The learning benchmark: does each algorithm learn as well as published code?
 
-    python benchmarks/learning.py --steps 1000000            # run (CPU-hours), then plot
-    python benchmarks/learning.py --steps 1000000 --plot-only
+    python benchmarks/learning.py --steps 1000000            # run (CPU-hours), archive, then plot
+    python benchmarks/learning.py --plot-only                # every section from the results store
     python benchmarks/learning.py --algos ppo --envs all --eval-every 50000   # the six paper tasks
     python benchmarks/learning.py --steps 2000 --seeds 2 --eval-every 1000 --eval-episodes 2 \
-        --study learning_smoke --docs /tmp/smoke_docs --workers 1        # a smoke test
+        --study learning_smoke --docs /tmp/smoke_docs --results /tmp/smoke_results --workers 1  # a smoke test
 
 Runs every algorithm on cartpole_swingup, and PPO and TRPO also on cartpole_balance (or on
 ``--envs``, ``all`` for the six tasks of the paper), for
 ``--seeds`` seeds at ``--steps`` env steps through the CLI multirun (``hydra/launcher=local``
 when that preset exists, else Hydra's basic launcher) into ``runs/<study>/``. Finished runs
-are skipped on relaunch, so an interrupted benchmark resumes. Then it plots learning curves
-(mean over seeds, 95% bootstrap CI over seeds; one figure per task, one colour per
-algorithm) into ``<docs>/figures/learning_<task>.png`` and writes the final returns next to
-published references into the ``learning`` section of ``<docs>/learning.md``.
+are skipped on relaunch, and those the results store holds are restored instead of trained,
+so an interrupted benchmark resumes, on any machine. After the launch (also one that failed or
+was interrupted) the finished runs are archived into the results store,
+``<results>/paper/<study>/`` (``ablate_rl.archive``; docs/run_contract.md), and every
+section is drawn from there alone, so the committed logs regenerate it on a fresh clone.
+
+A section per budget (``--steps``) of ``<docs>/learning.md``, between markers, holds every run
+of the store at that budget, whatever ``--algos`` and ``--envs`` launched: where its runs come
+from (runs, commits, CPUs, dates, library versions: ``analysis.provenance``), the final
+returns next to published references, and learning curves (mean over seeds, 95% bootstrap CI
+over seeds; one figure per task, one colour per algorithm) in
+``<docs>/figures/learning_<task>_<k>k.png``. A budget the store holds no runs of gets a section
+that says so, and its figures are deleted. ``--plot-only`` without ``--steps`` redraws every
+section of the doc and every budget of the store.
 
 The off-policy algorithms cost far more per env step than the on-policy ones, CGP most
 (its two CEM searches per gradient step; the costs are in docs/learning.md): run CGP on
-its own with ``--algos cgp --steps ...``.
+its own with ``--algos cgp --steps ...``; ``--dry-run`` prints each launch's plan and cost.
 
 Only overrides that define the job are passed (``eval.every`` only when given; the
 off-policy runs add ``log.train_every=1000``, which is not part of a run's identity), so
@@ -28,16 +38,22 @@ seed=... steps=...`` launch, and such runs are reused.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from ablate_rl.algos import registry
+from ablate_rl.analysis.load import RunSet, load_runs
+from ablate_rl.analysis.provenance import study_provenance
+from ablate_rl.archive import archive
+from ablate_rl.results import DEFAULT_BUDGET
+from ablate_rl.study import results_root
 
 ROOT = Path(__file__).resolve().parents[1]
 ALGOS = tuple(registry.names())
@@ -119,7 +135,12 @@ def reference(task: str, algo: str, steps: int) -> str:
     return "; ".join(found) or "—"
 
 
-BEGIN, END = "<!-- learning:begin -->", "<!-- learning:end -->"
+SECTION = re.compile(r"<!-- learning:(\d+):begin -->")
+
+
+def markers(steps: int) -> tuple[str, str]:
+    """The lines that open and close the section of budget ``steps``."""
+    return f"<!-- learning:{steps}:begin -->", f"<!-- learning:{steps}:end -->"
 
 
 def launcher() -> str:
@@ -150,29 +171,97 @@ def launch(args) -> None:
         ]
         if args.runs.resolve() != (ROOT / "runs").resolve():
             cmd.append(f"run_root={args.runs.resolve()}")
+        if args.results.resolve() != results_root(None, str(args.runs.resolve())).resolve():
+            cmd.append(f"results_root={args.results.resolve()}")  # restore from the store it archives into
         if set(algos) <= OFF_POLICY:  # one update per 5 env steps: log means over 1000 steps
             cmd.append("log.train_every=1000")
         if args.eval_every:
             cmd.append(f"eval.every={args.eval_every}")
         if args.eval_episodes:
             cmd.append(f"eval.episodes={args.eval_episodes}")
+        if args.dry_run:
+            cmd.append("--dry-run")
         print("+", " ".join(cmd), flush=True)
         subprocess.run(cmd, cwd=ROOT, env=env, check=True)
 
 
-def load(study_dir: Path, steps: int) -> pd.DataFrame:
-    """Every eval row of the study's runs at this budget, with algo, task and seed columns."""
-    frames = []
-    for cfg_path in sorted(study_dir.glob("*/.hydra/config.yaml")):
-        run = cfg_path.parent.parent
-        cfg = yaml.safe_load(cfg_path.read_text())
-        if int(cfg["steps"]) != steps or not (run / "eval.csv").exists():
-            continue
-        df = pd.read_csv(run / "eval.csv")
-        frames.append(df.assign(algo=cfg["algo"]["name"], task=cfg["env"]["name"], seed=int(cfg["seed"])))
-    if not frames:
-        return pd.DataFrame(columns=["step", "return_mean", "algo", "task", "seed"])
-    return pd.concat(frames, ignore_index=True)
+def keep(runs: Path, results: Path) -> None:
+    """Archive the finished runs of the study folder ``runs`` into the results store."""
+    if not runs.is_dir():
+        return
+    done = archive(runs, results)
+    for run, why in done.left_out:
+        print(f"left out of {results} ({why}){': ' + run if run else ''}")
+    print(done.summary(runs, results), flush=True)
+
+
+def shown(path: Path) -> str:
+    """``path`` relative to the repository where it lies inside it (no machine paths in docs)."""
+    path = path.resolve()
+    return path.relative_to(ROOT).as_posix() if path.is_relative_to(ROOT) else path.as_posix()
+
+
+def read_store(study_dir: Path) -> RunSet | None:
+    """Every run of the store's study folder (``None``: no such folder); each problem the
+    loader finds in a file is flagged on stderr, one line each."""
+    if not study_dir.is_dir():
+        return None
+    runset = load_runs(study_dir, use_cache=False)  # no cache files in the committed store
+    for issue in runset.issues.itertuples(index=False):
+        print(f"warning: {issue.path}: {issue.issue}", file=sys.stderr)
+    return runset
+
+
+def store_budgets(runset: RunSet | None) -> set[int]:
+    return set() if runset is None else {int(s) for s in runset.runs["steps"].dropna()}
+
+
+def at_budget(runset: RunSet, steps: int) -> RunSet:
+    """The runs of ``runset`` trained for ``steps`` env steps, and their evaluations."""
+    runs = runset.runs[runset.runs["steps"] == steps]
+    return dataclasses.replace(runset, runs=runs, evals=runset.evals[runset.evals["run"].isin(runs["run"])])
+
+
+def eval_rows(runset: RunSet) -> pd.DataFrame:
+    """Every evaluation with a return, as ``task, algo, seed, step, return_mean``."""
+    e = runset.evals.dropna(subset=["step", "return_mean", "seed"])
+    return pd.DataFrame(
+        {
+            "task": e["env"].astype(str).to_numpy(),
+            "algo": e["algo"].astype(str).to_numpy(),
+            "seed": e["seed"].astype(int).to_numpy(),
+            "step": e["step"].astype(int).to_numpy(),
+            "return_mean": e["return_mean"].astype(float).to_numpy(),
+        }
+    )
+
+
+def provenance(runset: RunSet, where: str) -> str:
+    """Where the section's numbers come from: its runs, tasks, seeds, commits, CPUs, dates and
+    library versions, as the runs' ``status.json`` record them."""
+    lines = []
+    for r in study_provenance(runset).to_dict("records"):
+        first, last = r["first_start"], r["last_update"]
+        dates = "unrecorded" if first is None else first if first == last else f"{first} to {last}"
+        unrecorded = f"; {r['unrecorded']} without a readable status.json" if r["unrecorded"] else ""
+        lines.append(
+            f"From the logs in `{where}`: {r['runs']} runs ({r['finished']} finished) on {r['tasks']}, "
+            f"seeds {r['seeds']}; commits {r['commits']}; CPUs {r['cpus']}; dates {dates}; "
+            f"library versions {r['versions']}{unrecorded}."
+        )
+    return "\n\n".join(lines)
+
+
+def not_rerun(where: str, steps: int) -> str:
+    return (
+        f"Not rerun yet: no logs in `{where}` at {steps:,} env steps. `make learning` runs them "
+        "(resumably) and archives them there."
+    )
+
+
+#: the most seeds whose 95% percentile bootstrap interval of the mean is their range: the
+#: resample of n copies of the lowest seed has probability n**-n, above 2.5% up to n = 3
+FEW_SEEDS = 3
 
 
 def bootstrap_ci(
@@ -199,10 +288,15 @@ def curves(df: pd.DataFrame, seed: int = 0) -> pd.DataFrame:
             rows.append(
                 {"task": task, "algo": algo, "step": step, "mean": v.mean(), "lo": lo, "hi": hi, "seeds": len(v)}
             )
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=["task", "algo", "step", "mean", "lo", "hi", "seeds"])
+
+
+def figure_name(task: str, steps: int) -> str:
+    return f"learning_{task}_{steps // 1000}k.png"
 
 
 def plot(curve: pd.DataFrame, figures: Path, steps: int) -> list[Path]:
+    """One figure per task of ``curve``; the budget's figures of other tasks are deleted."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -215,17 +309,21 @@ def plot(curve: pd.DataFrame, figures: Path, steps: int) -> list[Path]:
         fig, ax = plt.subplots(figsize=(6, 4))
         for algo, a in g.groupby("algo"):
             a = a.sort_values("step")
-            ax.plot(a["step"], a["mean"], color=colours[algo], label=f"{algo} (n={a['seeds'].max()})")
-            ax.fill_between(a["step"], a["lo"], a["hi"], color=colours[algo], alpha=0.2, linewidth=0)
+            ax.plot(a["step"], a["mean"], color=colours.get(algo), label=f"{algo} (n={a['seeds'].max()})")
+            ax.fill_between(a["step"], a["lo"], a["hi"], color=colours.get(algo), alpha=0.2, linewidth=0)
         # DMC returns lie in [0, 1000]: the headroom keeps a plateau at 1000 off the frame
         ax.set(title=task, xlabel="env steps", ylabel="evaluation return", ylim=(0, 1040))
         ax.legend(loc="best")  # the corner the curves and bands cover least
         ax.grid(alpha=0.3)
         fig.tight_layout()
-        path = figures / f"learning_{task}_{steps // 1000}k.png"
+        path = figures / figure_name(str(task), steps)
         fig.savefig(path, dpi=120)
         plt.close(fig)
         out.append(path)
+    stale = re.compile(rf"learning_.+_{steps // 1000}k\.png")
+    for old in figures.iterdir():
+        if stale.fullmatch(old.name) and old not in out:
+            old.unlink()
     return out
 
 
@@ -237,6 +335,8 @@ def table(df: pd.DataFrame, curve: pd.DataFrame, steps: int) -> str:
         "| task | algo | seeds | final return | 95% CI | published (source) |",
         "|---|---|---|---|---|---|",
     ]
+    if df[df["step"] == steps].groupby(["task", "algo"])["seed"].nunique().between(2, FEW_SEEDS).any():
+        lines.insert(1, f"With {FEW_SEEDS} seeds or fewer the interval is the range of the seeds' returns.")
     for (task, algo), g in df.groupby(["task", "algo"]):
         last = g[g["step"] == steps]
         ref = reference(task, algo, steps)
@@ -251,58 +351,106 @@ def table(df: pd.DataFrame, curve: pd.DataFrame, steps: int) -> str:
     return "\n".join(lines)
 
 
-def write_section(path: Path, body: str, figures: list[Path], steps: int) -> None:
-    """Replace (or append) this budget's marked section of ``path``, leaving the rest alone."""
+def section(runset: RunSet | None, where: str, docs: Path, steps: int) -> str:
+    """The budget's section: provenance, table and figures from the store's runs at ``steps``,
+    or a line that they are not there (its old figures deleted)."""
+    begin, end = markers(steps)
+    head = [begin, f"## Learning benchmark at {steps:,} env steps", ""]
+    runs = None if runset is None else at_budget(runset, steps)
+    df = eval_rows(runs) if runs is not None else pd.DataFrame()
+    if df.empty:
+        plot(curves(pd.DataFrame(columns=["task", "algo", "seed", "step", "return_mean"])), docs / "figures", steps)
+        return "\n".join([*head, not_rerun(where, steps), end])
+    curve = curves(df)
+    figures = plot(curve, docs / "figures", steps)
     rel = [f"![{p.stem}](figures/{p.name})" for p in figures]
-    begin, end = BEGIN.replace("begin", f"{steps}:begin"), END.replace("end", f"{steps}:end")
-    section = "\n".join([begin, f"## Learning benchmark at {steps:,} env steps", "", body, "", *rel, end])
-    text = path.read_text() if path.exists() else "# Learning benchmark\n\n"
-    if begin in text and end in text:
-        text = text[: text.index(begin)] + section + text[text.index(end) + len(end) :]
+    return "\n".join([*head, provenance(runs, where), "", table(df, curve, steps), "", *rel, end])
+
+
+def write_section(path: Path, text: str, steps: int) -> None:
+    """Replace (or append) this budget's marked section of ``path``, leaving the rest alone."""
+    begin, end = markers(steps)
+    doc = path.read_text() if path.exists() else "# Learning benchmark\n\n"
+    if begin in doc and end in doc:
+        doc = doc[: doc.index(begin)] + text + doc[doc.index(end) + len(end) :]
     else:
-        text = text.rstrip("\n") + "\n\n" + section + "\n"
+        doc = doc.rstrip("\n") + "\n\n" + text + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
+    path.write_text(doc)
+
+
+def doc_budgets(path: Path) -> set[int]:
+    return {int(n) for n in SECTION.findall(path.read_text())} if path.exists() else set()
+
+
+def draw(docs: Path, study_dir: Path, steps: int | None) -> list[int]:
+    """Write the section of ``steps`` (``None``: of every budget of the doc and the store) from
+    the store's study folder; returns the budgets written."""
+    runset = read_store(study_dir)
+    budgets = [steps] if steps else sorted(doc_budgets(docs / "learning.md") | store_budgets(runset))
+    where = shown(study_dir) + "/"
+    for n in budgets:
+        write_section(docs / "learning.md", section(runset, where, docs, n), n)
+    return budgets
+
+
+def positive(text: str) -> int:
+    value = int(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{value} is not a positive number of env steps")
+    return value
 
 
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--steps", type=int, default=1_000_000, help="env steps per run (default 1M)")
+    p.add_argument(
+        "--steps",
+        type=positive,
+        default=None,
+        help="env steps per run (default 1M); with --plot-only the one section to redraw (default: all)",
+    )
     p.add_argument("--seeds", type=int, default=3)
-    p.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS)
+    p.add_argument("--algos", nargs="+", default=list(ALGOS), choices=ALGOS, help="what to launch")
     p.add_argument(
         "--envs",
         nargs="+",
         default=None,
-        help="tasks (default: cartpole, per algorithm); 'all': the six tasks of the paper",
+        help="tasks to launch (default: cartpole, per algorithm); 'all': the six tasks of the paper",
     )
-    p.add_argument("--study", default="learning", help="runs land in <runs>/<study>/")
+    p.add_argument("--study", default="learning", help="runs land in <runs>/<study>/, then <results>/paper/<study>/")
+    p.add_argument("--runs", type=Path, default=ROOT / "runs", help="the runs folder the launch writes (its run_root)")
     p.add_argument(
-        "--runs",
+        "--results",
         type=Path,
-        default=ROOT / "runs",
-        help="the runs folder to read (and, with the launch, to write: its run_root)",
+        default=ROOT / "results",
+        help="the results store: the launch restores from and archives into it, every section is read from it",
     )
     p.add_argument("--eval-every", type=int, default=0, help="default: the config's (10000)")
     p.add_argument("--eval-episodes", type=int, default=0, help="default: the config's (10)")
     p.add_argument("--workers", type=int, default=0, help="parallel runs (default: all cores)")
     p.add_argument("--docs", type=Path, default=ROOT / "docs", help="where figures/ and learning.md go")
-    p.add_argument("--plot-only", action="store_true", help="skip running, plot what exists")
+    p.add_argument("--plot-only", action="store_true", help="skip running, redraw from the results store")
+    p.add_argument("--dry-run", action="store_true", help="print each launch's plan and cost; train nothing")
     args = p.parse_args(argv)
     if args.envs == ["all"]:
         args.envs = list(PAPER_TASKS)
     if not args.plot_only:
-        launch(args)
-    df = load(args.runs / args.study, args.steps)
-    df = df[df["algo"].isin(args.algos)]
-    if args.envs:
-        df = df[df["task"].isin(args.envs)]
-    if df.empty:
-        sys.exit(f"no runs at steps={args.steps} under {args.runs / args.study}/")
-    curve = curves(df)
-    figures = plot(curve, args.docs / "figures", args.steps)
-    write_section(args.docs / "learning.md", table(df, curve, args.steps), figures, args.steps)
-    print("wrote", *figures, args.docs / "learning.md", sep="\n  ")
+        args.steps = args.steps or 1_000_000
+        try:
+            launch(args)
+        except subprocess.CalledProcessError as e:
+            failed: int | None = e.returncode
+        else:
+            failed = None
+        finally:  # what finished is kept, also when a run failed or the launch was interrupted
+            if not args.dry_run:
+                keep(args.runs / args.study, args.results)
+        if failed is not None:
+            sys.exit(f"error: a launch exited {failed}; its finished runs are archived; sections not redrawn")
+        if args.dry_run:
+            return
+    budgets = draw(args.docs, args.results / DEFAULT_BUDGET / args.study, args.steps)
+    print("wrote", args.docs / "learning.md", "sections:", ", ".join(f"{n:,}" for n in budgets))
 
 
 if __name__ == "__main__":
