@@ -100,8 +100,10 @@ bench-steady: install    ## TD3/SAC updates in a trained state (30k steps), ours
 same-results: install   ## a speed change must not change results: PPO/TRPO/TD3/SAC/CGP vs REV (default HEAD)
 	$(PY) benchmarks/same_results.py --rev $(or $(REV),HEAD)
 
-learning: install        ## the learning benchmark (CPU-hours): figures in docs/
-	$(PY) benchmarks/learning.py
+learning: install        ## the learning benchmark (CPU-hours; resumable; [WORKERS=n]): each budget's runs archived into results/paper/learning/, docs/learning.md drawn from there
+	$(PY) benchmarks/learning.py --algos ppo trpo --envs all --steps 1000000 --eval-every 50000 $(if $(WORKERS),--workers $(WORKERS),)
+	$(PY) benchmarks/learning.py --algos td3 sac cgp --steps 50000 --eval-every 5000 $(if $(WORKERS),--workers $(WORKERS),)
+	$(PY) benchmarks/learning.py --algos td3 --steps 100000 --eval-every 5000 $(if $(WORKERS),--workers $(WORKERS),)
 
 clean-runs:
 	rm -rf runs_smoke

@@ -24,6 +24,7 @@ import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
 from ablate_rl.analysis.tables import to_markdown  # noqa: E402
+from ablate_rl.logger import log_path  # noqa: E402
 
 
 def arm(run: Path) -> str:
@@ -43,7 +44,7 @@ def load(study: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
             continue
         seed = yaml.safe_load((run / ".hydra" / "config.yaml").read_text())["seed"]
         for frame, name in ((train, "train.csv"), (evals, "eval.csv")):
-            frame.append(pd.read_csv(run / name).assign(arm=arm(run), seed=seed))
+            frame.append(pd.read_csv(log_path(run / name)).assign(arm=arm(run), seed=seed))  # or .gz
     return pd.concat(train, ignore_index=True), pd.concat(evals, ignore_index=True)
 
 

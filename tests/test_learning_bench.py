@@ -128,3 +128,15 @@ def test_a_malformed_stored_run_is_flagged_and_the_rest_still_drawn(tmp_path, ca
     err = capsys.readouterr().err
     assert f"warning: {broken.as_posix()}: status.json" in err
     assert "1 without a readable status.json" in section(doc, STEPS)
+
+
+def test_the_committed_doc_is_the_one_the_committed_store_gives(tmp_path):
+    """docs/learning.md's sections and figures are exactly those of results/paper/learning/."""
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    committed = learning.ROOT / "docs" / "learning.md"
+    (docs / "learning.md").write_text(committed.read_text())
+    learning.draw(docs, learning.ROOT / "results" / "paper" / "learning", None)
+    assert (docs / "learning.md").read_text() == committed.read_text()
+    drawn = sorted(p.name for p in (docs / "figures").glob("learning_*.png"))
+    assert sorted(p.name for p in (learning.ROOT / "docs" / "figures").glob("learning_*.png")) == drawn
