@@ -79,8 +79,8 @@ def test_the_plugin_is_not_installed_here():
 def test_the_plugins_study_plans_with_its_technique_and_algorithm(plugin_python, tmp_path):
     plan = cli(plugin_python, ["-m", "ablate_rl", "sweep=reward_center", "-m", "--dry-run"], tmp_path).stdout
     assert "study reward_center: 6 runs" in plan and "dry run: nothing was started" in plan
-    one = cli(plugin_python, ["-m", "ablate_rl", "algo=td3_no_delay", "adaptive=[reward_center]", "--dry-run"], tmp_path)
-    assert "study adhoc: 1 runs" in one.stdout
+    one = ["-m", "ablate_rl", "algo=td3_no_delay", "adaptive=[reward_center]", "--dry-run"]
+    assert "study adhoc: 1 runs" in cli(plugin_python, one, tmp_path).stdout
     bad = ["-m", "ablate_rl", "algo=td3_no_delay", "adaptive=[reward_center]", "adaptive.reward_center.step=2"]
     bad = cli(plugin_python, bad, tmp_path, ok=False)
     assert (bad.returncode, bad.stderr.strip()) == (
@@ -113,17 +113,21 @@ print(ok, t.hooks, obj.state_dict()["average"] == rbar)
 
 @pytest.mark.slow
 def test_a_plugin_runs_sweeps_evaluates_and_is_analysed(plugin_python, tmp_path):
-    """The plugin's algorithm with its technique, a multirun of its study (one seed), then
-    ``evaluate``, ``status`` and the analysis report of that study."""
+    """The plugin's algorithm with its technique (at the smoke budget of the plugin's own
+    ``conf/smoke/``), a multirun of its study (one seed), then ``evaluate``, ``status`` and the
+    analysis report of that study."""
     run = cli(
         plugin_python,
-        ["-m", "ablate_rl", "algo=td3_no_delay", "adaptive=[reward_center]", "debug=smoke", "steps=1024"],
+        ["-m", "ablate_rl", "algo=td3_no_delay", "adaptive=[reward_center]", "debug=smoke", "steps=2048"],
         tmp_path,
     )
     assert "[completed]" in run.stdout, run.stdout
     (folder,) = (tmp_path / "runs_smoke" / "adhoc").iterdir()
     status = json.loads((folder / "status.json").read_text())
-    assert status["state"] == "completed" and status["algo"] == "td3_no_delay"
+    config = (folder / ".hydra" / "config.yaml").read_text()
+    assert status["state"] == "completed" and status["step"] == 2048
+    assert "name: td3_no_delay" in config and "policy_delay: 1" in config
+    assert "learning_starts: 500" in config  # the plugin's smoke file
 
     cli(plugin_python, ["-m", "ablate_rl", "sweep=reward_center", "debug=smoke", "-m", "seed=0"], tmp_path)
     study = tmp_path / STUDY
