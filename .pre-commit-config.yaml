@@ -1,4 +1,4 @@
-# pre-commit install: the same checks as `make lint`, with the venv's pinned ruff and mypy
+# pre-commit install: the same checks as `make lint`, with the venv's pinned ruff, mypy and import-linter
 # (language: system, so nothing is downloaded and the versions are those of requirements.lock).
 # Run `make install` first; the hooks call .venv/bin/* directly.
 repos:
@@ -19,6 +19,13 @@ repos:
         # the whole package (files = src/ablate_rl in pyproject.toml), not just the staged files:
         # a change in one module can break the types of another
         entry: .venv/bin/mypy
+        language: system
+        pass_filenames: false
+        files: ^(src/|pyproject\.toml$)
+      - id: import-linter
+        name: import contracts (lint-imports)
+        # the whole package's import graph ([tool.importlinter] in pyproject.toml)
+        entry: .venv/bin/lint-imports
         language: system
         pass_filenames: false
         files: ^(src/|pyproject\.toml$)

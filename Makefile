@@ -38,10 +38,11 @@ lock: | $(UV)            ## regenerate requirements.lock from pyproject.toml's r
 test-latest: | $(UV)     ## canary, not in CI: the newest releases pyproject.toml allows, in a throwaway venv
 	bash ci/test-latest.sh $(UV) $(FIND_LINKS) "$(addprefix --extra ,$(LOCK_EXTRAS))"
 
-lint: install            ## ruff (lint + format check) and mypy, configured in pyproject.toml; the pre-commit hooks run the same
+lint: install            ## ruff (lint + format check), mypy and the import contracts (import-linter), configured in pyproject.toml
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
+	$(VENV)/bin/lint-imports  # no import circles; the layers ([tool.importlinter] in pyproject.toml)
 
 test: install            ## the default suite: everything but the slow real runs and SLURM (durations: CONTRIBUTING.md)
 	$(PY) -m pytest -q -m "not slow and not slurm"

@@ -49,6 +49,16 @@ def test_selected_but_missing_sink_is_one_line_before_training(tmp_path):
     assert not (tmp_path / "runs").exists()
 
 
+@pytest.mark.skipif(importlib.util.find_spec("wandb") is not None, reason="wandb is installed here")
+def test_a_missing_sink_is_refused_at_launch_not_when_a_config_is_read(tmp_path):
+    assert compose_run([*TINY, "log.wandb=true"]).log.wandb  # a finished run's config reads without it
+    proc = cli([*TINY, "log.wandb=true", "seed=0,1", "-m"], tmp_path, check=False)  # every job before any starts
+    assert proc.returncode == 2 and proc.stderr.strip().startswith("error: log.wandb=true needs the wandb package")
+    assert not (tmp_path / "runs").exists()
+    proc = cli(["--config-name", "config", *TINY, "log.wandb=true"], tmp_path, check=False)  # Hydra's own launch
+    assert proc.returncode == 2 and proc.stderr.strip().startswith("error: log.wandb=true needs the wandb package")
+
+
 def read_csv(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))

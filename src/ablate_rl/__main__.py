@@ -10,7 +10,6 @@ import os
 import sys
 
 from ablate_rl.cli import quiet_on_closed_pipe
-from ablate_rl.plugins import load_or_exit
 from ablate_rl.progress import evaluation_suffix
 
 MULTIRUN_FLAGS = ("-m", "--multirun")
@@ -53,6 +52,8 @@ def main(argv: list[str] | None = None) -> None:
     dry_run, retrain = DRY_RUN in argv, RETRAIN_DAMAGED in argv
     argv, multirun = normalize_argv([a for a in argv if a not in (DRY_RUN, RETRAIN_DAMAGED)])
     check_install()
+    from ablate_rl.study import load_or_exit  # deferred, as those below: --help reads no config
+
     load_or_exit()  # every plugin (ablate_rl.plugins), or one line naming the broken one
     launch = prepared = None
     if (dry_run or retrain) and not is_plain(argv):

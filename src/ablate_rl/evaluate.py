@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ablate_rl.config import EPISODES_MAX  # the episodes run at once, one simulator each, as in training
-from ablate_rl.plugins import load_or_exit
+from ablate_rl.study import load_or_exit
 
 if TYPE_CHECKING:
     from ablate_rl.algos.base import Agent

@@ -104,25 +104,3 @@ def conf_dirs() -> list[Path]:
     if _folders is None:
         _folders = [_folder(ep) for ep in found(STUDIES)]
     return _folders
-
-
-def load_all() -> None:
-    """Every plugin, for an entry point's start: a broken one fails here, before any work."""
-    from ablate_rl.algos import registry as algos
-    from ablate_rl.techniques import registry
-
-    registry.load()
-    algos.load()
-    conf_dirs()
-
-
-def load_or_exit() -> None:
-    """``load_all`` at the start of a command-line entry point: a broken plugin ends it in one line
-    (exit status 2), before any work."""
-    import sys
-
-    try:
-        load_all()
-    except PluginError as e:
-        print(f"error: {e}", file=sys.stderr)
-        sys.exit(2)

@@ -13,7 +13,10 @@ a folder whose records name another identity than a job's is that job's ``mismat
 
 from __future__ import annotations
 
+import collections
 import os
+import pickle
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -75,13 +78,55 @@ def model_hash(path: Path) -> str | None:
     return _MODEL_HASHES[key]
 
 
-def _load_model_hash(path: Path) -> str:
-    import torch  # deferred: only a run folder holding model.pt needs it
+class _Left:
+    """What a torch or numpy object of a ``torch.save`` pickle becomes in ``_SavedValues``: nothing."""
 
+    def __new__(cls, *args, **kwargs):
+        return object.__new__(cls)
+
+    def __init__(self, *args, **kwargs):
+        pass
+
+    def __setstate__(self, state):
+        pass
+
+
+class _SavedValues(pickle.Unpickler):
+    """The pickle of a ``torch.save`` archive read without torch: plain values (dicts, strings,
+    numbers) as they are, every other object (a tensor, its storage) a ``_Left``; it runs no code of
+    the file's, as ``torch.load(weights_only=True)``."""
+
+    def find_class(self, module: str, name: str):
+        return collections.OrderedDict if (module, name) == ("collections", "OrderedDict") else _Left
+
+    def persistent_load(self, pid):
+        return None
+
+
+def _saved_without_torch(path: Path) -> object | None:
+    """What ``torch.save`` wrote to ``path``, its tensors left out, read without importing torch (the
+    status view and the planner read every finished run's model.pt); ``None`` where the file is not
+    such an archive: ``torch.load`` then says why."""
     try:
-        saved = torch.load(path, weights_only=True, map_location="cpu", mmap=True)
-    except Exception as e:  # torch raises many kinds on a foreign or truncated file
-        raise ValueError(f"model.pt is unreadable ({type(e).__name__})") from None
+        with zipfile.ZipFile(path) as archive:
+            pickles = [n for n in archive.namelist() if n.count("/") == 1 and n.endswith("/data.pkl")]
+            if len(pickles) != 1:
+                return None
+            with archive.open(pickles[0]) as f:
+                return _SavedValues(f).load()
+    except Exception:  # not a zip, a truncated one, a pickle this reader does not follow
+        return None
+
+
+def _load_model_hash(path: Path) -> str:
+    saved = _saved_without_torch(path)
+    if saved is None:
+        import torch  # deferred: only for a model.pt the torch-free reader cannot read
+
+        try:
+            saved = torch.load(path, weights_only=True, map_location="cpu", mmap=True)
+        except Exception as e:  # torch raises many kinds on a foreign or truncated file
+            raise ValueError(f"model.pt is unreadable ({type(e).__name__})") from None
     value = saved.get("config_hash") if isinstance(saved, dict) else None
     if not isinstance(value, str):
         raise ValueError("model.pt records no config_hash")
