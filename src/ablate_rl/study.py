@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import re
+import sys
 import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -28,6 +29,7 @@ from omegaconf.errors import OmegaConfBaseException
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
 from ablate_rl import contract as C
 from ablate_rl import design as designs
+from ablate_rl import plugins
 from ablate_rl.algos import registry as algos
 from ablate_rl.analysis.factors import normalize_value
 from ablate_rl.config import ConfigError, check_seed, cores, validate
@@ -57,8 +59,6 @@ warnings.filterwarnings(
 def conf_dirs() -> list[Path]:
     """The config folders Hydra searches, in its order: the shipped ones, the study plugins'
     (``plugins.conf_dirs``; ``hydra_plugins/ablate_rl_studies`` puts them on Hydra's path), the user's."""
-    from ablate_rl import plugins
-
     return [CONF_DIR, *plugins.conf_dirs(), USER_CONF]
 
 
@@ -70,6 +70,17 @@ def load_stored() -> None:
     """Store every registered option in Hydra's ConfigStore (before anything composes)."""
     for load in STORED.values():
         load()
+
+
+def load_or_exit() -> None:
+    """Every plugin (``ablate_rl.plugins``: its techniques, algorithms and study folders) at the start
+    of a command-line entry point: a broken one ends it in one line (exit status 2), before any work."""
+    try:
+        load_stored()
+        conf_dirs()
+    except plugins.PluginError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(2)
 
 
 OmegaConf.register_new_resolver("job_dir", C.folder_name, replace=True)
