@@ -309,8 +309,8 @@ def plot(curve: pd.DataFrame, figures: Path, steps: int) -> list[Path]:
         fig, ax = plt.subplots(figsize=(6, 4))
         for algo, a in g.groupby("algo"):
             a = a.sort_values("step")
-            ax.plot(a["step"], a["mean"], color=colours.get(algo), label=f"{algo} (n={a['seeds'].max()})")
-            ax.fill_between(a["step"], a["lo"], a["hi"], color=colours.get(algo), alpha=0.2, linewidth=0)
+            ax.plot(a["step"], a["mean"], color=colours.get(str(algo)), label=f"{algo} (n={a['seeds'].max()})")
+            ax.fill_between(a["step"], a["lo"], a["hi"], color=colours.get(str(algo)), alpha=0.2, linewidth=0)
         # DMC returns lie in [0, 1000]: the headroom keeps a plateau at 1000 off the frame
         ax.set(title=task, xlabel="env steps", ylabel="evaluation return", ylim=(0, 1040))
         ax.legend(loc="best")  # the corner the curves and bands cover least
@@ -339,7 +339,7 @@ def table(df: pd.DataFrame, curve: pd.DataFrame, steps: int) -> str:
         lines.insert(1, f"With {FEW_SEEDS} seeds or fewer the interval is the range of the seeds' returns.")
     for (task, algo), g in df.groupby(["task", "algo"]):
         last = g[g["step"] == steps]
-        ref = reference(task, algo, steps)
+        ref = reference(str(task), str(algo), steps)
         if last.empty:
             lines.append(f"| {task} | {algo} | 0 | (not finished) | | {ref} |")
             continue
@@ -358,7 +358,7 @@ def section(runset: RunSet | None, where: str, docs: Path, steps: int) -> str:
     head = [begin, f"## Learning benchmark at {steps:,} env steps", ""]
     runs = None if runset is None else at_budget(runset, steps)
     df = eval_rows(runs) if runs is not None else pd.DataFrame()
-    if df.empty:
+    if runs is None or df.empty:
         plot(curves(pd.DataFrame(columns=["task", "algo", "seed", "step", "return_mean"])), docs / "figures", steps)
         return "\n".join([*head, not_rerun(where, steps), end])
     curve = curves(df)
