@@ -9,6 +9,7 @@ import torch
 
 from ablate_rl.algos import Agent, Techniques
 from ablate_rl.algos import registry as algos
+from ablate_rl.checks import check
 from ablate_rl.config import RunConfig
 from ablate_rl.envs import VecEnv, make_vec_env
 from ablate_rl.techniques import registry
@@ -26,6 +27,27 @@ def make_techniques(run: RunConfig) -> Techniques:
     )
 
 
+def resolve_device(requested: str) -> torch.device:
+    """Where a run with ``device=requested`` computes on this machine: ``cpu``; ``cuda`` (the current
+    CUDA device), refused in one line where torch sees none; ``auto``: cuda where torch sees one, else cpu."""
+    if requested == "cpu" or (requested == "auto" and not torch.cuda.is_available()):
+        return torch.device("cpu")
+    why = "this torch is a CPU-only build" if torch.version.cuda is None else "torch sees no CUDA device here"
+    check(torch.cuda.is_available(), "device", requested, f"cpu or auto ({why})")
+    return torch.device("cuda", torch.cuda.current_device())
+
+
+def local_device(requested: str) -> torch.device:
+    """``resolve_device`` where it can be had, else the cpu: where ``evaluate`` loads a policy."""
+    return resolve_device("auto" if requested == "cuda" else requested)
+
+
+def device_record(device: torch.device) -> dict:
+    """``status.json``'s ``device`` and, on a GPU, its ``gpu`` model."""
+    gpu = torch.cuda.get_device_name(device) if device.type == "cuda" else None
+    return {"device": str(device), "gpu": gpu}
+
+
 def num_envs(run: RunConfig) -> int:
     return int(getattr(run.algo, "num_envs", 1))
 
@@ -37,7 +59,9 @@ class Built:
     agent: Agent
 
 
-def build(run: RunConfig) -> Built:
+def build(run: RunConfig, device: torch.device | None = None) -> Built:
+    """The run's envs and agent, the agent on ``device`` (default: ``resolve_device(run.device)``)."""
+    device = resolve_device(run.device) if device is None else device  # first: cuda without a GPU fails here
     torch.manual_seed(run.seed)  # network initialisation draws from the global generator
     # Denormal floats (below 1.2e-38) cost ~100 cycles each on x86. Adam's moments of dead
     # ReLU units decay into that range and stay there for thousands of steps: 28% of a TD3
@@ -50,4 +74,5 @@ def build(run: RunConfig) -> Built:
     agent = algos.agent_class(run.algo.name)(
         envs.obs_dim, envs.act_dim, run.algo, make_techniques(run), run.steps, n, run.seed
     )
+    agent.place(device)  # built on the cpu, as every run: the same initial weights on every device
     return Built(envs, eval_envs, agent)

@@ -6,7 +6,9 @@ written before its file is moved into place, so a kill at any point leaves at le
 checkpoint that verifies. ``load`` verifies the latest against its record and falls back
 to the previous one, with a warning, when it is truncated, corrupt or refused by the
 caller (``accept``); discarding every checkpoint is warned about too. Loading uses
-``torch.load(weights_only=True)``.
+``torch.load(weights_only=True)``, every tensor mapped to the cpu: a run on a GPU (``device``)
+resumes by copying the state into its agent, on whatever device that agent is, so its
+checkpoints load on a machine without one too.
 """
 
 from __future__ import annotations
@@ -89,7 +91,7 @@ def load(run_dir: Path, accept=None) -> dict | None:
         if _verified(run_dir, name) is None:
             skipped.append(f"{path.name} is truncated or corrupt (size/sha256 mismatch against {name}.json)")
             continue
-        state = torch.load(path, weights_only=True)
+        state = torch.load(path, weights_only=True, map_location="cpu")
         why = accept(state) if accept else None
         if why is None:
             if skipped:

@@ -17,13 +17,15 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from ablate_rl.algos import registry as algos
-from ablate_rl.checks import ConfigError, bounded_update, check, positive, unit_interval, whole
+from ablate_rl.checks import ConfigError, bounded_update, check, one_of, positive, unit_interval, whole
 from ablate_rl.envs.tasks import task_of
 from ablate_rl.names import unsafe
 from ablate_rl.techniques import registry
 
 SEED_MAX = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
 EPISODES_MAX = 1000  # eval.episodes: one simulator each, all built up front
+#: ``device``: where the networks and CGP's search compute (``build.resolve_device``)
+DEVICES = ("auto", "cpu", "cuda")
 
 
 def check_seed(value: int) -> None:
@@ -100,6 +102,7 @@ TOP_LEVEL = {
     "checkpoint",
     "log",
     "progress",
+    "device",
     "algo",
     "env",
     "init",
@@ -122,6 +125,7 @@ class Scalars:
     steps: int = 1_000_000
     threads: int = 1
     progress: bool | None = None  # None: a bar on interactive single runs only
+    device: str = "cpu"
 
 
 @dataclass
@@ -140,6 +144,7 @@ class RunConfig:
     steps: int = 1_000_000
     threads: int = 1
     progress: bool | None = None
+    device: str = "cpu"  # one of DEVICES; resolved (and cuda checked for) at build, where the run runs
     eval: EvalConfig = field(default_factory=EvalConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     log: LogConfig = field(default_factory=LogConfig)
@@ -147,6 +152,7 @@ class RunConfig:
     def __post_init__(self):
         check(self.steps >= 1, "steps", self.steps, "a whole number of env steps >= 1")
         check_seed(self.seed)
+        one_of("device", self.device, DEVICES)
         whole("threads", self.threads)
         check(self.threads <= cores(), "threads", self.threads, f"at most the {cores()} cores this process may use")
         problem = unsafe(self.study)

@@ -45,14 +45,17 @@ HASH_EXCLUDED_LOG = ("train_every", "tensorboard", "wandb", "progress_fraction",
 #: (section, key) -> value: keys added since the identities were pinned (890b011,
 #: tests/test_identity_pins.py), left out of ``config_hash`` at the value that computes what every
 #: run before them computed, so those runs keep their identity; any other value is hashed
-HASH_NEW_KEYS = {("algo", "precision"): "float32"}
+#: (section ``None``: a top-level key). ``device`` is hashed as asked for (``auto``, not what it
+#: resolved to): the hash is recomputed wherever a run's records are read, GPU or not.
+HASH_NEW_KEYS = {("algo", "precision"): "float32", (None, "device"): "cpu"}
 
 
 def without_new_keys(cfg: dict) -> dict:
     """``cfg`` (a config as a dict, changed in place) less the ``HASH_NEW_KEYS`` at their value."""
     for (section, key), value in HASH_NEW_KEYS.items():
-        if cfg.get(section, {}).get(key, value) == value:
-            cfg.get(section, {}).pop(key, None)
+        node = cfg if section is None else cfg.get(section, {})
+        if node.get(key, value) == value:
+            node.pop(key, None)
     return cfg
 
 

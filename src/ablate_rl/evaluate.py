@@ -2,7 +2,8 @@
 
 The policy is the run's ``model.pt`` (a completed run) or its newest intact checkpoint
 (a running or interrupted one), loaded with ``torch.load(weights_only=True)`` into an
-agent built from the run's own ``.hydra/config.yaml``. Episodes are deterministic
+agent built from the run's own ``.hydra/config.yaml``, on the run's ``device`` where this
+machine has it and on the cpu where not (``build.local_device``). Episodes are deterministic
 (``explore=False``, as in the run's evaluations) and start from seeds of their own
 stream, ``EVALUATE_STREAM``: ``episode_seed(seed, stream, env index, episode)`` is
 independent across its coordinates, so none of them is a training or an evaluation
@@ -93,7 +94,7 @@ def _weights(run_dir: Path) -> tuple[dict, str, int | None]:
         if not is_regular(model):
             raise EvaluateError(f"{model} is not a regular file")
         try:
-            state = torch.load(model, weights_only=True)
+            state = torch.load(model, weights_only=True, map_location="cpu")  # a GPU run's too
         except Exception as e:  # truncated zip, wrong format, not a tensor file
             raise EvaluateError(f"{model} is corrupt or unreadable ({_first_line(e)})") from None
         if not isinstance(state, dict) or not isinstance(state.get("agent"), dict):
@@ -120,7 +121,7 @@ def _weights(run_dir: Path) -> tuple[dict, str, int | None]:
 
 def load_policy(run_dir: Path) -> Policy:
     """The run's config and its agent with the newest intact weights; raises ``EvaluateError``."""
-    from ablate_rl.build import build
+    from ablate_rl.build import build, local_device
     from ablate_rl.config import ConfigError
     from ablate_rl.contract import config_hash
 
@@ -136,7 +137,8 @@ def load_policy(run_dir: Path) -> Policy:
             f"!= {config_hash(run)})"
         )
     try:  # a bfloat16 run on a CPU without native bfloat16 is refused in one line (ablate_rl.precision)
-        agent = build(dataclasses.replace(run, eval=dataclasses.replace(run.eval, episodes=1))).agent
+        one = dataclasses.replace(run, eval=dataclasses.replace(run.eval, episodes=1))
+        agent = build(one, local_device(run.device)).agent  # a GPU run's policy on the cpu of a machine without one
     except ConfigError as e:
         raise EvaluateError(f"{run_dir}: {_first_line(e)}") from None
     try:
@@ -345,6 +347,7 @@ def summary_of(args, policy: Policy, seed: int, returns: np.ndarray, video: dict
         "trained_steps": policy.step,
         "algo": policy.run.algo.name,
         "env": policy.run.env,
+        "device": str(policy.agent.device),
         "seed": seed,
         "stream": EVALUATE_STREAM,
         "video": video,

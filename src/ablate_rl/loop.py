@@ -34,7 +34,7 @@ from filelock import FileLock, Timeout
 from ablate_rl import __version__, checkpoint
 from ablate_rl import contract as C
 from ablate_rl.algos.base import StopNow
-from ablate_rl.build import Built, build
+from ablate_rl.build import Built, build, device_record
 from ablate_rl.config import RunConfig
 from ablate_rl.contract import config_hash
 from ablate_rl.envs import VecEnv
@@ -368,6 +368,8 @@ class Run:
         sinks = open_sinks(cfg, self.dir, loop.eval_log, loop.train_log)  # replays the rows kept, then follows
         self._init_status(read_json(self.dir / C.STATUS), loop.step)
         self.status["precision"] = agent.precision()
+        self.status.update(device_record(agent.device))  # what device= resolved to (ablate_rl.build)
+        self.status["history"][-1]["device"] = self.status["device"]
         self.set_status(C.RUNNING)
         until_trained = Until(cfg.steps)
         bar = self._progress_bar(loop.step)

@@ -99,6 +99,27 @@ class Agent(nn.Module):
         self.reward_pipeline = techniques.pipeline("rewards")  # empty unless a technique is selected
         self.updates = 0
         self.stop_overdue: Callable[[], bool] = never  # the loop's stop, once watched (``watch_stop``)
+        self.device = torch.device("cpu")  # where the networks are (``place``)
+
+    # -- the device ---------------------------------------------------------------
+    def place(self, device: torch.device) -> None:
+        """Move every module, parameter and buffer of the agent to ``device``, right after construction
+        (``build``; the optimisers hold no state yet and keep their parameters, which move in place).
+        The generators, the stored transitions and the techniques' statistics stay in host memory:
+        random numbers are drawn there (the same streams on every device), a batch goes to the device
+        once per update and an action comes back once per step. On the cpu nothing moves."""
+        device = torch.device(device)
+        if device != self.device:
+            self.to(device)
+            self.device = device
+
+    def on_device(self, x: np.ndarray | torch.Tensor) -> torch.Tensor:
+        """``x`` as a tensor on the agent's device (on the cpu, a numpy array's memory, not a copy)."""
+        return torch.as_tensor(x).to(self.device)
+
+    def noise(self, shape) -> torch.Tensor:
+        """Standard normal draws of the run's generator (in host memory), on the agent's device."""
+        return torch.randn(shape, generator=self.gen).to(self.device)
 
     # -- the loop's interface -------------------------------------------------
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:

@@ -13,7 +13,12 @@ population covers the whole action box.
 
 Q is evaluated in blocks of ``block`` rows: with 400-300 critics a block of 1024 keeps the
 activations in a core's cache, 1.4-2x faster than one ``B * n``-row pass, and every
-row's value is bit-identical either way (rows are independent in the matmuls).
+row's value is bit-identical either way (rows are independent in the matmuls). CGP on a GPU
+passes ``block=None``, one pass: the cache argument does not hold there, and each block is a
+kernel launch of its own.
+
+The search runs on ``states``' device; its samples are drawn from ``generator`` (a CPU
+generator) and copied there, so a search on a GPU ranks the same samples as on the CPU.
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ def cem(
     init_std: float = 1.0,
     min_std: float = 1e-3,
     return_values: bool = False,
-    block: int = 1024,
+    block: int | None = 1024,
     stop_point: Callable[[], None] | None = None,
 ):
     """Approximate ``argmax_a q_fn(s, a)`` for each row of ``states`` ``(B, O)``.
@@ -56,14 +61,15 @@ def cem(
     if iters < 1:
         raise ValueError(f"cem: iters={iters} must be >= 1")
     b = states.shape[0]
+    block = block or max(b * n, 1)
     rep = states.repeat_interleave(n, 0)  # (B*n, O): state i for samples i*n .. i*n+n-1
     mu = states.new_zeros(b, 1, act_dim)
     std = states.new_full((b, 1, act_dim), init_std)
     best_q = states.new_full((b,), -torch.inf)
     best_a = states.new_zeros(b, act_dim)
-    rows = torch.arange(b)
+    rows = torch.arange(b, device=states.device)
     for it in range(iters):
-        u = mu + std * torch.randn(b, n, act_dim, generator=generator)
+        u = mu + std * torch.randn(b, n, act_dim, generator=generator).to(states.device)  # drawn in host memory
         a = torch.tanh(u)
         flat = a.reshape(b * n, act_dim)
         q = torch.cat([q_block(q_fn, rep, flat, i, block, stop_point) for i in range(0, b * n, block)]).reshape(b, n)

@@ -107,6 +107,16 @@ class CGP(OffPolicyAgent):
             except (TypeError, RuntimeError, AttributeError, NotImplementedError) as e:
                 raise ConfigError(f"algo.cem_precision=float32_fused is not available: {e}; use float32") from None
 
+    def place(self, device: torch.device) -> None:
+        device = torch.device(device)
+        check(
+            not (self.cem_fused and device.type != "cpu"),
+            "algo.cem_precision",
+            self.cfg.cem_precision,
+            f"float32 or bfloat16 on device={device.type} (float32_fused runs oneDNN's CPU kernels)",
+        )
+        super().place(device)
+
     def precision(self) -> dict[str, str]:
         return {**super().precision(), "search": self.cfg.cem_precision}
 
@@ -122,6 +132,7 @@ class CGP(OffPolicyAgent):
             cfg.cem_iters,
             self.gen,
             return_values=return_values,
+            block=1024 if self.device.type == "cpu" else None,  # the cache-sized blocks are the cpu's
             stop_point=self.stop_point,
         )
 

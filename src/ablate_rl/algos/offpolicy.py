@@ -158,13 +158,13 @@ class OffPolicyAgent(Agent):
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         if explore and self.env_steps < self.cfg.warmup_steps:
             return self.rng.uniform(-1.0, 1.0, (obs.shape[0], self.act_dim)).astype(np.float32)
-        return self.policy_action(self.normalizer(torch.from_numpy(obs)), explore).numpy()
+        return self.policy_action(self.normalizer(self.on_device(obs)), explore).cpu().numpy()
 
     def observe(self, obs, actions, rewards, next_obs, terminated, truncated) -> None:
         if self.reward_pipeline:  # updates its statistics; the buffer keeps the raw rewards
             self.train_rewards(rewards, terminated, truncated)
         self.buffer.add(obs, actions, rewards, next_obs, terminated, truncated)
-        self.normalizer.update(torch.from_numpy(obs))
+        self.normalizer.update(self.on_device(obs))
         self.env_steps += len(rewards)
 
     def ready(self) -> bool:
@@ -177,10 +177,11 @@ class OffPolicyAgent(Agent):
             lr = self.lr_schedule.apply(opt, step / self.total_steps)
         g, b = cfg.gradient_steps, cfg.batch_size
         data = self.buffer.sample(g * b)
+        if self.reward_pipeline:  # in host memory, as the techniques' statistics
+            data["rewards"] = self.scaled_rewards(data["rewards"])
+        data = {k: self.on_device(v) for k, v in data.items()}  # one copy per round (none on the cpu)
         data["obs"] = self.normalizer(data["obs"])
         data["next_obs"] = self.normalizer(data["next_obs"])
-        if self.reward_pipeline:
-            data["rewards"] = self.scaled_rewards(data["rewards"])
         sums: dict[str, torch.Tensor | float] = dict.fromkeys(self.METRICS, 0.0)
         counts = dict.fromkeys(self.METRICS, 0)
         for i in range(g):
@@ -238,9 +239,6 @@ class OffPolicyAgent(Agent):
 
     def update_critic_target(self) -> None:
         soft_update(self.critic_target_params, self.critic_params, self.cfg.tau)
-
-    def noise(self, shape) -> torch.Tensor:
-        return torch.randn(shape, generator=self.gen)
 
     # -- checkpointing ----------------------------------------------------------------------
     def extra_state(self) -> dict:

@@ -76,13 +76,12 @@ class OnPolicyAgent(Agent):
     @torch.inference_mode()
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         """The mean (evaluation) or a sample; log-probs are computed once per batch in ``batch``."""
-        x = self.normalizer(torch.from_numpy(obs))
+        x = self.normalizer(self.on_device(obs))
         mean = self.policy.mean(x)
         if not explore:
-            return mean.numpy()
-        noise = torch.randn(mean.shape, generator=self.gen)
-        actions = torch.addcmul(mean, self.policy.log_std.exp(), noise).numpy()
-        self._pending = (x.numpy(), actions)
+            return mean.cpu().numpy()
+        actions = torch.addcmul(mean, self.policy.log_std.exp(), self.noise(mean.shape)).cpu().numpy()
+        self._pending = (x.cpu().numpy(), actions)
         return actions
 
     @torch.inference_mode()
@@ -91,23 +90,24 @@ class OnPolicyAgent(Agent):
         x, a = self._pending
         if self.reward_pipeline:
             rewards = self.train_rewards(rewards, terminated, truncated)
-        next_x = self.normalizer(torch.from_numpy(next_obs)).numpy()
+        next_x = self.normalizer(self.on_device(next_obs)).cpu().numpy()
         self.buffer.add(x, a, rewards, next_x, terminated, truncated)
-        self.normalizer.update(torch.from_numpy(obs))
+        self.normalizer.update(self.on_device(obs))
 
     def ready(self) -> bool:
         return self.buffer.full
 
     @torch.no_grad()
     def batch(self) -> Batch:
-        """Flatten the rollout and attach GAE advantages and value targets."""
+        """Flatten the rollout (on the agent's device) and attach GAE advantages and value targets."""
         b, cfg = self.buffer, self.cfg
-        values = self.value(b.obs).squeeze(-1)
-        next_values = self.value(b.next_obs).squeeze(-1)
-        adv, ret = gae(b.rewards, values, next_values, b.terminated, b.truncated, cfg.gamma, cfg.lam)
-        logp, _ = self.policy.log_prob(b.obs, b.actions)  # the policy has not changed since acting
+        obs, actions, rewards, next_obs, terminated, truncated = (self.on_device(getattr(b, f)) for f in b.FIELDS)
+        values = self.value(obs).squeeze(-1)
+        next_values = self.value(next_obs).squeeze(-1)
+        adv, ret = gae(rewards, values, next_values, terminated, truncated, cfg.gamma, cfg.lam)
+        logp, _ = self.policy.log_prob(obs, actions)  # the policy has not changed since acting
         flat = lambda t: t.reshape(-1, *t.shape[2:])  # noqa: E731
-        return Batch(flat(b.obs), flat(b.actions), flat(logp), flat(adv), flat(ret), flat(values))
+        return Batch(flat(obs), flat(actions), flat(logp), flat(adv), flat(ret), flat(values))
 
     def extra_state(self) -> dict:
         return {"buffer": self.buffer.state_dict()}

@@ -107,8 +107,8 @@ class PPO(OnPolicyAgent):
 
         n, mb = b.obs.shape[0], cfg.minibatch_size
         policy_active, policy_steps, kl_stopped, stop_value = True, 0, 0.0, math.nan
-        sums = torch.zeros(5)  # policy_loss, entropy, clip_fraction, value_loss, grad_norm
-        value_steps, cutoff_active = 0, torch.zeros(())
+        sums = torch.zeros(5, device=self.device)  # policy_loss, entropy, clip_fraction, value_loss, grad_norm
+        value_steps, cutoff_active = 0, torch.zeros((), device=self.device)
         value_params, policy_params = list(self.value.parameters()), list(self.policy.parameters())
         value_grad_norm = 0.0
         stop_on_minibatch = tech.kl_stop.scope == "minibatch"  # the identity's scope is batch
@@ -116,7 +116,7 @@ class PPO(OnPolicyAgent):
         for _ in range(cfg.epochs):
             # One gather per epoch; the minibatches are then contiguous slices of it (the same
             # rows as indexing each minibatch by its slice of the permutation).
-            perm = torch.randperm(n, generator=self.gen)
+            perm = torch.randperm(n, generator=self.gen).to(self.device)
             obs, actions, logp_old, adv_p, returns = (t[perm] for t in (b.obs, b.actions, b.logp, adv, b.returns))
             old_values = cast(torch.Tensor, b.values[perm] if self.value_loss_fn else None)  # read only then
             for i in range(0, n, mb):

@@ -21,6 +21,7 @@ results_root: null   # the results store (docs/run_contract.md); null: results/ 
 seed: 0
 steps: 1000000        # total env steps of training
 threads: 1            # torch threads per run (many runs share the cores)
+device: cpu           # networks and CGP's search: cpu; cuda (fails at build without a GPU); auto: cuda if torch sees one
 progress: null        # null: a bar on interactive single runs, progress lines (log.progress_*) otherwise; true: a bar; false: neither
 eval:
   every: 10000        # env steps between offline evaluations (also at 0 and at the end)
