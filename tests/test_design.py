@@ -216,3 +216,13 @@ def test_a_design_launches_its_jobs_and_a_relaunch_trains_none_again(scratch_swe
     assert recorded["design"]["kept"] == 3 and len(recorded["jobs"]) == 3
     again = cli([f"sweep={name}", "-m"], tmp_runs)
     assert again.stdout.count("[skipped]") == 3 and "3 done" in again.stdout
+
+
+def test_a_listed_value_refused_on_its_own_fails_even_when_it_is_never_drawn(scratch_sweep):
+    text = (
+        HEAD.format(name="_scratch_never")
+        + ("design: {kind: random, configs: 1, seeds: 1, seed: 0}\nchoices:\n  algo.clip: [0.2, 0.1, 0.3, -5.0]\n")
+        + GRID
+    )
+    with pytest.raises(ConfigError, match=r"choices.algo.clip=-5.0 is refused on its own: algo.clip"):
+        plan([f"sweep={scratch_sweep('_scratch_never', text)}"], multirun=True)

@@ -68,6 +68,12 @@ class Choice:
             return int(round(x)) if self.whole else float(f"{x:.3g}")
         return self.values[int(rng.integers(len(self.values)))]
 
+    def extremes(self) -> tuple:
+        """The values a check of the choice covers: each listed one, or a scale's bounds as drawn."""
+        if self.kind not in SCALES:
+            return self.values
+        return tuple(int(round(v)) if self.whole else float(f"{v:.3g}") for v in self.values)
+
     def as_json(self) -> dict:
         return {"key": self.key, "kind": self.kind, "values": list(self.values), "reference": self.reference}
 
@@ -314,11 +320,11 @@ def expand(design: Design, grid: list[list[str]], validate, seed_of) -> Drawn:
     reference = {c.key: c.reference for c in design.choices}
     alone: dict[tuple, None] = {}
 
-    def check_alone(choice: Choice, value) -> None:
-        if (choice.key, value) in alone:
+    def check_alone(choice: Choice, value, jobs: list[list[str]]) -> None:
+        if (choice.key, value, len(jobs)) in alone:
             return
-        alone[(choice.key, value)] = None
-        for job in grid:
+        alone[(choice.key, value, len(jobs))] = None
+        for job in jobs:
             found = checked(job + design.overrides({**reference, choice.key: value}))
             if isinstance(found, ConfigError):
                 raise ConfigError(f"choices.{choice.key}={value!r} is refused on its own: {found}")
@@ -326,6 +332,9 @@ def expand(design: Design, grid: list[list[str]], validate, seed_of) -> Drawn:
     dropped: Counter[str] = Counter()
     identities: set[str] = set()
     kept: list[tuple[dict, list[str], list[RunConfig]]] = []
+    for c in design.choices:  # every listed value (a scale: its bounds) on the first task, before any draw
+        for value in c.extremes():
+            check_alone(c, value, grid[:1])
     drawn = design.draw()
     for config in drawn:
         extra = design.overrides(config)
@@ -333,7 +342,7 @@ def expand(design: Design, grid: list[list[str]], validate, seed_of) -> Drawn:
         refused = next((f for f in found if isinstance(f, ConfigError)), None)
         if refused is not None:
             for c in design.choices:  # an input error: a value refused with every other choice at its default
-                check_alone(c, config[c.key])
+                check_alone(c, config[c.key], grid)
             dropped[str(refused)] += 1
             continue
         runs = [f for f in found if not isinstance(f, ConfigError)]
