@@ -432,7 +432,7 @@ def one_factor(runset, study: str, choices: list[Choice], coef: pd.DataFrame, en
     mine = runs[runs["study"] == study]
     algos = set(mine["algo"].astype(str)) if "algo" in mine else set()
     rows = []
-    for other in sorted(set(runs["study"].astype(str)) - {study}):
+    for other in sorted(set(runs["study"].astype(str)) - {study} - set(design_studies(runset))):
         arms = _arm_values(runs[runs["study"] == other])
         arms = arms[arms["algo"].isin(algos)]
         if arms.empty:
