@@ -89,7 +89,7 @@ def write(path: Path, data: bytes) -> bool:
 
 def archive(src: Path, dest: Path = DEFAULT_DEST) -> Archived:
     """Store every finished run under ``src`` in ``dest``; returns what was written and left out."""
-    from ablate_rl.analysis.load import discover
+    from ablate_rl.analysis.load import discover  # deferred: pandas
 
     src, dest = Path(src), Path(dest)
     if not src.is_dir():

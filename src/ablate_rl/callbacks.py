@@ -11,13 +11,12 @@ from hydra.types import RunMode
 
 from ablate_rl import contract as C
 from ablate_rl.record import inspect
+from ablate_rl.status import study_jobs
 
 
 def study_counts(study_dir: Path) -> dict[str, int]:
     """States of the runs ``study.json`` expects (``record.inspect``: ``new`` where a run has not
     started, ``damaged`` where its records cannot be trusted, so never "finished")."""
-    from ablate_rl.status import study_jobs
-
     names = study_jobs(study_dir) or [p.parent.name for p in study_dir.glob(f"*/{C.STATUS}")]
     counts: dict[str, int] = {}
     for name in names:

@@ -28,6 +28,8 @@ import math
 
 from omegaconf import OmegaConf
 
+from ablate_rl.algos import registry
+
 EVAL_STEPS_PER_S = 1000.0  # deterministic policy, batched over the eval episodes (measured 1300-5000)
 EPISODE_STEPS = 1000  # every DMC task of the study
 STARTUP_S = 60.0  # python + torch + dm_control imports, building envs, queue slack
@@ -46,8 +48,6 @@ def train_steps_per_s(algo: str) -> float:
     """Env steps per second of one training run of ``algo`` on one core (threads=1), evaluation
     excluded, as its module registers it (about 0.6-0.7x what a default-config run did on
     walker_run on a shared 2-core x86 VM); an algorithm not registered gets the slowest rate."""
-    from ablate_rl.algos import registry  # lazily: the resolver is registered before any agent loads
-
     rates = {name: a.train_steps_per_s for name, a in registry.load().items()}
     return rates.get(str(algo), min(rates.values()))
 

@@ -33,7 +33,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ablate_rl.study import USER_CONF
+from ablate_rl.config import ConfigError
+from ablate_rl.logger import atomic_write_text, read_json
+from ablate_rl.status import is_stale, slurm_jobs
+from ablate_rl.study import USER_CONF, plan
 
 DIVERGED_SCORE = 0.0  # the lowest DMC return: a setting that diverges is as bad as one that does nothing
 SEED_OFFSET = 1000  # tuning seeds never coincide with a study's seeds 0, 1, ...
@@ -132,8 +135,6 @@ class Tuner:
         ]
 
     def plan(self, values: dict):
-        from ablate_rl.config import ConfigError
-        from ablate_rl.study import plan
 
         try:
             return plan(self.trial_overrides(values), multirun=True)
@@ -190,7 +191,7 @@ class Tuner:
         return self.aggregate(scores)
 
     def aggregate(self, scores: list[float]) -> float:
-        from ablate_rl.analysis.aggregate import iqm
+        from ablate_rl.analysis.aggregate import iqm  # deferred: pandas, for the trials' scores only
 
         return float(iqm(np.asarray(scores)) if self.objective == "iqm" else np.mean(scores))
 
@@ -198,8 +199,6 @@ class Tuner:
         """SIGTERM the trial's launcher group: every run checkpoints and says interrupted.
         Under SLURM its jobs are cancelled too (``scancel`` sends them SIGTERM first)."""
         if self.launcher == "slurm" and shutil.which("scancel"):
-            from ablate_rl.logger import read_json
-
             ids = {
                 str(s.get("slurm_array_job_id") or s.get("slurm_job_id"))
                 for s in (read_json(j.dir / "status.json") or {} for j in jobs)
@@ -234,7 +233,6 @@ class Tuner:
 
     @staticmethod
     def final_scores(jobs) -> list[float]:
-        from ablate_rl.logger import read_json
 
         scores = []
         for job in jobs:
@@ -290,7 +288,6 @@ class Tuner:
             f"# Arm: {' '.join(self.arm) or '(defaults)'}\n"
             f"# Use it for this arm of a study: python -m ablate_rl -m ... +tuned={self.name}\n"
         )
-        from ablate_rl.logger import atomic_write_text
 
         try:
             self.out.parent.mkdir(parents=True, exist_ok=True)
@@ -303,7 +300,7 @@ class Tuner:
 def eval_column(run_dir: Path):
     """``return_mean`` of a run's eval.csv indexed by finite whole steps, or ``None`` when the file is
     missing, no regular file, not UTF-8 or malformed (a bad file fails its trial, not the tuner)."""
-    from ablate_rl.analysis.csvlog import read_logs
+    from ablate_rl.analysis.csvlog import read_logs  # deferred: pandas
 
     frame, issues, headers = read_logs([run_dir / "eval.csv"])
     if "step" not in headers[0] or "return_mean" not in headers[0] or not len(frame):
@@ -318,9 +315,6 @@ def wait_for_runs(jobs, poll_s: float = 2.0) -> None:
     """Before a trial (re)launches its runs: wait while a live process of an earlier launch
     still writes one of them (a relaunch would find it locked)."""
     import socket
-
-    from ablate_rl.logger import read_json
-    from ablate_rl.status import is_stale, slurm_jobs
 
     host, said = socket.gethostname(), False
     while True:
