@@ -24,8 +24,8 @@ ADAPTIVE_PARAMS: dict[str, dict[str, Any]] = {
     "lrs": {"schedule": "linear"},
     "an": {"eps": 1e-8},
     "grad_clip": {"max_norm": 0.5},
-    "kl_stop": {"target": 0.01},
-    "kl_cutoff": {"target": 0.01, "coef": 100.0},
+    "kl_stop": {"threshold": 0.01},
+    "kl_cutoff": {"threshold": 0.01, "coef": 100.0},
 }
 
 

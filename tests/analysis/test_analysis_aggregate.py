@@ -97,3 +97,10 @@ def test_improvement_interval_contains_its_point_at_0_and_1(n, m, tasks):
     for a, b, p in ((x, y, 1.0), (y, x, 0.0)):  # rounding once put a bound 1e-17 past p
         point, low, high = aggregate.improvement_interval(a, b)
         assert point == p and low <= point <= high
+
+
+def test_normalised_label_states_the_normalisation():
+    assert aggregate.normalised_label() == "normalised score (return / 1000)"
+    assert aggregate.normalised_label((-500, 500), "final return") == "normalised score ((final return + 500) / 1000)"
+    assert aggregate.normalised_label((100, 600)) == "normalised score ((return - 100) / 500)"
+    assert aggregate.normalize(600, 100, 600) == 1.0

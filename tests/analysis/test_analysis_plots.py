@@ -52,3 +52,99 @@ def test_redrawing_the_same_figure_rewrites_the_same_pdf_bytes(tmp_path):
         ax.plot([0, 1], [0, 1])
         pdfs.append(plots.save_figure(fig, out, "f")[1].read_bytes())
     assert b"CreationDate" not in pdfs[0] and pdfs[0] == pdfs[1]
+
+
+def summary_frame(arms=("a", "b"), steps=(0, 1000, 2000), n=5, mean=500.0, half=700.0) -> pd.DataFrame:
+    """A curve summary whose intervals (mean ± half) run past [0, 1000] when half > 500."""
+    return pd.DataFrame(
+        [
+            {
+                "arm": a,
+                "env": "cartpole_balance",
+                "step": s,
+                "mean": mean,
+                "low": mean - half,
+                "high": mean + half,
+                "n": n,
+            }
+            for a in arms
+            for s in steps
+        ]
+    )
+
+
+def band_ys(ax) -> np.ndarray:
+    """The y of every vertex of the panel's shaded bands."""
+    paths = [p for c in ax.collections for p in c.get_paths()]
+    return np.concatenate([p.vertices[:, 1] for p in paths]) if paths else np.array([])
+
+
+def horizontal_lines(ax) -> list:
+    """The panel's `axhline`s (x from 0 to 1 in axes coordinates)."""
+    return [line for line in ax.lines if list(line.get_xdata()) == [0, 1]]
+
+
+def test_bands_are_clipped_to_the_limits():
+    fig = plots.plot_curves(summary_frame(), limits=(0.0, 1000.0))
+    ys = band_ys(fig.axes[0])
+    assert len(ys) and ys.min() == 0.0 and ys.max() == 1000.0
+    unclipped = band_ys(plots.plot_curves(summary_frame()).axes[0])
+    assert unclipped.min() == -200.0 and unclipped.max() == 1200.0
+    open_top = band_ys(plots.plot_curves(summary_frame(), limits=(0.0, None)).axes[0])
+    assert open_top.min() == 0.0 and open_top.max() == 1200.0
+
+
+def test_fewer_than_three_runs_are_drawn_as_runs_not_as_a_band():
+    summary = summary_frame(arms=("a",), n=2)
+    runs = pd.DataFrame(
+        [
+            {"arm": "a", "env": "cartpole_balance", "run": r, "step": s, "value": v + s / 10}
+            for r, v in (("r0", 300.0), ("r1", 700.0))
+            for s in (0, 1000, 2000)
+        ]
+    )
+    ax = plots.plot_curves(summary, runs=runs).axes[0]
+    assert len(band_ys(ax)) == 0
+    ys = sorted(tuple(line.get_ydata()) for line in ax.lines)
+    assert ys == [(300.0, 400.0, 500.0), (500.0, 500.0, 500.0), (700.0, 800.0, 900.0)]  # the two runs and the mean
+    alone = plots.plot_curves(summary).axes[0]  # no runs given: the mean alone, still no band
+    assert len(band_ys(alone)) == 0 and len(alone.lines) == 1
+    # at three runs the band is back (and each step with fewer than three is left out of it)
+    assert len(band_ys(plots.plot_curves(summary_frame(arms=("a",), n=3), runs=runs).axes[0]))
+
+
+def test_a_single_point_gets_a_marker_and_an_error_bar():
+    ax = plots.plot_curves(summary_frame(steps=(0,), half=100.0)).axes[0]
+    assert [line.get_marker() for line in ax.lines].count("o") == 2  # each arm's one-point mean
+    assert len(ax.containers) == 2  # and an error bar each: the band of one step
+    several = plots.plot_curves(summary_frame()).axes[0]
+    assert "o" not in [line.get_marker() for line in several.lines] and not several.containers
+
+
+def test_threshold_lines_only_for_the_arms_that_train_under_them():
+    summary = summary_frame(arms=("a", "b", "c"), mean=0.01, half=0.001)
+    labels = {"b": "B", "c": "C"}
+    ax = plots.plot_kl(summary, thresholds={}).axes[0]
+    assert horizontal_lines(ax) == []
+    fig = plots.plot_kl(summary, thresholds={"b": {"KL-cutoff threshold": 0.02}}, labels=labels)
+    (line,) = horizontal_lines(fig.axes[0])
+    assert list(line.get_ydata()) == [0.02, 0.02]
+    assert line.get_color() == plots.styles(["a", "b", "c"])["b"][0]  # one arm's line: that arm's colour
+    assert "KL-cutoff threshold 0.02" in [t.get_text() for t in fig.legends[0].get_texts()]
+    shared = {"b": {"KL-cutoff threshold": 0.01}, "c": {"KL-cutoff threshold": 0.01}, "x": {"max KL": 0.5}}
+    fig = plots.plot_kl(summary, thresholds=shared, labels=labels)
+    (line,) = horizontal_lines(fig.axes[0])  # arm x is not drawn: nor is its line
+    assert line.get_color() == "k" and "KL-cutoff threshold 0.01 (B, C)" in [
+        t.get_text() for t in fig.legends[0].get_texts()
+    ]
+
+
+def test_aggregate_axes_say_how_the_score_is_normalised():
+    from ablate_rl.analysis.aggregate import normalised_label
+
+    taus = np.linspace(0, 1, 5)
+    profile = ({"a": taus}, {"a": (taus, taus)})
+    label = normalised_label(what="final return")
+    fig = plots.plot_aggregate({"a": 0.5}, {"a": (0.4, 0.6)}, profile, None, taus=taus, score_label=label)
+    assert fig.axes[0].get_xlabel() == "IQM of normalised score (final return / 1000)"
+    assert fig.axes[1].get_xlabel() == "τ, normalised score (final return / 1000)"

@@ -136,8 +136,8 @@ def test_a_failing_recipe_is_recorded_and_the_rest_still_built(runs, tmp_path, m
 
     monkeypatch.setitem(artefacts.BUILDERS, "aggregate", broken)
     out = tmp_path / "out"
-    argv = ["report", str(runs), "--out", str(out), "--study", "demo", "--resamples", "200", "--quiet"]
-    assert main(argv) == 1
+    argv = ["report", str(runs), "--out", str(out), "--study", "demo", "--resamples", "200", "--quiet", "--jobs", "1"]
+    assert main(argv) == 1  # --jobs 1: the recipes are built in this process, where the broken builder is
     err = capsys.readouterr().err
     assert "recipe demo_aggregate failed" in err and "Traceback" in err and "1 recipe(s) failed (demo_aggregate)" in err
     assert (out / "demo_curves.png").exists() and (out / "demo_effects.csv").exists()
@@ -182,3 +182,167 @@ def test_studies_without_a_recipe_get_a_kl_figure_when_their_runs_log_a_kl(runs)
     kinds = {(r.study, r.kind) for r in auto_recipes(load.load_runs(runs), [])}
     assert ("demo", "kl") in kinds and ("demo", "curves") in kinds
     assert ("td3_init", "curves") in kinds and ("td3_init", "kl") not in kinds
+
+
+@pytest.fixture
+def figures(monkeypatch) -> dict:
+    """Every figure a builder saves, by name, left open for inspection."""
+    saved: dict = {}
+    save = artefacts.plots.save_figure
+
+    def keep(fig, out_dir, name):
+        saved[name] = fig
+        paths = save(fig, out_dir, name)
+        return paths
+
+    monkeypatch.setattr(artefacts.plots, "save_figure", keep)
+    monkeypatch.setattr(artefacts.plots.plt, "close", lambda fig=None: None)
+    return saved
+
+
+def context(root: Path, out: Path) -> artefacts.Context:
+    return artefacts.Context(load.load_runs(root), out, n_resamples=200)
+
+
+def band_ys(fig) -> np.ndarray:
+    paths = [p for ax in fig.axes for c in ax.collections for p in c.get_paths()]
+    return np.concatenate([p.vertices[:, 1] for p in paths]) if paths else np.array([])
+
+
+def test_curve_bands_stay_in_the_return_range_and_two_seeds_are_drawn_as_runs(tmp_path, figures):
+    root = tmp_path / "runs"
+    arms = {"near_max": {"init": "near_max"}, "near_zero": {"init": "near_zero"}}
+    synthetic.make_study(
+        root, "edge", arms, {"near_max": 990.0, "near_zero": 10.0}, envs=("cartpole_balance",), noise=60.0
+    )
+    synthetic.make_study(root, "two", arms, {"near_max": 800.0, "near_zero": 200.0}, seeds=range(2), noise=60.0)
+    ctx = context(root, tmp_path / "out")
+    edge = artefacts.build_curves(
+        ctx, parse_recipes({"recipes": [{"name": "edge", "kind": "curves", "study": "edge"}]})[0]
+    )
+    ys = band_ys(figures["edge"])
+    assert len(ys) and ys.min() >= 0.0 and ys.max() <= 1000.0 and ys.max() == 1000.0
+    assert "clipped to [0, 1000]" in edge.notes[0]
+    assert figures["edge"].axes[0].get_ylabel() == "evaluation return"
+    two = artefacts.build_curves(
+        ctx, parse_recipes({"recipes": [{"name": "two", "kind": "curves", "study": "two"}]})[0]
+    )
+    assert len(band_ys(figures["two"])) == 0  # 2 seeds: a t band would span 12.7 standard errors
+    for ax in figures["two"].axes:
+        assert len(ax.lines) == 2 * (1 + 2)  # each arm: its mean and its two runs
+    assert "fewer than 3 seeds on a task: no band, their runs drawn" in two.notes[0]
+
+
+def kl_recipe(study: str):
+    return parse_recipes({"recipes": [{"name": f"{study}_kl", "kind": "kl", "study": study}]})[0]
+
+
+def horizontal_lines(fig) -> list:
+    return [line for ax in fig.axes for line in ax.lines if list(line.get_xdata()) == [0, 1]]
+
+
+def test_kl_thresholds_come_from_each_arms_config(runs, tmp_path, figures):
+    """The demo's arms: lrs+an (no KL technique) and lrs+an+kl_cutoff (threshold 0.01 in its config);
+    one run's config raised to 0.02 shows the value is the config's, not the recipe's."""
+    ctx = context(runs, tmp_path / "out")
+    artefacts.build_kl(ctx, kl_recipe("demo"))
+    (line,) = horizontal_lines(figures["demo_kl"])
+    assert list(line.get_ydata()) == [0.01, 0.01]
+    legend = [t.get_text() for t in figures["demo_kl"].legends[0].get_texts()]
+    assert legend == ["lrs+an", "lrs+an+kl_cutoff", "KL-cutoff threshold 0.01"]
+    assert line.get_color() == artefacts.plots.styles(["lrs+an", "lrs+an+kl_cutoff"])["lrs+an+kl_cutoff"][0]
+    rows = load.load_train(ctx.runset, ["demo"], columns=["approx_kl"])[0]
+    rows = rows.merge(ctx.runset.runs[["run", "arm", "env"]], on="run") if "arm" not in rows else rows
+    limits, notes = artefacts.kl_limits(ctx, kl_recipe("demo"), rows)
+    assert limits == {"lrs+an+kl_cutoff": {"KL-cutoff threshold": 0.01}} and notes == []
+    assert artefacts.kl_limits(ctx, kl_recipe("demo"), rows[rows["arm"] == "lrs+an"]) == ({}, [])
+
+
+def test_kl_limits_of_a_config():
+    cfg = {"adaptive": {"lrs": {}, "kl_stop": {"threshold": 0.03}, "kl_cutoff": {"coef": 100.0}}, "algo": {}}
+    assert artefacts._kl_limits_of(cfg, 0.01) == (
+        {"KL-stopping threshold": 0.03, "KL-cutoff threshold": 0.01},
+        ["kl_cutoff"],  # selected, no threshold recorded: drawn at the recipe's kl_target, and noted
+    )
+    assert artefacts._kl_limits_of({"adaptive": {"lrs": {}}, "algo": {"name": "ppo"}}, 0.01) == ({}, [])
+    assert artefacts._kl_limits_of({"adaptive": {}, "algo": {"name": "trpo", "max_kl": 0.02}}, 0.01) == (
+        {"trust region (max KL)": 0.02},
+        [],
+    )
+
+
+def test_the_kl_techniques_named_by_the_analysis_are_the_registrys():
+    """The analysis reads KL thresholds without importing the techniques (torch): its list of them
+    must be the registry's techniques with a KL hook, each with a `threshold`."""
+    from dataclasses import fields
+
+    from ablate_rl.techniques import registry
+
+    with_kl = {n for n, t in registry.load().items() if any(h.startswith("policy_kl") for h in t.hooks)}
+    assert set(artefacts.KL_TECHNIQUES) == with_kl
+    for name in with_kl:
+        assert "threshold" in {f.name for f in fields(registry.TECHNIQUES[name].config)}
+
+
+def test_a_kl_panel_of_one_point_per_run_shows_the_points(tmp_path, figures):
+    root = tmp_path / "runs"
+    study = synthetic.make_study(
+        root, "one", {"none": {"adaptive": []}}, {"none": 500.0}, envs=("cartpole_balance",), kl={"none": 0.02}
+    )
+    for run in study.iterdir():
+        if run.is_dir():
+            lines = (run / "train.csv").read_text().splitlines()
+            (run / "train.csv").write_text("\n".join(lines[:2]) + "\n")  # one update, at the same step in each run
+    artefacts.build_kl(context(root, tmp_path / "out"), kl_recipe("one"))
+    ax = figures["one_kl"].axes[0]
+    assert "o" in [line.get_marker() for line in ax.lines] and ax.containers  # the point and its interval
+    assert horizontal_lines(figures["one_kl"]) == []  # the arm selects no KL technique
+
+
+def test_the_two_sd_mark_is_shown_only_beside_a_significant_test(runs, tmp_path):
+    """Two seeds per arm 100 apart with seed SD 28: the paper's 2-SD criterion holds, Welch's test
+    (t = 3.5 on 2 df) does not reject; td3_init's planted 250-point gaps at 3 seeds pass both."""
+    root = tmp_path / "runs"
+    arms = {"a": {"init": "a"}, "b": {"init": "b"}}
+    study = synthetic.make_study(
+        root,
+        "sd",
+        arms,
+        {"a": 500.0, "b": 400.0},
+        envs=("cartpole_balance",),
+        seeds=range(2),
+        noise=0.0,
+        baseline={"init": "b"},
+    )
+    for arm, final in (("a", 500.0), ("b", 400.0)):
+        curve = synthetic.learning_curve(final, 11, 0.0, np.random.default_rng(0)) + 40.0
+        overrides = {"algo": "ppo", "init": arm, "env": "cartpole_balance"}
+        synthetic.write_run(study, overrides, study="sd", seed=1, returns=curve, steps=10000, eval_every=1000)
+    recipe = parse_recipes({"recipes": [{"name": "sd", "kind": "effects", "study": "sd"}]})[0]
+    built = artefacts.build_effects(context(root, tmp_path / "out"), recipe)
+    table = pd.read_csv(tmp_path / "out" / "sd.csv")
+    assert table["two_sd"].all() and (table["p_welch_holm"] > 0.05).all() and not table["two_sd_sig"].any()
+    assert "✓" not in built.markdown and "two_sd_sig" in built.markdown
+    assert any("two_sd_sig: ✓ where" in note for note in built.notes)
+    recipe = parse_recipes({"recipes": [{"name": "t", "kind": "effects", "study": "td3_init"}]})[0]
+    strong = artefacts.build_effects(context(runs, tmp_path / "out"), recipe)
+    table = pd.read_csv(tmp_path / "out" / "t.csv")
+    assert (table["two_sd_sig"] == (table["two_sd"] & (table["p_welch_holm"] < 0.05))).all()
+    assert table["two_sd_sig"].any() and "✓" in strong.markdown
+
+
+def test_a_report_of_studies_without_claims_says_nothing_of_claims(runs, tmp_path):
+    from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS
+    from ablate_rl.analysis.claims import load_claims
+
+    root = tmp_path / "runs"
+    synthetic.make_study(root, "mine", {"x": {"init": "x"}, "y": {"init": "y"}}, {"x": 300.0, "y": 500.0})
+    claims = load_claims(DEFAULT_CLAIMS)
+    for studies in (None, ["mine"]):
+        out = tmp_path / f"out_{bool(studies)}"
+        report = build_all(load.load_runs(root), [], out, kinds=("curves",), studies=studies, claims=claims)
+        text = report.path.read_text()
+        assert "claims" not in text.lower() and not (out / "claims.csv").exists()
+    out = tmp_path / "paper"  # a folder holding one of the paper's studies keeps them
+    report = build_all(load.load_runs(runs), [], out, kinds=("curves",), studies=["td3_init"], claims=claims)
+    assert "## The paper's claims" in report.path.read_text() and (out / "claims.csv").exists()

@@ -15,12 +15,21 @@ from scipy import stats as sps
 
 from .stats import CONFIDENCE, bootstrap_ci
 
+#: dm_control's returns: rewards in [0, 1] over 1000 steps. The one source of the analysis's
+#: default score range (recipes' `score_range`: band limits, the survivorship floor, normalisation).
 DMC_RANGE = (0.0, 1000.0)
 
 
 def normalize(scores, low: float = DMC_RANGE[0], high: float = DMC_RANGE[1]):
     """Min-max normalised scores (DMC returns lie in [0, 1000])."""
     return (np.asarray(scores, dtype=float) - low) / (high - low)
+
+
+def normalised_label(score_range=DMC_RANGE, what: str = "return") -> str:
+    """How a normalised score is made, in words: `normalised score (return / 1000)`."""
+    low, high = (float(v) for v in score_range)
+    shifted = what if low == 0 else f"({what} {'-' if low > 0 else '+'} {abs(low):g})"
+    return f"normalised score ({shifted} / {high - low:g})"
 
 
 def score_dict(

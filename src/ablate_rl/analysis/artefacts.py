@@ -8,12 +8,16 @@ from typing import cast
 
 import numpy as np
 import pandas as pd
+import yaml
 
 from ablate_rl.logger import atomic_write_text
 
 from . import aggregate, outcomes, plots, scores
+from .contrast import ALPHA
 from .effects import effect_table, resolve_baseline
+from .factors import lookup
 from .load import RunSet, load_train
+from .load import _Loader as YAML_LOADER
 from .recipes import Recipe
 from .scores import KL_COLUMNS
 from .tables import to_markdown, write_table
@@ -30,7 +34,7 @@ EFFECT_SHOWN = [
     "ci_low",
     "ci_high",
     "hedges_g",
-    "two_sd",
+    "two_sd_sig",
     "p_welch_holm",
     "p_mw_holm",
     "seeds_needed",
@@ -40,6 +44,23 @@ EFFECT_SHOWN = [
     "failed_base",
     "flags",
 ]
+
+
+#: eval.csv columns that lie in the task's return range (the recipe's `score_range`), and their
+#: names on an axis
+RETURN_METRICS = {
+    "return_mean": "evaluation return",
+    "return_min": "lowest evaluation return",
+    "return_max": "highest evaluation return",
+}
+#: train.csv's KL columns (`scores.KL_COLUMNS`) in words, and the range each can take: the exact
+#: KL is never negative; the sample estimate `approx_kl` can be
+KL_WORDS = {"kl": ("KL", (0.0, None)), "approx_kl": ("approximate KL", None)}
+#: The KL limits a run trains under, read from its config: the adaptive techniques with a KL hook
+#: (`adaptive.<name>.threshold`; tests check the names against the technique registry, which the
+#: analysis does not import: it imports torch), and TRPO's trust region (`algo.max_kl`).
+KL_TECHNIQUES = {"kl_stop": "KL-stopping threshold", "kl_cutoff": "KL-cutoff threshold"}
+ALGO_KL_LIMITS = {"max_kl": "trust region (max KL)"}
 
 
 class MissingData(Exception):
@@ -121,13 +142,33 @@ def _seed_range(counts) -> str:
     return f"{min(counts)}" if min(counts) == max(counts) else f"{min(counts)}–{max(counts)}"
 
 
-def band_caption(summary: pd.DataFrame, hue: str, facet: str, what: str = "the mean over seeds") -> str:
+def _range_text(limits) -> str:
+    low, high = limits
+    if high is None:
+        return f"at {low:g}"
+    return f"to [{low:g}, {high:g}]"
+
+
+def band_caption(
+    summary: pd.DataFrame, hue: str, facet: str, what: str = "the mean over seeds", limits: tuple | None = None
+) -> str:
     """What the lines and bands of a curve figure are, and how many seeds they cover."""
     seeds = summary.groupby([hue, facet], observed=True)["n"].max()
-    return (
-        f"Lines: {what}; bands: 95% Student-t CI of that mean (none where one run). "
-        f"Seeds per arm and task: {_seed_range(seeds)}."
+    clipped = f", clipped {_range_text(limits)}" if limits is not None else ""
+    few = (
+        f" Arms with fewer than {plots.MIN_BAND_RUNS} seeds on a task: no band, their runs drawn as thin lines."
+        if (seeds < plots.MIN_BAND_RUNS).any()
+        else ""
     )
+    return (
+        f"Lines: {what}; bands: 95% Student-t CI of that mean{clipped} (none where fewer than "
+        f"{plots.MIN_BAND_RUNS} runs).{few} Seeds per arm and task: {_seed_range(seeds)}."
+    )
+
+
+def _run_lines(rows: pd.DataFrame, recipe: Recipe, metric: str, x: str = "step") -> pd.DataFrame:
+    """Each run's own curve (`plots.plot_curves`'s `runs`)."""
+    return rows[[recipe.hue, recipe.facets, "run", x, metric]].rename(columns={metric: "value"})
 
 
 def build_curves(ctx: Context, recipe: Recipe) -> Artefact:
@@ -139,7 +180,8 @@ def build_curves(ctx: Context, recipe: Recipe) -> Artefact:
         rows = scores.regrid(rows, metric, outcomes.study_grid(rows))
         notes.append(f"mixed eval grids in {mixed}: runs interpolated onto the study's common grid")
     summary = scores.curve_summary(rows, metric, by=(recipe.hue, recipe.facets))
-    caption = band_caption(summary, recipe.hue, recipe.facets)
+    limits = tuple(recipe.score_range) if metric in RETURN_METRICS else None
+    caption = band_caption(summary, recipe.hue, recipe.facets, limits=limits)
     fig = plots.plot_curves(
         summary,
         hue=recipe.hue,
@@ -147,7 +189,9 @@ def build_curves(ctx: Context, recipe: Recipe) -> Artefact:
         hue_order=order,
         labels=_labels(recipe),
         title=recipe.display_title,
-        ylabel=metric.replace("_", " "),
+        ylabel=RETURN_METRICS.get(metric, metric.replace("_", " ")),
+        limits=limits,
+        runs=_run_lines(rows, recipe, metric),
         yscale=recipe.yscale,
         caption=caption,
     )
@@ -155,6 +199,54 @@ def build_curves(ctx: Context, recipe: Recipe) -> Artefact:
     files = plots.save_figure(fig, ctx.out_dir, recipe.name)
     atomic_write_text(ctx.out_dir / f"{recipe.name}.data.csv", summary.to_csv(index=False))
     return Artefact(recipe, [*files, ctx.out_dir / f"{recipe.name}.data.csv"], notes=notes)
+
+
+def _config(ctx: Context, run: str) -> dict | None:
+    """A run's resolved config (None when unreadable: the completeness report names it)."""
+    try:
+        cfg = yaml.load((ctx.runset.root / run / ".hydra" / "config.yaml").read_text(), Loader=YAML_LOADER)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+    return cfg if isinstance(cfg, dict) else None
+
+
+def _kl_limits_of(cfg: dict, fallback: float) -> tuple[dict[str, float], list[str]]:
+    """`{what: value}` of the KL limits a config trains under; names of selected KL techniques
+    whose config records no threshold (drawn at `fallback`)."""
+    limits, unrecorded = {}, []
+    adaptive = cfg.get("adaptive")
+    for name, what in KL_TECHNIQUES.items():
+        if isinstance(adaptive, dict) and name in adaptive:
+            value = lookup(adaptive, f"{name}.threshold")
+            if value is None:
+                unrecorded.append(name)
+            limits[what] = float(fallback if value is None else value)
+    for key, what in ALGO_KL_LIMITS.items():
+        value = lookup(cfg, f"algo.{key}")
+        if value is not None:
+            limits[what] = float(value)
+    return limits, unrecorded
+
+
+def kl_limits(ctx: Context, recipe: Recipe, rows: pd.DataFrame) -> tuple[dict[str, dict[str, float]], list[str]]:
+    """`{arm: {what: value}}`: the KL limits each arm's runs train under, read from their configs
+    (an arm that selects no KL technique has none), and notes on configs that record no threshold."""
+    limits: dict[str, dict[str, float]] = {}
+    unrecorded: dict[str, set[str]] = {}
+    for run, arm in rows[["run", recipe.hue]].drop_duplicates("run").itertuples(index=False):
+        cfg = _config(ctx, str(run))
+        if cfg is None:
+            continue
+        found, missing = _kl_limits_of(cfg, recipe.kl_target)
+        limits.setdefault(str(arm), {}).update(found)
+        unrecorded.setdefault(str(arm), set()).update(missing)
+    notes = [
+        f"arm `{arm}`: its config selects {', '.join(sorted(names))} but records no threshold; "
+        f"drawn at the recipe's kl_target {recipe.kl_target:g}"
+        for arm, names in unrecorded.items()
+        if names
+    ]
+    return {arm: found for arm, found in limits.items() if found}, notes
 
 
 def build_kl(ctx: Context, recipe: Recipe) -> Artefact:
@@ -165,25 +257,30 @@ def build_kl(ctx: Context, recipe: Recipe) -> Artefact:
     metric = next((c for c in wanted if c in rows and rows[c].notna().any()), None)
     if metric is None:
         raise MissingData(f"study `{recipe.study}`: no train.csv column {wanted} in the usable runs")
+    rows = rows[rows[metric].notna()]
     summary = scores.curve_summary(rows, metric, by=(recipe.hue, recipe.facets))
-    what = f"the mean {metric} per update over seeds"
+    word, limits = KL_WORDS.get(metric, (metric.replace("_", " "), None))
+    what = f"the mean {word} per update over seeds"
     if metric == "kl" and not recipe.metric:  # the paper plots approx_kl; docs/analysis.md, "Metrics"
         what += " (the exact KL, chosen after results: approx_kl runs low on the batch just fitted)"
-    caption = band_caption(summary, recipe.hue, recipe.facets, what)
+    caption = band_caption(summary, recipe.hue, recipe.facets, what, limits)
+    thresholds, notes = kl_limits(ctx, recipe, rows)
     fig = plots.plot_kl(
         summary,
-        target=recipe.kl_target,
+        thresholds=thresholds,
         hue=recipe.hue,
         facet=recipe.facets,
         hue_order=order,
         labels=_labels(recipe),
         title=recipe.display_title,
         yscale=recipe.yscale,
-        ylabel=f"mean {metric.replace('_', ' ')} per update",
+        ylabel=f"mean {word} per update",
+        limits=limits,
+        runs=_run_lines(rows, recipe, metric),
         caption=caption,
     )
     files = plots.save_figure(fig, ctx.out_dir, recipe.name)
-    notes = [caption, *[f"`{p}`: {i}" for p, i in zip(issues["path"], issues["issue"])][:20]]
+    notes = [caption, *notes, *[f"`{p}`: {i}" for p, i in zip(issues["path"], issues["issue"])][:20]]
     return Artefact(recipe, files, notes=notes)
 
 
@@ -253,6 +350,8 @@ def build_effects(ctx: Context, recipe: Recipe) -> Artefact:
     per_run, order = _per_run_scores(ctx, recipe)
     baseline, notes = _baseline(ctx, recipe, order)
     table = effect_table(per_run, baseline, order, task=recipe.facets)
+    # the paper's 2-SD mark is shown only beside a significant test: beside p = 0.2 it reads as one
+    table["two_sd_sig"] = table["two_sd"].astype(bool) & (table["p_welch_holm"] < ALPHA)
     runs = ctx.runset.runs[ctx.runset.runs["study"] == recipe.study]
     for state in ("diverged", "failed"):  # both enter by the survivorship rule: both are counted
         ended = runs[runs["state"] == state].groupby([recipe.facets, recipe.hue]).size()
@@ -277,7 +376,8 @@ def build_effects(ctx: Context, recipe: Recipe) -> Artefact:
     notes.append(
         f"baseline `{baseline}`; final = mean of the last {last} evaluations; diverged and failed runs score the "
         "floor after their last evaluation; CI: Welch t, unadjusted; p_*_holm: Holm over the rows of one "
-        "score (final, auc); seeds_needed: a priori for a 50-point difference"
+        "score (final, auc); seeds_needed: a priori for a 50-point difference; two_sd_sig: ✓ where the paper's "
+        f"criterion |diff| > 2 pooled SD holds and p_welch_holm < {ALPHA:g} (the CSV's two_sd: the criterion alone)"
     )
     return Artefact(recipe, files, markdown=to_markdown(table[shown]), notes=notes)
 
@@ -325,6 +425,7 @@ def build_aggregate(ctx: Context, recipe: Recipe) -> Artefact:
         order=order,
         labels=_labels(recipe),
         title=recipe.display_title,
+        score_label=aggregate.normalised_label(recipe.score_range, "final return"),
         caption=caption,
     )
     files = plots.save_figure(fig, ctx.out_dir, recipe.name)

@@ -21,6 +21,9 @@ import pandas as pd  # noqa: E402
 from ablate_rl.logger import atomic_write_bytes  # noqa: E402
 
 STEP_LABEL = "environment steps"
+#: An arm seen by fewer runs than this on a panel gets no band (a t interval from 2 runs spans
+#: 12.7 standard errors): its runs are drawn instead.
+MIN_BAND_RUNS = 3
 
 
 #: Okabe-Ito's colourblind-safe set, ordered so that any first six are told apart on white
@@ -79,21 +82,83 @@ def facet_axes(n: int, ncols: int = 3, size=(4.0, 3.0)):
 
 def _finish(fig, axes, handles_labels, title, caption: str | None = None):
     """A wrapped title, and below the panels one legend (as many columns as its labels fit)
-    headed by the caption; constrained layout keeps all of it inside the figure."""
+    headed by the caption; constrained layout keeps all of it inside the figure, which grows by
+    the legend's and the caption's height so that the panels keep theirs."""
     handles, labels = handles_labels
     wrap = max(40, int(fig.get_figwidth() * 14))
     caption = textwrap.fill(caption, width=wrap) if caption else None
+    caption_lines = caption.count("\n") + 1 if caption else 0
     if handles:
         widest = max(len(str(label)) for label in labels) * 0.075 + 0.8  # inches at the default font
         ncol = max(1, min(len(labels), int(fig.get_figwidth() // widest)))
+        rows = math.ceil(len(labels) / ncol)
+        fig.set_figheight(fig.get_figheight() + 0.24 * rows + 0.14 * caption_lines)  # inches per line
         fig.legend(
             handles, labels, loc="outside lower center", ncol=ncol, frameon=False, title=caption, title_fontsize=8
         )
     elif caption:
+        fig.set_figheight(fig.get_figheight() + 0.14 * caption_lines)
         fig.supxlabel(caption, fontsize=8)
     if title:
         fig.suptitle(textwrap.fill(title, width=max(30, int(fig.get_figwidth() * 9))))
     return fig
+
+
+def clip_to(values, limits) -> np.ndarray:
+    """`values` clipped to `limits` (`(low, high)`, either end None for open; None: unclipped)."""
+    values = np.asarray(values, dtype=float)
+    if limits is None:
+        return values
+    low, high = limits
+    return np.clip(values, -np.inf if low is None else low, np.inf if high is None else high)
+
+
+def _draw_arm(ax, line, runs, x: str, colour: str, style: str, limits):
+    """One arm on one panel: its mean; its band clipped to `limits` where at least MIN_BAND_RUNS
+    runs are seen (an error bar for a single step); with fewer runs throughout, its runs drawn thin
+    instead (`runs`: rows `run`, `x`, `value`). A series of one point gets a marker."""
+    (handle,) = ax.plot(
+        line[x], line["mean"], color=colour, ls=style, lw=1.6, marker="o" if len(line) == 1 else None, ms=5
+    )
+    if runs is not None and len(runs) and line["n"].max() < MIN_BAND_RUNS:
+        for _, run in runs.groupby("run", sort=True):
+            run = run.sort_values(x)
+            ax.plot(
+                run[x],
+                run["value"],
+                color=colour,
+                ls=style,
+                lw=0.8,
+                alpha=0.55,
+                marker="o" if len(run) == 1 else None,
+                ms=3,
+            )
+        return handle
+    banded = (line["n"] >= MIN_BAND_RUNS).to_numpy() & line["low"].notna().to_numpy()
+    low, high = clip_to(line["low"], limits), clip_to(line["high"], limits)
+    if len(line) == 1 and banded[0]:
+        mean = float(line["mean"].iloc[0])
+        ax.errorbar(line[x], line["mean"], yerr=[[mean - low[0]], [high[0] - mean]], color=colour, capsize=4, lw=1.2)
+    elif banded.any():
+        ax.fill_between(line[x], low, high, where=banded, color=colour, alpha=0.15, lw=0, interpolate=False)
+    return handle
+
+
+def _threshold_lines(ax, thresholds, arms, labels, look) -> dict[str, object]:
+    """Dashed horizontal lines of the limits the panel's `arms` train under (`thresholds`:
+    `{arm: {what: value}}`), one per distinct (what, value): in the arm's colour when one arm has
+    it, black and naming the arms when several share it."""
+    shared: dict[tuple[str, float], list[str]] = {}
+    for arm in arms:
+        for what, value in (thresholds or {}).get(arm, {}).items():
+            shared.setdefault((what, float(value)), []).append(arm)
+    handles = {}
+    for i, ((what, value), owners) in enumerate(sorted(shared.items())):
+        alone = len(owners) == 1
+        handle = ax.axhline(value, color=look[owners[0]][0] if alone else "k", ls=("--", "-.", ":")[i % 3], lw=1)
+        whose = "" if alone else f" ({', '.join(labels.get(a, a) for a in owners)})"
+        handles[f"{what} {value:g}{whose}"] = handle
+    return handles
 
 
 def plot_curves(
@@ -107,31 +172,41 @@ def plot_curves(
     title=None,
     ylabel="return",
     xlabel=STEP_LABEL,
-    hline: float | None = None,
-    hline_label: str | None = None,
+    limits: tuple | None = None,
+    runs: pd.DataFrame | None = None,
+    thresholds: dict | None = None,
     yscale: str | None = None,
     caption: str | None = None,
 ):
-    """Mean curves with shaded 95% CIs: one panel per `facet`, one colour (and line style) per `hue`."""
+    """Mean curves with shaded 95% CIs: one panel per `facet`, one colour (and line style) per `hue`.
+
+    `limits`: the range the metric can take (`(low, high)`, None for an open end); bands are
+    clipped to it. `runs`: per-run rows (`hue`, `facet`, `run`, `x`, `value`); an arm with fewer
+    than MIN_BAND_RUNS runs on a panel is drawn as its runs instead of a band (without `runs`,
+    as its mean alone). `thresholds`: `{arm: {what: value}}`, a dashed line per limit an arm
+    trains under, on the panels where that arm is drawn.
+    """
     hue_order = list(hue_order or sorted(summary[hue].astype(str).unique()))
     labels = {a: short_label(a) for a in hue_order} | dict(labels or {})
     look = styles(hue_order)
     facets = sorted(summary[facet].astype(str).unique())
     fig, axes = facet_axes(len(facets))
     legend: dict[str, object] = {}
+    thresholds_legend: dict[str, object] = {}
     for ax, name in zip(axes, facets):
         panel = summary[summary[facet].astype(str) == name]
+        panel_runs = None if runs is None else runs[runs[facet].astype(str) == name]
+        drawn = []
         for arm in hue_order:
             line = panel[panel[hue].astype(str) == arm].sort_values(x)
             if line.empty:
                 continue
-            colour, style = look[arm]
-            (handle,) = ax.plot(line[x], line["mean"], color=colour, ls=style, lw=1.6)
-            ax.fill_between(line[x], line["low"], line["high"], color=colour, alpha=0.15, lw=0)
+            arm_runs = None if panel_runs is None else panel_runs[panel_runs[hue].astype(str) == arm]
+            handle = _draw_arm(ax, line, arm_runs, x, *look[arm], limits)
             legend.setdefault(labels.get(arm, arm), handle)
-        if hline is not None:
-            handle = ax.axhline(hline, color="k", ls="--", lw=1)
-            legend.setdefault(hline_label or f"target {hline:g}", handle)
+            drawn.append(arm)
+        for text, handle in _threshold_lines(ax, thresholds, drawn, labels, look).items():
+            thresholds_legend.setdefault(text, handle)
         if yscale:
             ax.set_yscale(yscale)
         ax.set_title(name.replace("_", " "))
@@ -139,12 +214,13 @@ def plot_curves(
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
         ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4))
+    legend |= thresholds_legend
     return _finish(fig, axes, (list(legend.values()), list(legend)), title, caption)
 
 
-def plot_kl(summary: pd.DataFrame, *, target: float = 0.01, ylabel="mean KL per update", **kw):
-    """KL against steps with the KL target as a dashed horizontal line."""
-    return plot_curves(summary, ylabel=ylabel, hline=target, hline_label=f"KL target {target:g}", **kw)
+def plot_kl(summary: pd.DataFrame, *, ylabel="mean KL per update", **kw):
+    """KL against steps; `thresholds` (see `plot_curves`) draws the KL limits of the arms that have one."""
+    return plot_curves(summary, ylabel=ylabel, **kw)
 
 
 def plot_initdist(frame: pd.DataFrame, *, facet: str | None = None, title=None, xlabel="action"):
@@ -208,11 +284,12 @@ def plot_aggregate(
     order=None,
     labels=None,
     title=None,
-    metric="IQM of normalised score",
+    score_label: str = "normalised score",
     caption: str | None = None,
 ):
     """Three panels: IQM with CIs per arm, performance profiles with CI bands, and
-    P(arm > baseline) with CIs."""
+    P(arm > baseline) with CIs. `score_label` says what the score is
+    (`aggregate.normalised_label`)."""
     order = list(order or point)
     labels = {a: short_label(a) for a in order} | dict(labels or {})
     look = styles(order)
@@ -222,14 +299,14 @@ def plot_aggregate(
         1, n, figsize=(5.2 * n, max(3.6, 0.55 * len(order) + 2.4)), layout="constrained", squeeze=False
     )
     axes = list(grid.ravel())
-    _interval_panel(axes[0], order, point, interval, colours, [labels[a] for a in order], metric)
+    _interval_panel(axes[0], order, point, interval, colours, [labels[a] for a in order], f"IQM of {score_label}")
     ax = axes[1]
     prof_point, prof_interval = profiles
     for arm in order:
         ax.plot(taus, prof_point[arm], color=look[arm][0], ls=look[arm][1], label=labels[arm])
         ax.fill_between(taus, *prof_interval[arm], color=look[arm][0], alpha=0.15, lw=0)
-    ax.set_xlabel("normalised score τ")
-    ax.set_ylabel("fraction of runs > τ")
+    ax.set_xlabel(f"τ, {score_label}")
+    ax.set_ylabel("fraction of runs scoring > τ")
     ax.grid(alpha=0.3)
     if improvement:
         imp_point, imp_interval = improvement
