@@ -99,7 +99,7 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
     with zipfile.ZipFile(wheel) as whl:
         files = [Path(name) for name in whl.namelist()]
     assert [f for f in files if f.parts[0] not in SHIPPED and not f.parts[0].endswith(".dist-info")] == []
-    assert [f for f in files if f.parts[0] == "hydra_plugins" and f.parts[1] != "ablate_rl_studies"] == []
+    assert [f for f in files if f.parts[0] == "hydra_plugins"] == [Path("hydra_plugins/ablate_rl_studies/__init__.py")]
     assert [f for f in files if f.suffix == ".py" and f.stem in FIXTURES] == []
     venv = tmp_path / "venv"
     python = fresh_venv(venv)

@@ -174,7 +174,7 @@ def test_a_broken_plugin_fails_in_one_line_naming_its_entry_point(tmp_path):
     )
     work = tmp_path / "work"
     work.mkdir()
-    for args in (["-m", "ablate_rl", "--dry-run"], ["-m", "ablate_rl", "--help"], ["-m", "ablate_rl.evaluate", "x"]):
+    for args in (["-m", "ablate_rl", "--dry-run"], ["-m", "ablate_rl", "seed=1"], ["-m", "ablate_rl.evaluate", "x"]):
         proc = cli(python, args, work, ok=False)
         assert (proc.returncode, proc.stderr.strip()) == (2, line), args
     # the read-only tools never import a plugin: they still read what exists

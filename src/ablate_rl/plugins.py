@@ -32,7 +32,6 @@ from ablate_rl.checks import ConfigError
 TECHNIQUES = "ablate_rl.techniques"
 ALGOS = "ablate_rl.algos"
 STUDIES = "ablate_rl.studies"
-GROUPS = (TECHNIQUES, ALGOS, STUDIES)
 
 
 class PluginError(ConfigError):
