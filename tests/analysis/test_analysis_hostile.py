@@ -236,7 +236,8 @@ def edit_cell(run: Path, row: int, column: int, value: bytes) -> None:
 
 
 def report(study: Path, out: Path) -> int:
-    return main(["report", str(study), "--out", str(out), "--no-cache", "--quiet", "--resamples", "100"])
+    """The report built in this process (``--jobs 1``), where the tests' monkeypatches reach."""
+    return main(["report", str(study), "--out", str(out), "--no-cache", "--quiet", "--resamples", "100", "--jobs", "1"])
 
 
 def test_a_byte_that_is_not_utf8_is_flagged_and_the_report_builds(study, tmp_path):
