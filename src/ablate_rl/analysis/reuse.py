@@ -1,7 +1,7 @@
 """Reuse a study's figures and tables when nothing they are drawn from has changed.
 
 A recipe of one study is a function of that study's rows (runs, evaluations, expected jobs,
-issues, ``study.json``), the sizes and mtimes of its training logs, the recipe itself, the report's
+issues, ``study.json``), the sizes and mtimes of its training logs and configs, the recipe itself, the report's
 settings and the analysis code. Their hash is the recipe's key. A built artefact is recorded under
 its key with the hash of every file it wrote; a later report with the same key, whose files are
 still there byte for byte, takes the artefact without drawing it. Anything else — another key, a
@@ -68,7 +68,7 @@ def key(ctx: Context, recipe: Recipe) -> str | None:
     ):
         digest.update(_frame_hash(frame))
     for name in sorted(names):
-        for log in ("train.csv", "train.csv.gz"):
+        for log in ("train.csv", "train.csv.gz", ".hydra/config.yaml"):  # read by KL figures and threshold lines
             try:
                 st = os.stat(rs.root / name / log)
             except OSError:
