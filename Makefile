@@ -64,25 +64,21 @@ FIGURES ?= $(if $(filter runs,$(RUNS)),figures,$(if $(filter results/reduced res
 figures: install $(FIGURES)/data/initdist_td3.csv $(FIGURES)/data/initdist_sac.csv $(FIGURES)/data/initdist_trpo.csv
 	$(PY) -m ablate_rl.analysis report $(RUNS) --out $(FIGURES)   ## every figure, table and claim verdict from whatever runs exist (RUNS=runs_reduced: the reduced budget)
 
-$(FIGURES)/data/initdist_%.csv: | install   ## the paper's initial action distributions (no training needed)
-	$(PY) -m ablate_rl.initdist --algo $* --schemes $(INITDIST_$*) --out $@
-
-INITDIST_td3  := naive,lecun,kaiming,orthogonal   # naive: the paper's "LeCun" (docs/techniques.md)
-INITDIST_sac  := naive,lecun,kaiming,orthogonal
-INITDIST_trpo := naive,lecun,xavier,orthogonal
+$(FIGURES)/data/initdist_%.csv: | install   ## the paper's initial action distributions (no training needed): study <algo>_init's init arms, and lecun
+	$(PY) -m ablate_rl.initdist --algo $* --study $*_init --out $@
 
 sweep: install           ## make sweep S=<study> [SMOKE=1] [BUDGET=reduced] [LAUNCHER=local|slurm] [DRY_RUN=1]
 	$(PY) -m ablate_rl sweep=$(S) -m hydra/launcher=$(LAUNCHER) $(if $(filter 1,$(SMOKE)),debug=smoke,) \
 	  $(if $(BUDGET),budget=$(BUDGET),) $(if $(filter 1,$(DRY_RUN)),--dry-run,)
 
-# The reproduction (docs/reproduction.md): every study at budget=reduced on local workers, the 1M-step
-# on-policy ones first; after each study its finished runs go into the results store (results/reduced/,
-# committed), and a run the store holds is not trained again; then the figures and the claims table
-# from the store. Resumable: rerun it (on any machine with a checkout).
-REPRODUCE ?= ppo_adaptive trpo_init trpo_norm ppo_adaptive_extra td3_init td3_norm sac_init sac_norm td3_warmstart \
-  cgp_init td3_layer_norm ppo_new_details
+# The reproduction (docs/reproduction.md): at budget=reduced on local workers, every study whose file
+# gives its place (sweep_info.reproduce; `python -m ablate_rl.study --list --reproduce` prints them in
+# order), the 1M-step on-policy ones first; after each study its finished runs go into the results store
+# (results/reduced/, committed), and a run the store holds is not trained again; then the figures and the
+# claims table from the store. Resumable: rerun it (on any machine with a checkout).
 reproduce: install       ## make reproduce [REPRODUCE="<studies>"]: a failed study is reported, the rest still run
-	@failed=""; for s in $(REPRODUCE); do \
+	@studies="$(or $(REPRODUCE),$$($(PY) -m ablate_rl.study --list --reproduce))" || exit 1; \
+	failed=""; for s in $$studies; do \
 	  $(MAKE) --no-print-directory sweep S=$$s BUDGET=reduced || failed="$$failed $$s"; \
 	  $(MAKE) --no-print-directory archive RUNS=runs_reduced/$$s || failed="$$failed archive:$$s"; done; \
 	$(MAKE) --no-print-directory figures RUNS=results/reduced || failed="$$failed figures"; \

@@ -27,7 +27,7 @@ from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ablate_rl import __version__, slurm
+from ablate_rl import __version__, catalog, slurm
 from ablate_rl import contract as C
 from ablate_rl.cli import quiet_on_closed_pipe
 from ablate_rl.status import duration
@@ -305,18 +305,9 @@ def plan_cost(launch: Plan, rates: Rates | None = None, exclude: Collection[str]
     )
 
 
-PAPER_STUDIES = (
-    "td3_init",
-    "sac_init",
-    "trpo_init",
-    "cgp_init",
-    "td3_warmstart",
-    "trpo_norm",
-    "td3_norm",
-    "sac_norm",
-    "ppo_adaptive",
-    "ppo_adaptive_extra",
-)
+def paper_studies() -> list[str]:
+    """The studies of the paper (their files name its section), in the order the reproduction runs them."""
+    return [s.name for s in catalog.paper(catalog.studies())]
 
 
 def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> str:
@@ -404,10 +395,12 @@ def mistyped(status: dict) -> str | None:
 
 
 def grid_table(
-    studies=PAPER_STUDIES, overrides: tuple[str, ...] = (), rates: Rates | None = None, cores_per_node: int = 32
+    studies=None, overrides: tuple[str, ...] = (), rates: Rates | None = None, cores_per_node: int = 32
 ) -> str:
-    """Markdown: each study's runs, the runs it shares with a study above it (same config hash:
-    trained once), core-hours before and after sharing, and wall-clock on 1/10/100 nodes."""
+    """Markdown: each study's runs (default: ``paper_studies``), the runs it shares with a study above
+    it (same config hash: trained once), core-hours before and after sharing, and wall-clock on
+    1/10/100 nodes."""
+    studies = paper_studies() if studies is None else studies
     rates = rates or load_rates()
     seen: set[str] = set()
     head = (

@@ -109,18 +109,30 @@ def policies_path(out: Path) -> Path:
     return out.with_name(f"{out.stem}_policies.csv")
 
 
+def study_schemes(study: str) -> str:
+    """Fig. histInit's schemes for a study of initialisations: its ``init`` arms, with ``lecun`` (the
+    true LeCun) after ``naive`` (the paper's "LeCun", docs/techniques.md)."""
+    from ablate_rl import catalog
+
+    found = catalog.find(study)
+    arms = found.arm_factors.get("init", []) if found is not None else []
+    if not arms:
+        raise SystemExit(f"error: --study {study} is not allowed: a study file whose sweep has init arms")
+    return ",".join(s for a in arms for s in ((a, "lecun") if a == "naive" and "lecun" not in arms else (a,)))
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", required=True, choices=sorted(registry.load()))
     p.add_argument("--schemes", default="default,naive,xavier,kaiming,lecun,orthogonal")
+    p.add_argument("--study", help="instead of --schemes: the init arms of this study, and lecun (make figures)")
     p.add_argument("--policies", type=int, default=100)
     p.add_argument("--states", type=int, default=5000)
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args(argv)
     torch.set_num_threads(1)
-    pairs = [
-        sample_policies(args.algo, s, n_states=args.states, n_policies=args.policies) for s in args.schemes.split(",")
-    ]
+    schemes = study_schemes(args.study) if args.study else args.schemes
+    pairs = [sample_policies(args.algo, s, n_states=args.states, n_policies=args.policies) for s in schemes.split(",")]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     out = pd.concat([h for h, _ in pairs], ignore_index=True)
     atomic_write_text(args.out, out.to_csv(index=False))

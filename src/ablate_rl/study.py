@@ -27,11 +27,12 @@ from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
+from ablate_rl import catalog, plugins
 from ablate_rl import contract as C
 from ablate_rl import design as designs
-from ablate_rl import plugins
 from ablate_rl.algos import registry as algos
 from ablate_rl.analysis.factors import normalize_value
+from ablate_rl.catalog import CONF_DIR, USER_CONF, conf_dirs  # where the configs are (used here, and by many)
 from ablate_rl.config import ConfigError, check_seed, cores, validate
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
 from ablate_rl.logger import atomic_write_text, number, read_json, write_json
@@ -43,23 +44,10 @@ from ablate_rl.techniques import registry
 if TYPE_CHECKING:
     from ablate_rl.config import RunConfig
 
-#: The configs that ship with the package: Hydra's primary config folder.
-CONF_DIR = Path(__file__).resolve().parent / "conf"
-#: The user's own config folder, relative to the working directory, next on Hydra's search path
-#: (``hydra.searchpath`` in conf/config.yaml names it): its files add options to the shipped
-#: groups, e.g. ``conf/tuned/NAME.yaml`` from ``python -m ablate_rl.tune`` or a study of one's own
-#: in ``conf/sweep/``; a shipped file of the same name wins.
-USER_CONF = Path("conf")
 # Hydra warns about a search-path folder that does not exist; the user's is optional.
 warnings.filterwarnings(
     "ignore", re.escape(f"provider=hydra.searchpath in main, path={USER_CONF} is not available"), UserWarning
 )
-
-
-def conf_dirs() -> list[Path]:
-    """The config folders Hydra searches, in its order: the shipped ones, the study plugins'
-    (``plugins.conf_dirs``; ``hydra_plugins/ablate_rl_studies`` puts them on Hydra's path), the user's."""
-    return [CONF_DIR, *plugins.conf_dirs(), USER_CONF]
 
 
 #: the config groups whose options are registered in code (Hydra's ConfigStore), not files
@@ -629,3 +617,42 @@ def _hydra_message(e: Exception) -> str:
     if lines and lines[0].startswith("Error merging override") and cause:  # a typed option's field
         return f"{lines[0]}: {cause.splitlines()[0]}"
     return "; ".join(lines[:2]) if lines else type(e).__name__
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m ablate_rl.study --list [--reproduce]``: the study catalogue (``ablate_rl.catalog``)."""
+    import argparse
+
+    from ablate_rl.cli import quiet_on_closed_pipe
+
+    p = argparse.ArgumentParser(prog="python -m ablate_rl.study", description="The studies Hydra finds (conf/sweep/).")
+    p.add_argument(
+        "--list",
+        action="store_true",
+        required=True,
+        help="a Markdown table: each study's place in the reproduction, paper section, title, arms and budgets",
+    )
+    p.add_argument(
+        "--reproduce",
+        action="store_true",
+        help="with --list: the reproduction's studies in its order, one name a line (what `make reproduce` runs)",
+    )
+    args = p.parse_args(argv)
+
+    @quiet_on_closed_pipe
+    def show() -> int:
+        found, bad = catalog.survey()
+        try:
+            chosen = catalog.reproduction(found) if args.reproduce else found
+        except ConfigError as e:
+            chosen, bad = [], [*bad, str(e)]
+        print("\n".join(s.name for s in chosen) if args.reproduce else catalog.table(chosen))
+        for line in bad:
+            print(f"error: {line}", file=sys.stderr)
+        return 1 if bad else 0
+
+    return show()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -49,8 +49,10 @@ def typed_json(d: dict) -> str:
 def test_every_algorithm_composes_what_its_yaml_file_composed(overrides):
     got = without_new_keys(composed(overrides.split()))  # keys added since, at the value that computes as then
     pinned = json.loads(json.dumps(PINNED[overrides]))
-    for d in (got, pinned):  # prose, not composition: the paper's section numbers were corrected since
-        d.get("sweep_info", {}).pop("description", None)
+    for d in (got, pinned):  # what is said about a study (ablate_rl.catalog), not composition: its baseline stays
+        info = d.get("sweep_info", {})
+        for key in set(info) - {"baseline"}:
+            info.pop(key)
     assert typed_json(got) == typed_json(pinned)
     assert list(got) == list(pinned)  # the top-level order too (the algo keys' order may differ)
 

@@ -367,8 +367,11 @@ def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
         "orthogonal_best_overall",
     ):
         assert needed in ids, needed
-    makefile = (REPO / "Makefile").read_text()  # the schemes `make figures` computes per algorithm
-    schemes = {m[0]: set(m[1].split(",")) for m in re.findall(r"^INITDIST_(\w+)\s*:=\s*(\S+)", makefile, re.M)}
+    from ablate_rl.initdist import study_schemes
+
+    makefile = (REPO / "Makefile").read_text()  # `make figures` computes initdist_<algo>.csv from study <algo>_init
+    assert "--study $*_init" in makefile
+    schemes = {a: set(study_schemes(f"{a}_init").split(",")) for a in re.findall(r"initdist_(\w+)\.csv", makefile)}
     for c in parsed:
         if c.metric in cl.INITDIST_METRICS:
             arms = {x for x in (c.a, c.b) if not isinstance(x, (int, float))}

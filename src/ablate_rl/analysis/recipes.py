@@ -97,13 +97,31 @@ def parse_recipes(data: dict, where: str = "recipes") -> list[Recipe]:
     defaults = data.get("defaults") or {}
     recipes = []
     for i, entry in enumerate(data["recipes"]):
-        merged = {**defaults, **entry} if isinstance(entry, dict) else entry
+        merged = (
+            {**defaults, **study_says(entry, f"{where}: recipes[{i}]"), **entry} if isinstance(entry, dict) else entry
+        )
         recipes.extend(make_recipe(merged, f"{where}: recipes[{i}]"))
     names = [r.name for r in recipes]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise RecipeError(f"{where}: duplicate recipe names {duplicates}")
     return recipes
+
+
+def study_says(entry: dict, where: str) -> dict:
+    """The title and baseline of the study an entry names, from its study file (``ablate_rl.catalog``):
+    the entry's own, when it states them, win."""
+    from ablate_rl import catalog
+    from ablate_rl.checks import ConfigError
+
+    name = entry.get("study")
+    try:
+        study = catalog.find(name) if isinstance(name, str) and not unsafe(name) else None
+    except ConfigError as e:
+        raise RecipeError(f"{where} ({entry.get('name')}): {e}") from None
+    if study is None:
+        return {}
+    return {k: v for k, v in (("title", study.title), ("baseline", study.baseline or None)) if v is not None}
 
 
 def load_recipes(path) -> list[Recipe]:

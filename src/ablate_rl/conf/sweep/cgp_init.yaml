@@ -1,16 +1,15 @@
 # @package _global_
-# Beyond the paper: CGP (run in the paper, not reported) under LeCun, Kaiming and orthogonal initialisation.
+# Paper §4 (text): CGP under LeCun, Kaiming and orthogonal initialisation; the paper ran it and
+# reported no figure.
 defaults:
   - override /algo: cgp
 
 study: cgp_init
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Beyond the paper: CGP (run in the paper, not reported) under LeCun, Kaiming and orthogonal initialisation."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "4"     # its text: "we ran experiments on SAC and CGP"; not reported
+  title: CGP under LeCun, Kaiming and Orthogonal initialisation
   baseline: {init: orthogonal}
+  reproduce: 10
 hydra:
   sweeper:
     params:

@@ -7,12 +7,11 @@ defaults:
 
 study: demo
 steps: 100000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: PPO adaptive learning, demo budget
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: null   # beyond the paper
+  title: "Demo: PPO LRS+AN with and without KL-cutoff"
   baseline: {adaptive: lrs+an}   # arm labels join the selected options with +
+  reproduce: null   # not in the reproduction: `make demo` runs it
 hydra:
   sweeper:
     params:

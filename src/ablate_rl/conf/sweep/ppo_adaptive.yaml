@@ -4,13 +4,11 @@ defaults:
   - override /algo: ppo
 
 study: ppo_adaptive
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Paper §4.3, Figs. adaptive0/adaptive1KL: vanilla PPO, +LRS, +AN, +LRS+AN."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "4.3"
+  title: PPO vanilla, with LRS, AN and LRS+AN (Figs. adaptive0 and adaptive1KL)
   baseline: {adaptive: none}
+  reproduce: 1
 hydra:
   sweeper:
     params:

@@ -4,13 +4,11 @@ defaults:
   - override /algo: ppo
 
 study: ppo_adaptive_extra
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Paper §4.3, Figs. adaptive2/adaptive2KL: PPO with LRS+AN and one of KL-cutoff, KL-stopping, gradient clipping; vanilla PPO beside them (its runs are ppo_adaptive's, shared)."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "4.3"
+  title: PPO with LRS+AN and one more technique (Figs. adaptive2 and adaptive2KL)
   baseline: {adaptive: lrs+an}
+  reproduce: 4
 hydra:
   sweeper:
     params:

@@ -5,13 +5,11 @@ defaults:
   - override /algo: ppo
 
 study: ppo_new_details
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Beyond the paper: PPO with LRS+AN and one of value clipping, reward scaling."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: null   # beyond the paper
+  title: PPO with LRS+AN and one of value clipping, reward scaling
   baseline: {adaptive: lrs+an}
+  reproduce: 12
 hydra:
   sweeper:
     params:

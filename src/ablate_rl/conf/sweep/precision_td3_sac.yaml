@@ -6,13 +6,11 @@ defaults:
   - override /algo: td3
 
 study: precision_td3_sac
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Beyond the paper: TD3 and SAC in float32 and in bfloat16 (algo.precision)."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: null   # beyond the paper
+  title: TD3 and SAC with float32 and bfloat16 hidden layers
   baseline: {algo: td3, algo.precision: float32}
+  reproduce: null   # not in the reproduction: it needs a CPU with native bfloat16
 hydra:
   sweeper:
     params:

@@ -4,13 +4,11 @@ defaults:
   - override /algo: sac
 
 study: sac_init
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Paper §4.1, Fig. SACInit: SAC under LeCun, Kaiming and orthogonal initialisation."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "4.1"
+  title: SAC under LeCun, Kaiming and Orthogonal initialisation (Fig. SACInit)
   baseline: {init: orthogonal}
+  reproduce: 7
 hydra:
   sweeper:
     params:

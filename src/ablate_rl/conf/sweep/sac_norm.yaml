@@ -4,13 +4,11 @@ defaults:
   - override /algo: sac
 
 study: sac_norm
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Paper §4.2 (text): SAC with and without input normalisation."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "4.2"
+  title: SAC with normalised vs regular input states (Section 4.2, text)
   baseline: {normalization: none}
+  reproduce: 8
 hydra:
   sweeper:
     params:

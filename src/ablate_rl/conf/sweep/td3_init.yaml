@@ -4,13 +4,11 @@ defaults:
   - override /algo: td3
 
 study: td3_init
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Paper §4.1, Fig. TD3Init: TD3 under LeCun, Kaiming and orthogonal initialisation."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "4.1"
+  title: TD3 under LeCun, Kaiming and Orthogonal initialisation (Fig. TD3Init)
   baseline: {init: orthogonal}
+  reproduce: 5
 hydra:
   sweeper:
     params:

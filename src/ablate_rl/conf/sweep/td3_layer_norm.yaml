@@ -5,13 +5,11 @@ defaults:
   - override /algo: td3
 
 study: td3_layer_norm
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Beyond the paper: TD3 with and without layer normalisation in the critics."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: null   # beyond the paper
+  title: TD3 with and without layer normalisation in the critics
   baseline: {adaptive: none}
+  reproduce: 11
 hydra:
   sweeper:
     params:

@@ -4,13 +4,11 @@ defaults:
   - override /algo: td3
 
 study: td3_norm
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Paper §4.2, Fig. TD3Norm: TD3 with and without input normalisation."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "4.2"
+  title: TD3 with normalised vs regular input states (Fig. TD3Norm)
   baseline: {normalization: none}
+  reproduce: 6
 hydra:
   sweeper:
     params:

@@ -4,13 +4,11 @@ defaults:
   - override /algo: td3
 
 study: td3_warmstart
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Paper §4.1, Fig. TD3LateStart: a 10 000-transition uniform-action replay warm start, with LeCun and with orthogonal initialisation (the paper ran LeCun+warm start, LeCun and orthogonal; the fourth arm, orthogonal+warm start, goes beyond it)."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "4.1"
+  title: TD3 with a uniform-action warm start vs LeCun and Orthogonal (Fig. TD3LateStart)
   baseline: {init: orthogonal, algo.warmup_steps: 0}
+  reproduce: 9
 hydra:
   sweeper:
     params:

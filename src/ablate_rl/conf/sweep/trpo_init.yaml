@@ -4,13 +4,11 @@ defaults:
   - override /algo: trpo
 
 study: trpo_init
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Paper App. A, Fig. TRPOInit: TRPO under LeCun, Xavier and orthogonal initialisation."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "App. A"
+  title: TRPO under LeCun, Xavier and Orthogonal initialisation (Fig. TRPOInit)
   baseline: {init: orthogonal}
+  reproduce: 2
 hydra:
   sweeper:
     params:

@@ -4,13 +4,11 @@ defaults:
   - override /algo: trpo
 
 study: trpo_norm
-steps: 1000000
-eval:
-  every: 10000
-  episodes: 10
-sweep_info:
-  description: "Paper §4.2, Fig. TRPONorm: TRPO with and without input normalisation."
+sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+  section: "4.2"
+  title: TRPO with normalised vs regular input states (Fig. TRPONorm)
   baseline: {normalization: none}
+  reproduce: 3
 hydra:
   sweeper:
     params:
