@@ -28,7 +28,7 @@ PLANNED: dict[tuple[str, ...], RunConfig] = {}
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def hydra_main(cfg: DictConfig) -> str:
-    import torch  # deferred, as the loop: training code, which --cfg and --help never need
+    import torch  # deferred, with the loop: training code that --cfg never runs (load_stored imports torch still)
 
     from ablate_rl.loop import Run, RunLocked, follow_launcher, orphaned
 
