@@ -13,6 +13,7 @@ from ablate_rl.cli import quiet_on_closed_pipe
 from ablate_rl.progress import evaluation_suffix
 
 MULTIRUN_FLAGS = ("-m", "--multirun")
+HELP_FLAGS = {"-h", "--help"}
 
 
 DRY_RUN = "--dry-run"
@@ -49,6 +50,11 @@ def check_install() -> None:
 @quiet_on_closed_pipe
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if HELP_FLAGS & set(argv):  # torch-free: the groups, their options and the studies, then Hydra's flags
+        from ablate_rl.helptext import text
+
+        print(text(), end="")
+        return
     dry_run, retrain = DRY_RUN in argv, RETRAIN_DAMAGED in argv
     argv, multirun = normalize_argv([a for a in argv if a not in (DRY_RUN, RETRAIN_DAMAGED)])
     check_install()

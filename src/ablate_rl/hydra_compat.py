@@ -59,3 +59,12 @@ def launching_only(keep: Callable[[list[str]], bool], jobs: list[list[str]] | No
         yield
     finally:
         sweeper.setup = original
+
+
+def hydra_flags_help() -> str:
+    """Hydra's own list of its command-line flags (the "== Flags ==" part of ``--hydra-help``),
+    without composing any config."""
+    from hydra._internal.hydra import Hydra
+    from hydra._internal.utils import get_args_parser
+
+    return Hydra.format_args_help(get_args_parser())
