@@ -13,18 +13,19 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from omegaconf import OmegaConf
 
 from ablate_rl import build as building
 from ablate_rl import checkpoint, evaluate
 from ablate_rl.algos import registry as algos
 from ablate_rl.algos.cem import cem
-from ablate_rl.build import EVAL_STREAM, build, local_device, resolve_device
+from ablate_rl.build import build, local_device, resolve_device
 from ablate_rl.config import ConfigError
 from ablate_rl.contract import config_hash
 from ablate_rl.loop import Run
 from ablate_rl.nets import TwinQ
 from ablate_rl.study import plan
-from helpers import TINY, cli, compose_run, eval_frame, run_dirs
+from helpers import TINY, cli, compose_run, composed, eval_frame, run_dirs
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
@@ -245,10 +246,12 @@ def stopped_after_first_checkpoint(run, run_dir: Path) -> None:
 def test_a_gpu_run_resumes_to_its_uninterrupted_results_and_evaluates_without_a_gpu(algo, tmp_path, monkeypatch):
     """Checkpointed at its first episode boundary (step 2000 of PPO's two envs, 1000 of TD3's one)."""
     budget = {"ppo": [*TINY, "algo.num_envs=2"], "td3": ["steps=1500", "eval.every=500", "algo.learning_starts=500"]}
-    run = compose_run(
-        [f"algo={algo}", *budget[algo], *SMALL_NETS[algo], "eval.episodes=2", "progress=false"]
-        + ["checkpoint.every=400", "device=cuda"]
-    )
+    overrides = [f"algo={algo}", *budget[algo], *SMALL_NETS[algo], "eval.episodes=2", "progress=false"]
+    overrides += ["checkpoint.every=400", "device=cuda"]
+    run = compose_run(overrides)
+    for folder in ("ref", "run"):  # what evaluate builds the agent from
+        (tmp_path / folder / ".hydra").mkdir(parents=True)
+        OmegaConf.save(composed(overrides), tmp_path / folder / ".hydra" / "config.yaml")
     assert Run(run, tmp_path / "ref").execute() == "completed"
     s = status(tmp_path / "ref")
     assert s["device"].startswith("cuda") and s["gpu"] == torch.cuda.get_device_name()
@@ -260,8 +263,9 @@ def test_a_gpu_run_resumes_to_its_uninterrupted_results_and_evaluates_without_a_
     assert Run(run, tmp_path / "run").execute() == "completed"
     for resumed, reference in zip(logs(tmp_path / "run"), logs(tmp_path / "ref")):
         pd.testing.assert_frame_equal(resumed, reference)
+    on_gpu = evaluate.load_policy(tmp_path / "ref")  # model.pt, on the run's device
     monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
-    policy = evaluate.load_policy(tmp_path / "ref")  # model.pt, mapped to the cpu
-    rows = pd.read_csv(tmp_path / "ref" / "eval.csv")
-    replayed = evaluate.episode_returns(policy, run.eval.episodes, run.seed, EVAL_STREAM, len(rows) - 1)
-    np.testing.assert_allclose(replayed.mean(), rows.return_mean.iloc[-1], rtol=1e-2, atol=1.0)
+    on_cpu = evaluate.load_policy(tmp_path / "ref")  # mapped to the cpu
+    assert on_gpu.agent.device.type == "cuda" and on_cpu.agent.device == CPU
+    obs = np.random.default_rng(0).standard_normal((8, on_cpu.agent.obs_dim)).astype(np.float32)
+    np.testing.assert_allclose(on_cpu.agent.act(obs, False), on_gpu.agent.act(obs, False), atol=1e-4)
