@@ -14,7 +14,7 @@ from .load import RunSet
 from .pool import RecipeBuilds
 from .provenance import write_provenance
 from .recipes import FIGURE_KINDS, KINDS, Recipe, default_recipes
-from .verdicts import write_claims
+from .verdicts import evaluate_claims, write_claims
 
 
 def logs_kl(runset: RunSet, study: str) -> bool:
@@ -171,16 +171,17 @@ def build_all(
     with RecipeBuilds(ctx, chosen_recipes, jobs) as builds:  # workers draw while the claims are computed
         write_completeness(runset, out_dir)
         write_provenance(runset, out_dir)
-        claims_md = ""
+        claims_md, verdicts = "", None
         if claims is not None:
             chosen = [c for c in claims[0] if not studies or c.study in studies]
             ids = {c.id for c in chosen}
             chosen += [c for c in claims[0] if c.all_of and c.id not in ids and set(c.all_of) <= ids]
             chosen = [c for c in claims[0] if c in chosen]  # file order
             if claims_concern(runset, chosen):
-                search = [Path(base_dir)]
-                _, claims_md = write_claims(runset, chosen, claims[1], out_dir, search=search, use_cache=use_cache)
+                verdicts = evaluate_claims(runset, chosen, claims[1], out_dir, [Path(base_dir)], use_cache)
         artefacts = builds.results(verbose)
+    if claims is not None and verdicts is not None:  # written once the figures it links to exist
+        _, claims_md = write_claims(runset, chosen, claims[1], out_dir, [Path(base_dir)], use_cache, frame=verdicts)
     artefacts += marginal.build_all(ctx, studies)  # each random design's own analysis (docs/designs.md)
     path = write_report_md(runset, artefacts, out_dir, claims_md) if write_md else None
     return Report(artefacts, path)

@@ -233,6 +233,13 @@ def _words(frame: pd.DataFrame, by_id: dict[str, Claim]) -> list[str]:
     return parts
 
 
+def evaluate_claims(
+    runset: RunSet, claims: list[Claim], settings: Settings, out_dir: Path, search: Sequence[Path] = (), use_cache=True
+) -> pd.DataFrame:
+    """Every claim's verdict row; data files are looked up in ``out_dir``, then ``search``."""
+    return evaluate(runset, claims, settings, search=[Path(out_dir), *search], use_cache=use_cache)
+
+
 def write_claims(
     runset: RunSet,
     claims: list[Claim],
@@ -240,12 +247,15 @@ def write_claims(
     out_dir: Path,
     search: Sequence[Path] = (),
     use_cache: bool = True,
+    frame: pd.DataFrame | None = None,
 ) -> tuple[list[Path], str]:
-    """Evaluate every claim; write claims.csv and claims.md; return the paths and the
+    """Evaluate every claim (unless ``frame`` holds ``evaluate_claims``' verdicts); write claims.csv
+    and claims.md (figure links to the PNGs already in ``out_dir``); return the paths and the
     Markdown table of the paper's claims (report.md opens with it)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    frame = evaluate(runset, claims, settings, search=[out_dir, *search], use_cache=use_cache)
+    if frame is None:
+        frame = evaluate_claims(runset, claims, settings, out_dir, search, use_cache)
     by_id = {c.id: c for c in claims}
     atomic_write_text(out_dir / "claims.csv", frame.to_csv(index=False))
     paper, own = frame[frame["origin"] == "paper"], frame[frame["origin"] == "project"]
