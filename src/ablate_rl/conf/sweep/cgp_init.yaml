@@ -9,7 +9,7 @@ sweep_info:          # what is said about the study (ablate_rl.catalog); part of
   section: "4"     # its text: "we ran experiments on SAC and CGP"; not reported
   title: CGP under LeCun, Kaiming and Orthogonal initialisation
   baseline: {init: orthogonal}
-  reproduce: 10
+  reproduce: 11
 hydra:
   sweeper:
     params:

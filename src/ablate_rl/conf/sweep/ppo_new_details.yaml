@@ -9,7 +9,7 @@ sweep_info:          # what is said about the study (ablate_rl.catalog); part of
   section: null   # beyond the paper
   title: PPO with LRS+AN and one of value clipping, reward scaling
   baseline: {adaptive: lrs+an}
-  reproduce: 12
+  reproduce: 13
 hydra:
   sweeper:
     params:

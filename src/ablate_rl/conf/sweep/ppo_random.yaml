@@ -9,7 +9,7 @@ study: ppo_random
 sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
   section: null
   title: "PPO, random design: LRS, AN, KL-cutoff, KL-stopping, gradient clipping, init and normalisation"
-  reproduce: null
+  reproduce: 5   # after the PPO and TRPO studies: the one-factor answers it is compared with
 design: {kind: random, configs: 64, seeds: 3, seed: 0}
 choices:
   init: [default, naive, xavier, kaiming, orthogonal]

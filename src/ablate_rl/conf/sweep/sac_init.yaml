@@ -8,7 +8,7 @@ sweep_info:          # what is said about the study (ablate_rl.catalog); part of
   section: "4.1"
   title: SAC under LeCun, Kaiming and Orthogonal initialisation (Fig. SACInit)
   baseline: {init: orthogonal}
-  reproduce: 7
+  reproduce: 8
 hydra:
   sweeper:
     params:

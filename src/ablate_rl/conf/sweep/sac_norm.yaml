@@ -8,7 +8,7 @@ sweep_info:          # what is said about the study (ablate_rl.catalog); part of
   section: "4.2"
   title: SAC with normalised vs regular input states (Section 4.2, text)
   baseline: {normalization: none}
-  reproduce: 8
+  reproduce: 9
 hydra:
   sweeper:
     params:

@@ -8,7 +8,7 @@ sweep_info:          # what is said about the study (ablate_rl.catalog); part of
   section: "4.1"
   title: TD3 under LeCun, Kaiming and Orthogonal initialisation (Fig. TD3Init)
   baseline: {init: orthogonal}
-  reproduce: 5
+  reproduce: 6
 hydra:
   sweeper:
     params:

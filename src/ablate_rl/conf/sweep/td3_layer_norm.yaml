@@ -9,7 +9,7 @@ sweep_info:          # what is said about the study (ablate_rl.catalog); part of
   section: null   # beyond the paper
   title: TD3 with and without layer normalisation in the critics
   baseline: {adaptive: none}
-  reproduce: 11
+  reproduce: 12
 hydra:
   sweeper:
     params:

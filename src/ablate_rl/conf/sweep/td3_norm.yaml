@@ -8,7 +8,7 @@ sweep_info:          # what is said about the study (ablate_rl.catalog); part of
   section: "4.2"
   title: TD3 with normalised vs regular input states (Fig. TD3Norm)
   baseline: {normalization: none}
-  reproduce: 6
+  reproduce: 7
 hydra:
   sweeper:
     params:

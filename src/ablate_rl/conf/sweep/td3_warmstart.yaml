@@ -8,7 +8,7 @@ sweep_info:          # what is said about the study (ablate_rl.catalog); part of
   section: "4.1"
   title: TD3 with a uniform-action warm start vs LeCun and Orthogonal (Fig. TD3LateStart)
   baseline: {init: orthogonal, algo.warmup_steps: 0}
-  reproduce: 9
+  reproduce: 10
 hydra:
   sweeper:
     params:
