@@ -14,6 +14,8 @@ import yaml
 
 from ablate_rl.names import unsafe
 
+from .aggregate import DMC_RANGE
+
 KINDS = ("curves", "kl", "initdist", "effects", "aggregate")
 FIGURE_KINDS = ("curves", "kl", "initdist")
 TABLE_KINDS = ("effects", "aggregate")
@@ -42,7 +44,7 @@ class Recipe:
     data: tuple = ()  # initdist: CSV files (columns scheme, bin_center, density)
     last_frac: float | None = None  # final performance: mean of this share of the last evaluations
     last_k: int | None = None  # ... or of exactly k (neither: scores.FINAL_LAST_K, 3)
-    score_range: tuple = (0.0, 1000.0)  # aggregate: normalisation (DMC returns lie in [0, 1000])
+    score_range: tuple = DMC_RANGE  # the task's return range: band limits, the floor, normalisation
     caption: str | None = None
 
     @property
@@ -82,7 +84,7 @@ def make_recipe(entry: dict, where: str = "recipe") -> list[Recipe]:
     values = dict(entry)
     values["arms"] = _tuple(values.get("arms"))
     values["data"] = _tuple(values.get("data")) or ()
-    values["score_range"] = tuple(values.get("score_range", (0.0, 1000.0)))
+    values["score_range"] = tuple(values.get("score_range", DMC_RANGE))
     values["labels"] = dict(values.get("labels") or {})
     base = Recipe(**{**values, "kind": kinds[0]})
     if len(kinds) == 1:
