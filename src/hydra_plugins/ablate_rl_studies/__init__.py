@@ -18,7 +18,9 @@ class AblateRLStudies(SearchPathPlugin):
         main = [e.path for e in search_path.get_path() if e.provider == "main"]
         if study is None or not main or Path(main[0].removeprefix("file://")).resolve() != study.CONF_DIR:
             return
-        from ablate_rl.plugins import conf_dirs
-
+        try:
+            from ablate_rl.plugins import conf_dirs
+        except ImportError:  # an ablate_rl without plugins (an older tree before this one on sys.path)
+            return
         for folder in conf_dirs():
             search_path.append(provider="ablate_rl plugin", path=f"file://{folder}")
