@@ -25,6 +25,7 @@ PINNED = json.loads((Path(__file__).parent / "composed_at_4a2579a.json").read_te
 #: keys added after the pin that compute nothing: a bookkeeping key at its default, and the choice of
 #: an optional group (what it selects shows in the other keys)
 LATER = {"results_root": None}
+LATER_LOG = {"progress_fraction": 0.05, "progress_minutes": 10}  # how often a run reports progress
 LATER_CHOICES = ("smoke_study",)
 
 
@@ -33,9 +34,10 @@ def composed(overrides: list[str]) -> dict:
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = OmegaConf.to_container(compose("config", overrides=overrides, return_hydra_config=True))
     hydra = cfg.pop("hydra")
-    for key, default in LATER.items():
-        if cfg.get(key, default) == default:
-            cfg.pop(key, None)
+    for node, later in ((cfg, LATER), (cfg.get("log", {}), LATER_LOG)):
+        for key, default in later.items():
+            if node.get(key, default) == default:
+                node.pop(key, None)
     choices = {k: v for k, v in hydra["runtime"]["choices"].items() if k not in LATER_CHOICES}
     return {**cfg, "_choices": choices, "_sweeper": hydra["sweeper"]}
 
