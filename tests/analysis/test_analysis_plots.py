@@ -94,6 +94,15 @@ def test_bands_are_clipped_to_the_limits():
     assert open_top.min() == 0.0 and open_top.max() == 1200.0
 
 
+def test_on_a_log_axis_a_band_reaching_zero_stops_a_decade_below_the_smallest_mean():
+    frame = summary_frame()
+    frame[["mean", "low", "high"]] = frame[["mean", "low", "high"]] / 1000.0  # KL-sized, bands reach below 0
+    ax = plots.plot_kl(frame, limits=(0.0, None), yscale="log").axes[0]
+    ys = band_ys(ax)
+    assert ax.get_yscale() == "log" and len(ys)
+    assert ys.min() == frame["mean"][frame["mean"] > 0].min() / 10 and np.isfinite(ax.get_ylim()).all()
+
+
 def test_fewer_than_three_runs_are_drawn_as_runs_not_as_a_band():
     summary = summary_frame(arms=("a",), n=2)
     runs = pd.DataFrame(

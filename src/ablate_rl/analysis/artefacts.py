@@ -264,6 +264,9 @@ def build_kl(ctx: Context, recipe: Recipe) -> Artefact:
     if metric == "kl" and not recipe.metric:  # the paper plots approx_kl; docs/analysis.md, "Metrics"
         what += " (the exact KL, chosen after results: approx_kl runs low on the batch just fitted)"
     caption = band_caption(summary, recipe.hue, recipe.facets, what, limits)
+    yscale = recipe.yscale or ("log" if metric == "kl" else None)  # a positive quantity spanning decades
+    if yscale == "log":
+        caption += " Log axis: a band reaching 0 stops a decade below the panel's smallest mean."
     thresholds, notes = kl_limits(ctx, recipe, rows)
     fig = plots.plot_kl(
         summary,
@@ -273,7 +276,7 @@ def build_kl(ctx: Context, recipe: Recipe) -> Artefact:
         hue_order=order,
         labels=_labels(recipe),
         title=recipe.display_title,
-        yscale=recipe.yscale,
+        yscale=yscale,
         ylabel=f"mean {word} per update",
         limits=limits,
         runs=_run_lines(rows, recipe, metric),

@@ -113,6 +113,15 @@ def clip_to(values, limits) -> np.ndarray:
     return np.clip(values, -np.inf if low is None else low, np.inf if high is None else high)
 
 
+def _log_floor(means: pd.Series, limits: tuple | None) -> tuple:
+    """`limits` for a log axis: a band reaching 0 or below stops a decade under the panel's
+    smallest positive mean instead of running off the axis."""
+    positive = means[means > 0]
+    floor = float(positive.min()) / 10 if len(positive) else None
+    low, high = limits or (None, None)
+    return (max(v for v in (low, floor) if v is not None) if floor is not None else low, high)
+
+
 def _draw_arm(ax, line, runs, x: str, colour: str, style: str, limits):
     """One arm on one panel: its mean; its band clipped to `limits` where at least MIN_BAND_RUNS
     runs are seen (an error bar for a single step); with fewer runs throughout, its runs drawn thin
@@ -196,13 +205,14 @@ def plot_curves(
     for ax, name in zip(axes, facets):
         panel = summary[summary[facet].astype(str) == name]
         panel_runs = None if runs is None else runs[runs[facet].astype(str) == name]
+        panel_limits = _log_floor(panel["mean"], limits) if yscale == "log" else limits
         drawn = []
         for arm in hue_order:
             line = panel[panel[hue].astype(str) == arm].sort_values(x)
             if line.empty:
                 continue
             arm_runs = None if panel_runs is None else panel_runs[panel_runs[hue].astype(str) == arm]
-            handle = _draw_arm(ax, line, arm_runs, x, *look[arm], limits)
+            handle = _draw_arm(ax, line, arm_runs, x, *look[arm], panel_limits)
             legend.setdefault(labels.get(arm, arm), handle)
             drawn.append(arm)
         for text, handle in _threshold_lines(ax, thresholds, drawn, labels, look).items():
