@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import os
 import subprocess
@@ -54,3 +55,27 @@ def test_each_script_answers_help_from_the_venv_bin(name, tmp_path):
     proc = subprocess.run([str(script), "--help"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert "usage:" in proc.stdout and proc.stderr == ""
+
+
+@pytest.mark.parametrize(
+    "command",
+    [[str(BIN / "ablate-rl-status")], [sys.executable, "-m", "ablate_rl.status"]],
+    ids=["console script", "python -m"],
+)
+def test_the_usage_line_names_the_tool_as_it_was_typed(command, tmp_path):
+    typed = "ablate-rl-status" if len(command) == 1 else "python -m ablate_rl.status"
+    proc = subprocess.run([*command, "--help"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"usage: {typed} ")
+
+
+@pytest.mark.parametrize("name", sorted(set(SCRIPTS) - {"ablate-rl"}))
+def test_no_tool_hard_codes_its_usage_name(name, monkeypatch, capsys):
+    """Every tool's parser takes its name from ``cli.prog_name``: under the console script's
+    ``argv[0]`` its usage line names the script."""
+    module, _, function = SCRIPTS[name].partition(":")
+    monkeypatch.setattr(sys, "argv", [str(BIN / name), "--help"])
+    with pytest.raises(SystemExit) as e:
+        getattr(importlib.import_module(module), function)(["--help"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out.startswith(f"usage: {name} ")

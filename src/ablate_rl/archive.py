@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ablate_rl import contract as C
+from ablate_rl.cli import prog_name
 from ablate_rl.logger import atomic_write_bytes, is_regular, log_path, read_log
 from ablate_rl.names import inside
 from ablate_rl.record import NEW, inspect
@@ -137,7 +138,7 @@ def archive(src: Path, dest: Path = DEFAULT_DEST) -> Archived:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m ablate_rl.archive", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog=prog_name("archive"), description=__doc__.split("\n\n")[0])
     p.add_argument("src", type=Path, help="a runs folder (runs, runs_reduced), one study of it, or one run")
     p.add_argument("dest", type=Path, nargs="?", default=DEFAULT_DEST, help="the results store (default: results)")
     args = p.parse_args(argv)

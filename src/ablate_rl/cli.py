@@ -1,4 +1,5 @@
-"""What every command-line entry point shares: a reader that closes the pipe ends the tool quietly.
+"""What every command-line entry point shares: its name in its usage line (``prog_name``), and a
+reader that closes the pipe ends the tool quietly.
 
 ``python -m ablate_rl.status runs/x | head -1`` closes stdout after one line; the next write (or
 the final flush) raises ``BrokenPipeError``. An entry point wrapped in ``quiet_on_closed_pipe``
@@ -43,6 +44,13 @@ def quiet_on_closed_pipe(main: Callable[P, R]) -> Callable[P, R]:
             raise SystemExit(CLOSED_PIPE_EXIT) from None
 
     return wrapper
+
+
+def prog_name(module: str) -> str:
+    """A tool's name in its usage line, as the user typed it: the console script
+    (``ablate-rl-status``) or ``python -m ablate_rl.<module>``."""
+    script = os.path.basename(sys.argv[0])
+    return script if script.startswith("ablate-rl") else f"python -m ablate_rl.{module}"
 
 
 def positive_int(text: str) -> int:

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from ablate_rl import __version__, catalog, slurm
 from ablate_rl import contract as C
-from ablate_rl.cli import quiet_on_closed_pipe
+from ablate_rl.cli import prog_name, quiet_on_closed_pipe
 from ablate_rl.status import duration
 from ablate_rl.study import Plan, compose_run, plan
 from ablate_rl.versions import cpu_info, library_versions
@@ -439,7 +439,7 @@ def main(argv: list[str] | None = None) -> int:
     from ablate_rl.algos import registry
     from ablate_rl.envs import TASKS
 
-    p = argparse.ArgumentParser(prog="python -m ablate_rl.cost", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog=prog_name("cost"), description=__doc__.splitlines()[0])
     p.add_argument("--calibrate", action="store_true", help="measure this machine's rates and cache them")
     algos = sorted(registry.load())
     p.add_argument("--algos", nargs="+", default=algos, choices=algos)

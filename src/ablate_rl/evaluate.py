@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ablate_rl.cli import prog_name
 from ablate_rl.config import EPISODES_MAX  # the episodes run at once, one simulator each, as in training
 from ablate_rl.study import load_or_exit
 
@@ -293,7 +294,7 @@ def write_results(out: Path, summary: dict, returns: np.ndarray) -> None:
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="python -m ablate_rl.evaluate", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog=prog_name("evaluate"), description=__doc__.splitlines()[0])
     p.add_argument("run_dir", type=Path, help="a run folder (runs/<study>/<job>)")
     p.add_argument("--episodes", type=int, default=30, help="deterministic episodes to score (default 30)")
     p.add_argument("--seed", type=int, default=None, help="seed of the episodes (default: the run's seed)")

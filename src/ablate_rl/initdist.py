@@ -28,6 +28,7 @@ import torch
 
 from ablate_rl.algos import registry
 from ablate_rl.build import make_techniques
+from ablate_rl.cli import prog_name
 from ablate_rl.logger import atomic_write_text
 
 LIMIT_TOL = 1e-6  # an action this close to ±1 was clipped (reachable only by clipping)
@@ -122,7 +123,7 @@ def study_schemes(study: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog=prog_name("initdist"), description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", required=True, choices=sorted(registry.load()))
     p.add_argument("--schemes", default="default,naive,xavier,kaiming,lecun,orthogonal")
     p.add_argument("--study", help="instead of --schemes: the init arms of this study, and lecun (make figures)")

@@ -25,7 +25,7 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from ablate_rl.cli import quiet_on_closed_pipe
+from ablate_rl.cli import prog_name, quiet_on_closed_pipe
 from ablate_rl.logger import number, read_json, tail_row
 from ablate_rl.record import DAMAGED, NEW, inspect
 
@@ -259,7 +259,7 @@ def render(study_dir: Path, views: list[RunView]) -> str:
 
 @quiet_on_closed_pipe
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m ablate_rl.status", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog=prog_name("status"), description=__doc__.splitlines()[0])
     p.add_argument("study_dir", type=Path, help="runs/<study>")
     p.add_argument("--json", action="store_true", help="print the runs and totals as JSON")
     args = p.parse_args(argv)

@@ -623,9 +623,9 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m ablate_rl.study --list [--reproduce]``: the study catalogue (``ablate_rl.catalog``)."""
     import argparse
 
-    from ablate_rl.cli import quiet_on_closed_pipe
+    from ablate_rl.cli import prog_name, quiet_on_closed_pipe
 
-    p = argparse.ArgumentParser(prog="python -m ablate_rl.study", description="The studies Hydra finds (conf/sweep/).")
+    p = argparse.ArgumentParser(prog=prog_name("study"), description="The studies Hydra finds (conf/sweep/).")
     p.add_argument(
         "--list",
         action="store_true",

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ablate_rl.cli import prog_name
 from ablate_rl.config import ConfigError
 from ablate_rl.logger import atomic_write_text, read_json
 from ablate_rl.status import is_stale, slurm_jobs
@@ -397,7 +398,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     arm = argv[argv.index("--") + 1 :] if "--" in argv else []
     argv = argv[: argv.index("--")] if "--" in argv else argv
     p = argparse.ArgumentParser(
-        prog="python -m ablate_rl.tune",
+        prog=prog_name("tune"),
         description=__doc__.splitlines()[0],
         epilog="Everything after -- is the arm's overrides, passed to every trial.",
     )

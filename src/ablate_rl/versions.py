@@ -99,8 +99,10 @@ def main(argv: list[str] | None = None) -> int:
     import sys
     from pathlib import Path
 
+    from ablate_rl.cli import prog_name
+
     p = argparse.ArgumentParser(
-        prog="python -m ablate_rl.versions",
+        prog=prog_name("versions"),
         description="The library versions runs record; --check verifies the install.",
     )
     p.add_argument(

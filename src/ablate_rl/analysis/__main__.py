@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ablate_rl.cli import positive_int, quiet_on_closed_pipe
+from ablate_rl.cli import positive_int, prog_name, quiet_on_closed_pipe
 from ablate_rl.logger import atomic_write_bytes, atomic_write_text
 
 from . import completeness
@@ -37,7 +37,7 @@ COMMAND_KINDS = {"curves": FIGURE_KINDS, "effects": TABLE_KINDS, "report": KINDS
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m ablate_rl.analysis", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog=prog_name("analysis"), description=__doc__.splitlines()[0])
     p.add_argument(
         "command",
         choices=["load", *COMMAND_KINDS, "contrast"],
