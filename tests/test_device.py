@@ -17,6 +17,7 @@ from omegaconf import OmegaConf
 
 from ablate_rl import build as building
 from ablate_rl import checkpoint, evaluate
+from ablate_rl.__main__ import check_devices
 from ablate_rl.algos import registry as algos
 from ablate_rl.algos.cem import cem
 from ablate_rl.build import build, local_device, resolve_device
@@ -82,6 +83,26 @@ def test_cuda_without_a_gpu_fails_at_build_in_one_line_before_any_env_is_made(no
         Run(run, tmp_path / "run").execute()
     s = status(tmp_path / "run")
     assert s["state"] == "failed" and s["error"] == f"ConfigError: {msg}" and s["step"] == 0
+
+
+def test_a_local_multirun_on_cuda_without_a_gpu_is_refused_at_launch_before_any_job_starts(monkeypatch, tmp_path):
+    monkeypatch.setenv("CUDA_VISIBLE_DEVICES", "")  # torch sees no GPU, on a GPU machine too
+    args = ["-m", "device=cuda", *TINY, "seed=1,2", "progress=false"]
+    proc = cli(args, tmp_path, check=False)
+    assert proc.returncode == 2 and run_dirs(tmp_path) == []
+    (line,) = proc.stderr.splitlines()
+    assert line.startswith("error: device='cuda' is not allowed: cpu or auto (")
+    assert line.endswith("; 2 of the 2 runs to train ask for it: run them where torch sees a GPU")
+    dry = cli([*args, "--dry-run"], tmp_path)  # a plan only warns
+    assert f"warning: {line.removeprefix('error: ')}; launched here, this would fail" in dry.stderr
+    assert run_dirs(tmp_path) == []
+
+
+def test_only_runs_asking_for_cuda_and_only_local_launches_are_checked_at_launch(no_gpu):
+    to_train = [j.run for j in plan(["device=cpu,auto,cuda", *TINY], multirun=True).jobs]
+    assert check_devices(to_train[:2], "local") == [] and check_devices(to_train, "slurm") == []
+    with pytest.raises(ConfigError, match=r"; 1 of the 3 runs to train ask for it"):
+        check_devices(to_train, "basic")
 
 
 def test_auto_is_the_cpu_where_torch_sees_no_gpu(no_gpu):

@@ -47,6 +47,30 @@ def check_install() -> None:
         sys.exit(2)
 
 
+def check_devices(to_train: list, launcher: str, dry_run: bool = False) -> list[str]:
+    """Before a launch, over the runs it will train: ``device=cuda`` where torch sees no GPU fails
+    here, in one line, before any job starts (a dry run only warns); SLURM's nodes may have the GPU
+    this machine lacks. Torch is imported only when a run asks for cuda. Returns the warnings."""
+    n = sum(r.device == "cuda" for r in to_train)
+    if not n or launcher == "slurm":
+        return []
+    import torch
+
+    if torch.cuda.is_available():  # only asked: the launcher itself holds no CUDA context
+        return []
+    from ablate_rl.build import resolve_device
+    from ablate_rl.checks import ConfigError
+
+    try:
+        resolve_device("cuda")  # the refusal a run would meet at build, in its words
+    except ConfigError as e:
+        lacking = f"{e}; {n} of the {len(to_train)} runs to train ask for it: run them where torch sees a GPU"
+        if not dry_run:
+            raise ConfigError(lacking) from None
+        return [f"{lacking}; launched here, this would fail before any run starts"]
+    return []
+
+
 @quiet_on_closed_pipe
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -101,6 +125,8 @@ def main(argv: list[str] | None = None) -> None:
                 if j.run is not None and prepared.launches(j.overrides) and j.state not in FINAL_STATES
             ]
             try:
+                for warning in check_devices(to_train, launch.launcher, dry_run):
+                    print(f"warning: {warning}", file=sys.stderr)
                 for warning in check_launch(to_train, launch.launcher, dry_run):
                     print(f"warning: {warning}", file=sys.stderr)
             except ConfigError as e:
