@@ -93,20 +93,10 @@ def test_a_model_pt_the_light_reader_cannot_read_goes_to_torch(tmp_path):
         record._load_model_hash(path)
 
 
-COMPOSING = pytest.mark.xfail(
-    strict=True,
-    reason="composing a config registers every algorithm's config dataclass, which lives beside its "
-    "torch agent (algos.registry.load imports each algorithm module); a torch-free --cfg/--dry-run needs "
-    "those dataclasses in torch-free modules",
-)
-
-
-@COMPOSING
 def test_cfg_job_imports_neither(tmp_path):
     assert heavy(imported(["-m", "ablate_rl", "--cfg", "job"], tmp_path)) == []
 
 
-@COMPOSING
 def test_dry_run_of_a_sweep_imports_neither(tmp_path):
     args = ["-m", "ablate_rl", "sweep=demo", "-m", f"run_root={tmp_path / 'runs'}", "--dry-run"]
     assert heavy(imported(args, tmp_path)) == []

@@ -53,6 +53,11 @@ def check_network(key: str, hidden: list, activation: str) -> None:
     one_of(f"{key}.activation", activation, ("tanh", "relu"))
 
 
+#: SAC's log-std clamp (Spinning Up's): ``nets.TanhGaussianActor`` clamps to it, ``algo.init_std``
+#: must lie inside it
+LOG_STD_BOUNDS = (-20.0, 2.0)
+
+
 #: The most samples one update may pass through a network (each forward and backward over one
 #: sample is one): 20 times TRPO's default update (5000 samples x (80 value epochs + 10 CG
 #: iterations + 10 line-search steps)), 500 times PPO's (10 epochs x 2048). An update past it is

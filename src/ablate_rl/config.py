@@ -21,6 +21,7 @@ from ablate_rl.checks import ConfigError, bounded_update, check, one_of, positiv
 from ablate_rl.envs.tasks import task_of
 from ablate_rl.names import unsafe
 from ablate_rl.techniques import registry
+from ablate_rl.techniques.configs import InitScheme
 
 SEED_MAX = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
 EPISODES_MAX = 1000  # eval.episodes: one simulator each, all built up front
@@ -195,8 +196,6 @@ def typed(schema: type, node: Any, key: str):
 
 def validate(cfg: DictConfig) -> RunConfig:
     """Turn a composed config into a ``RunConfig``, or raise a one-line ``ConfigError``."""
-    from ablate_rl.techniques.init import InitScheme  # deferred: torch; `import ablate_rl.config` stays torch-free
-
     unknown = {str(k) for k in cfg.keys()} - TOP_LEVEL
     check(
         not unknown,
@@ -276,8 +275,8 @@ def check_updates(run: RunConfig) -> None:
 
 def check_compatible(run: RunConfig) -> None:
     """Reject arms that would silently do nothing for the selected algorithm."""
-    agent = algos.agent_class(run.algo.name)
-    uses = registry.supported(agent.HOOKS)
+    algo = algos.load()[run.algo.name]
+    uses = registry.supported(algo.hooks)
     for name in run.adaptive:
         check(
             name in uses,
@@ -297,7 +296,7 @@ def check_compatible(run: RunConfig) -> None:
     )
     if run.normalization.name != "none":
         check(
-            agent.NORMALIZES,
+            algo.normalizes,
             "normalization",
             run.normalization.name,
             f"algo={run.algo.name} supports normalization=none only",

@@ -5,7 +5,7 @@ Everything is read from the config folders Hydra searches (``catalog.conf_dirs``
 the study plugins', the working directory's ``conf/``) and from the source of the registries'
 modules, so ``--help`` imports neither torch nor dm_control. The algorithms and techniques register
 themselves in code (``algos/registry.py``, ``techniques/registry.py``) by a literal call in their
-module, ``register(Algorithm(Agent, overrides={...}))`` with the agent class's ``name = "..."``, or
+module, ``register(Algorithm(Spec, overrides={...}))`` with the declared class's ``name = "..."``, or
 ``register(Technique("name", ...))``; their names are read from those calls, and a plugin's from its
 entry point's name (which ``plugins.load`` requires to be the name it registers).
 """

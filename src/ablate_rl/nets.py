@@ -12,6 +12,8 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from ablate_rl.checks import LOG_STD_BOUNDS
+
 ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
 FUNCTIONAL = {"tanh": torch.tanh, "relu": torch.relu}  # what the modules above call
 
@@ -254,9 +256,6 @@ def tanh_gaussian_log_prob(mean: torch.Tensor, log_std: torch.Tensor, u: torch.T
     must be evaluated at ``u``, never at the squashed action (DESIGN §6).
     """
     return gaussian_log_prob(mean, log_std, u) - tanh_log_det_jacobian(u).sum(-1)
-
-
-LOG_STD_BOUNDS = (-20.0, 2.0)  # SAC's log-std clamp (Spinning Up's)
 
 
 class TanhGaussianActor(MLP):

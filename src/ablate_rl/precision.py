@@ -24,13 +24,24 @@ its identity; the analysis flags arms that mix precisions.
 
 from __future__ import annotations
 
-import torch
+from typing import TYPE_CHECKING
 
 from ablate_rl.checks import ConfigError
 from ablate_rl.versions import cpu_info
 
-#: ``algo.precision`` -> the dtype of the hidden layers (None: the weights' own, float32)
-PRECISIONS: dict[str, torch.dtype | None] = {"float32": None, "bfloat16": torch.bfloat16}
+if TYPE_CHECKING:
+    import torch
+
+#: the values of ``algo.precision``
+PRECISIONS = ("float32", "bfloat16")
+
+
+def compute_dtype(precision: str) -> torch.dtype | None:
+    """The dtype of the hidden layers under ``precision`` (None: the weights' own, float32). Torch
+    loads here, when a network is built: checking a config needs only the names."""
+    import torch
+
+    return torch.bfloat16 if precision == "bfloat16" else None
 
 
 def native_bfloat16() -> bool:

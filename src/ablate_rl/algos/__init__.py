@@ -1,7 +1,7 @@
-"""The algorithms of the study. Each module registers itself (``algos.registry``):
+"""The algorithms of the study, declared torch-free in ``algos.configs`` (``algos.registry``):
 ``registry.load()`` maps ``algo.name`` to its ``Algorithm``, ``registry.agent_class(name)`` gives
-the agent class. ``Agent`` and ``Techniques`` load on first use, so importing the registry alone
-stays torch-free."""
+the agent class (importing its module). ``Agent`` and ``Techniques`` load on first use, so
+importing the registry, or composing a config, stays torch-free."""
 
 __all__ = ["Agent", "Techniques"]
 

@@ -16,6 +16,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from ablate_rl.algos.registry import Declaration
 from ablate_rl.techniques import registry
 from ablate_rl.techniques.init import InitScheme
 from ablate_rl.techniques.normalize import IdentityNormalizer, ObsNormalizer, identity_normalizer
@@ -71,19 +72,9 @@ class Techniques:
                 obj.load_state_dict(state[name])
 
 
-class Agent(nn.Module):
+class Agent(Declaration, nn.Module):
     """Base class: owns the run's generators and the state an agent must checkpoint."""
 
-    name: ClassVar[str]
-    #: The technique hooks this algorithm exposes (``techniques.registry``): it honours the
-    #: techniques whose hooks are all among them.
-    HOOKS: ClassVar[frozenset[str]] = frozenset()
-    #: The config dataclass of ``algo`` (the one source of its defaults).
-    Config: ClassVar[type]
-    #: ``on-policy`` or ``off-policy`` (``algos.registry.FAMILIES``).
-    FAMILY: ClassVar[str]
-    #: Whether ``normalization=obs`` is meaningful for this algorithm.
-    NORMALIZES: ClassVar[bool] = True
     #: Metrics whose NaN means divergence (others may be NaN when not computed).
     MUST_BE_FINITE: ClassVar[frozenset[str]] = frozenset()
 

@@ -36,59 +36,19 @@ a ``critic_net`` technique. Its speed and what it was measured against: docs/per
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import torch
 
 from ablate_rl.algos.cem import cem
-from ablate_rl.algos.offpolicy import TRAIN_LOG, OffPolicyAgent, OffPolicyConfig, td_target, twin_min
-from ablate_rl.algos.registry import Algorithm, register
-from ablate_rl.checks import ConfigError, bounded_update, check, non_negative, one_of, whole
+from ablate_rl.algos.configs import CGPConfig, CGPSpec  # noqa: F401  (its config, re-exported)
+from ablate_rl.algos.offpolicy import OffPolicyAgent, td_target, twin_min
+from ablate_rl.checks import ConfigError, check
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.optim import adam
-from ablate_rl.precision import require_native
+from ablate_rl.precision import compute_dtype, require_native
 from ablate_rl.techniques.init import initialize
 
-#: the search's arithmetic: the dtype of its hidden layers (None: the weights' own), and whether
-#: each hidden layer's matmul, bias and activation run as one oneDNN kernel (``TwinQ.fused_evaluator``)
-CEM_PRECISIONS = {"bfloat16": (torch.bfloat16, False), "float32": (None, False), "float32_fused": (None, True)}
 
-
-@dataclass
-class CGPConfig(OffPolicyConfig):
-    name: str = "cgp"
-    exploration_noise: float = 0.1  # added to the CEM action while training
-    cem_samples: int = 64  # actions sampled per state and iteration
-    cem_elites: int = 6  # top-k refit
-    cem_iters: int = 2
-    policy_delay: int = 1  # policy regression every gradient step
-    cem_precision: str = "float32"  # the search's hidden layers; bfloat16 (ranking only) needs native bf16
-
-    def __post_init__(self):
-        super().__post_init__()
-        non_negative("algo.exploration_noise", self.exploration_noise)
-        whole("algo.cem_samples", self.cem_samples)
-        check(
-            1 <= self.cem_elites <= self.cem_samples,
-            "algo.cem_elites",
-            self.cem_elites,
-            f"a whole number in [1, algo.cem_samples={self.cem_samples}]",
-        )
-        whole("algo.cem_iters", self.cem_iters)
-        whole("algo.policy_delay", self.policy_delay)
-        knobs = {"algo.gradient_steps": self.gradient_steps, "algo.batch_size": self.batch_size}
-        searched = {"algo.cem_samples": self.cem_samples, "algo.cem_iters": self.cem_iters}
-        bounded_update(  # two searches per gradient step (the TD target's and the policy's)
-            {**knobs, **searched},
-            "algo.gradient_steps x algo.batch_size x 2 searches x algo.cem_samples x algo.cem_iters",
-            self.gradient_steps * self.batch_size * 2 * self.cem_samples * self.cem_iters,
-        )
-        one_of("algo.cem_precision", self.cem_precision, CEM_PRECISIONS)
-
-
-class CGP(OffPolicyAgent):
-    name = "cgp"
-    Config = CGPConfig
+class CGP(CGPSpec, OffPolicyAgent):
     METRICS = ("critic_loss", "policy_loss", "q_mean", "target_mean", "critic_grad_norm", "policy_grad_norm")
     MUST_BE_FINITE = frozenset({"critic_loss", "q_mean", "target_mean", "critic_grad_norm"})
 
@@ -99,7 +59,9 @@ class CGP(OffPolicyAgent):
         self.at_precision(self.policy)
         self.policy_params = list(self.policy.parameters())
         self.policy_opt = adam(self.policy_params, cfg.lr)
-        self.cem_dtype, self.cem_fused = CEM_PRECISIONS[cfg.cem_precision]
+        # the search's arithmetic: the dtype of its hidden layers (None: the weights' own), and whether
+        # each hidden layer's matmul, bias and activation run as one oneDNN kernel (``TwinQ.fused_evaluator``)
+        self.cem_dtype, self.cem_fused = compute_dtype(cfg.cem_precision), cfg.cem_precision == "float32_fused"
         require_native("algo.cem_precision", cfg.cem_precision)
         if self.cem_fused:  # one probe row: a critic_net technique, or a torch without oneDNN, fails here
             try:
@@ -168,14 +130,3 @@ class CGP(OffPolicyAgent):
             out["policy_loss"] = policy_loss.detach()
         self.update_critic_target()
         return out
-
-
-# TD3's initialisation; a CGP env step costs ~0.1 s, so a checkpoint every 5000
-register(
-    Algorithm(
-        CGP,
-        train_steps_per_s=4.0,
-        overrides={"init": "orthogonal"},
-        settings={**TRAIN_LOG, "checkpoint": {"every": 5000}},
-    )
-)

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
@@ -38,11 +37,11 @@ import torch
 from torch import nn
 
 from ablate_rl.algos.base import Agent
+from ablate_rl.algos.configs import TRAIN_LOG, OffPolicy, OffPolicyConfig  # noqa: F401  (re-exported)
 from ablate_rl.buffers import ReplayBuffer
-from ablate_rl.checks import check, check_network, one_of, positive, unit_interval, whole
 from ablate_rl.nets import MLP, TwinQ
 from ablate_rl.optim import adam
-from ablate_rl.precision import PRECISIONS, require_native
+from ablate_rl.precision import compute_dtype, require_native
 from ablate_rl.techniques.init import initialize
 
 # -- pure functions -------------------------------------------------------------------------
@@ -78,57 +77,10 @@ def frozen_copy(net: nn.Module) -> nn.Module:
     return copy.deepcopy(net).requires_grad_(False)
 
 
-#: The run settings of every off-policy algorithm: its updates are many and small, so one
-#: train.csv row of means per 1000 env steps.
-TRAIN_LOG = {"log": {"train_every": 1000}}
-
-
-# -- config ---------------------------------------------------------------------------------
-
-
-@dataclass
-class OffPolicyConfig:
-    """Fields shared by TD3, SAC and CGP (the paper's TD3 table where it applies)."""
-
-    name: str = "???"
-    hidden: list[int] = field(default_factory=lambda: [400, 300])
-    activation: str = "relu"
-    lr: float = 1e-3
-    gamma: float = 0.99
-    tau: float = 5e-3
-    buffer_size: int = 1_000_000
-    batch_size: int = 100
-    update_every: int = 5  # env steps between update rounds
-    gradient_steps: int = 5  # gradient steps per round ("update steps 5": one per env step)
-    learning_starts: int = 1000
-    warmup_steps: int = 0
-    precision: str = "float32"  # the networks' hidden layers; bfloat16 needs native bf16 (ablate_rl.precision)
-
-    def __post_init__(self):
-        check_network("algo", self.hidden, self.activation)
-        positive("algo.lr", self.lr)
-        unit_interval("algo.gamma", self.gamma)
-        unit_interval("algo.tau", self.tau)
-        whole("algo.buffer_size", self.buffer_size)
-        whole("algo.batch_size", self.batch_size)
-        check(self.update_every >= 1, "algo.update_every", self.update_every, "a whole number of env steps >= 1")
-        whole("algo.gradient_steps", self.gradient_steps)
-        check(
-            self.learning_starts >= 1,
-            "algo.learning_starts",
-            self.learning_starts,
-            "a whole number of env steps >= 1 (the buffer must hold a transition)",
-        )
-        check(self.warmup_steps >= 0, "algo.warmup_steps", self.warmup_steps, "a whole number of env steps >= 0")
-        one_of("algo.precision", self.precision, PRECISIONS)
-
-
 # -- agent ----------------------------------------------------------------------------------
 
 
-class OffPolicyAgent(Agent):
-    FAMILY = "off-policy"
-    HOOKS = frozenset({"learning_rate", "gradients", "rewards", "critic_net"})
+class OffPolicyAgent(OffPolicy, Agent):
     #: Every metric ``gradient_step`` may return, in logging order (NaN when not computed).
     METRICS: ClassVar[tuple[str, ...]] = ()
 
@@ -205,7 +157,7 @@ class OffPolicyAgent(Agent):
     # -- for subclasses -------------------------------------------------------------------
     def at_precision(self, net: MLP) -> MLP:
         """``net`` with its hidden layers at ``algo.precision``; call it before taking a target copy."""
-        net.compute_dtype = PRECISIONS[self.cfg.precision]
+        net.compute_dtype = compute_dtype(self.cfg.precision)
         return net
 
     def policy_action(self, x: torch.Tensor, explore: bool) -> torch.Tensor:

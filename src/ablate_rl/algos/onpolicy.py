@@ -8,43 +8,16 @@ computed once per batch, in one forward pass, after the rollout.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from ablate_rl.algos.base import Agent
+from ablate_rl.algos.configs import OnPolicy, OnPolicyConfig  # noqa: F401  (its config, re-exported)
 from ablate_rl.buffers import RolloutBuffer, gae
-from ablate_rl.checks import check, check_network, positive, unit_interval, whole
 from ablate_rl.nets import MLP, GaussianPolicy
 from ablate_rl.techniques.init import initialize
-
-
-@dataclass
-class OnPolicyConfig:
-    """Fields shared by the Gaussian policy-gradient methods (PPO, TRPO)."""
-
-    name: str = "???"
-    hidden: list[int] = field(default_factory=lambda: [64, 64])
-    activation: str = "tanh"
-    gamma: float = 0.99
-    lam: float = 0.95
-    batch_size: int = 2048
-    init_std: float = 1.0
-    num_envs: int = 4
-
-    def __post_init__(self):
-        check_network("algo", self.hidden, self.activation)
-        unit_interval("algo.gamma", self.gamma)
-        unit_interval("algo.lam", self.lam)
-        whole("algo.batch_size", self.batch_size)
-        positive("algo.init_std", self.init_std)
-        check(
-            self.num_envs >= 1 and self.batch_size % self.num_envs == 0,
-            "algo.num_envs",
-            self.num_envs,
-            f"a whole number >= 1 dividing algo.batch_size={self.batch_size}",
-        )
 
 
 @dataclass
@@ -57,9 +30,7 @@ class Batch:
     values: torch.Tensor
 
 
-class OnPolicyAgent(Agent):
-    FAMILY = "on-policy"
-
+class OnPolicyAgent(OnPolicy, Agent):
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         if cfg.batch_size % num_envs:

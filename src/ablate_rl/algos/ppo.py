@@ -12,14 +12,12 @@ is selected) once over the whole batch.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import cast
 
 import torch
 
-from ablate_rl.algos.onpolicy import OnPolicyAgent, OnPolicyConfig, explained_variance
-from ablate_rl.algos.registry import Algorithm, register
-from ablate_rl.checks import bounded_update, check, non_negative, positive, whole
+from ablate_rl.algos.configs import PPOConfig, PPOSpec  # noqa: F401  (its config, re-exported)
+from ablate_rl.algos.onpolicy import OnPolicyAgent, explained_variance
 from ablate_rl.nets import gaussian_kl
 from ablate_rl.optim import adam
 from ablate_rl.techniques.adaptive import approx_kl
@@ -36,46 +34,8 @@ def clipped_surrogate(
     return surrogate, clipped
 
 
-@dataclass
-class PPOConfig(OnPolicyConfig):
-    """The paper's PPO table; ``ent_coef`` and ``num_envs`` are documented choices."""
-
-    name: str = "ppo"
-    lr: float = 3e-4
-    minibatch_size: int = 64
-    epochs: int = 10
-    clip: float = 0.2
-    ent_coef: float = 0.0  # the table's 0.1 is reproducible with algo.ent_coef=0.1
-    weight_decay: float = 0.0  # the table's alternative: 1e-4
-    num_envs: int = 8  # envs stepped in lockstep per process (batched forward)
-
-    def __post_init__(self):
-        super().__post_init__()
-        positive("algo.lr", self.lr)
-        check(
-            1 <= self.minibatch_size <= self.batch_size,
-            "algo.minibatch_size",
-            self.minibatch_size,
-            f"a whole number in [1, algo.batch_size={self.batch_size}]",
-        )
-        whole("algo.epochs", self.epochs)
-        bounded_update(
-            {"algo.epochs": self.epochs, "algo.batch_size": self.batch_size},
-            "algo.epochs x algo.batch_size",
-            self.epochs * self.batch_size,
-        )
-        positive("algo.clip", self.clip)
-        non_negative("algo.ent_coef", self.ent_coef)
-        non_negative("algo.weight_decay", self.weight_decay)
-
-
-class PPO(OnPolicyAgent):
-    name = "ppo"
-    Config = PPOConfig
+class PPO(PPOSpec, OnPolicyAgent):
     MUST_BE_FINITE = frozenset({"policy_loss", "value_loss", "entropy", "approx_kl", "grad_norm"})
-    HOOKS = frozenset(
-        {"learning_rate", "advantages", "gradients", "policy_kl_stop", "policy_kl_penalty", "rewards", "value_loss"}
-    )
 
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
@@ -186,7 +146,3 @@ class PPO(OnPolicyAgent):
             "std": float(self.policy.log_std.detach().exp().mean()),
             "advantage_mean": float(b.advantages.mean()),
         }
-
-
-# the paper's recommendation: adaptive=[lrs, an, kl_cutoff]
-register(Algorithm(PPO, train_steps_per_s=1200.0, overrides={"adaptive": ["lrs", "an", "kl_cutoff"]}))

@@ -19,41 +19,18 @@ Evaluation acts with ``tanh(mu(s))``. Defaults and their sources: docs/algorithm
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import torch
 from torch import nn
 
-from ablate_rl.algos.offpolicy import TRAIN_LOG, OffPolicyAgent, OffPolicyConfig, td_target, twin_min
-from ablate_rl.algos.registry import Algorithm, register
-from ablate_rl.checks import check, positive
-from ablate_rl.nets import LOG_STD_BOUNDS, TanhGaussianActor
+from ablate_rl.algos.configs import SACConfig, SACSpec  # noqa: F401  (its config, re-exported)
+from ablate_rl.algos.offpolicy import OffPolicyAgent, td_target, twin_min
+from ablate_rl.nets import TanhGaussianActor
 from ablate_rl.optim import adam
 from ablate_rl.techniques.init import initialize
 
 
-@dataclass
-class SACConfig(OffPolicyConfig):
-    name: str = "sac"
-    autotune: bool = True
-    alpha: float = 0.2  # the entropy temperature: fixed, or the starting value under autotune
-    init_std: float = 1.0  # every state's initial pre-tanh std: the action limits' half-width
-
-    def __post_init__(self):
-        super().__post_init__()
-        positive("algo.alpha", self.alpha)
-        low, high = LOG_STD_BOUNDS
-        check(
-            math.exp(low) <= self.init_std <= math.exp(high),
-            "algo.init_std",
-            self.init_std,
-            f"a std inside the log-std clamp, exp({low:g}) to exp({high:g})",
-        )
-
-
-class SAC(OffPolicyAgent):
-    name = "sac"
-    Config = SACConfig
+class SAC(SACSpec, OffPolicyAgent):
     METRICS = (
         "critic_loss",
         "actor_loss",
@@ -120,14 +97,3 @@ class SAC(OffPolicyAgent):
             out["alpha_loss"] = alpha_loss.detach()
         self.update_critic_target()
         return out
-
-
-# the paper's best scheme (its SAC code used it too); a checkpoint every ~3 min of training
-register(
-    Algorithm(
-        SAC,
-        train_steps_per_s=40.0,
-        overrides={"init": "orthogonal"},
-        settings={**TRAIN_LOG, "checkpoint": {"every": 20_000}},
-    )
-)

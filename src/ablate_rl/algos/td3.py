@@ -13,21 +13,16 @@ Up). See docs/algorithms.md for this and the other choices.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import torch
 
+from ablate_rl.algos.configs import TD3Config, TD3Spec  # noqa: F401  (its config, re-exported)
 from ablate_rl.algos.offpolicy import (
-    TRAIN_LOG,
     OffPolicyAgent,
-    OffPolicyConfig,
     frozen_copy,
     soft_update,
     td_target,
     twin_min,
 )
-from ablate_rl.algos.registry import Algorithm, register
-from ablate_rl.checks import non_negative, positive, whole
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.optim import adam
 from ablate_rl.techniques.init import initialize
@@ -38,25 +33,7 @@ def smoothed_target_action(mu_next: torch.Tensor, noise: torch.Tensor, noise_cli
     return (mu_next + noise.clamp(-noise_clip, noise_clip)).clamp(-1.0, 1.0)
 
 
-@dataclass
-class TD3Config(OffPolicyConfig):
-    name: str = "td3"
-    exploration_noise: float = 0.1
-    policy_noise: float = 0.2
-    noise_clip: float = 0.5
-    policy_delay: int = 2
-
-    def __post_init__(self):
-        super().__post_init__()
-        non_negative("algo.exploration_noise", self.exploration_noise)
-        non_negative("algo.policy_noise", self.policy_noise)
-        positive("algo.noise_clip", self.noise_clip)
-        whole("algo.policy_delay", self.policy_delay)
-
-
-class TD3(OffPolicyAgent):
-    name = "td3"
-    Config = TD3Config
+class TD3(TD3Spec, OffPolicyAgent):
     METRICS = ("critic_loss", "actor_loss", "q_mean", "target_mean", "critic_grad_norm", "actor_grad_norm")
     MUST_BE_FINITE = frozenset({"critic_loss", "q_mean", "target_mean", "critic_grad_norm"})
 
@@ -94,14 +71,3 @@ class TD3(OffPolicyAgent):
             soft_update(self.actor_target_params, self.actor_params, cfg.tau)
             self.update_critic_target()
         return out
-
-
-# the table's initialisation; a checkpoint every ~3 min of training (SIGUSR2 also takes one)
-register(
-    Algorithm(
-        TD3,
-        train_steps_per_s=60.0,
-        overrides={"init": "orthogonal"},
-        settings={**TRAIN_LOG, "checkpoint": {"every": 20_000}},
-    )
-)

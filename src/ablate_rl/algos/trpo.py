@@ -23,14 +23,12 @@ TRPO honours ``an`` alone.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import torch
 from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
-from ablate_rl.algos.onpolicy import OnPolicyAgent, OnPolicyConfig, explained_variance
-from ablate_rl.algos.registry import Algorithm, register
-from ablate_rl.checks import bounded_update, check, non_negative, positive, whole
+from ablate_rl.algos.configs import TRPOConfig, TRPOSpec  # noqa: F401  (its config, re-exported)
+from ablate_rl.algos.onpolicy import OnPolicyAgent, explained_variance
 from ablate_rl.nets import gaussian_entropy, gaussian_kl, gaussian_log_prob
 
 # -- pure functions -------------------------------------------------------------------------
@@ -88,46 +86,10 @@ def flat_grad(y: torch.Tensor, params: list[torch.Tensor], **kw) -> torch.Tensor
     return torch.cat([g.reshape(-1) for g in torch.autograd.grad(y, params, **kw)])
 
 
-# -- config and agent -----------------------------------------------------------------------
+# -- agent (its config: algos.configs.TRPOConfig) ----------------------------------------------
 
 
-@dataclass
-class TRPOConfig(OnPolicyConfig):
-    """The paper's TRPO table; ``num_envs=5`` makes a batch five whole 1000-step episodes."""
-
-    name: str = "trpo"
-    batch_size: int = 5000
-    num_envs: int = 5
-    value_lr: float = 1e-3
-    value_epochs: int = 80  # full-batch Adam steps per batch
-    max_kl: float = 0.01  # trust region delta
-    cg_iters: int = 10
-    cg_damping: float = 0.1
-    backtrack_coef: float = 0.8
-    backtrack_iters: int = 10
-
-    def __post_init__(self):
-        super().__post_init__()
-        positive("algo.value_lr", self.value_lr)
-        whole("algo.value_epochs", self.value_epochs)
-        positive("algo.max_kl", self.max_kl)
-        whole("algo.cg_iters", self.cg_iters)
-        non_negative("algo.cg_damping", self.cg_damping)
-        check(0 < self.backtrack_coef < 1, "algo.backtrack_coef", self.backtrack_coef, "a number in (0, 1)")
-        whole("algo.backtrack_iters", self.backtrack_iters)
-        loops = {"algo.value_epochs": self.value_epochs, "algo.cg_iters": self.cg_iters}
-        loops["algo.backtrack_iters"] = self.backtrack_iters
-        bounded_update(
-            {**loops, "algo.batch_size": self.batch_size},
-            "(algo.value_epochs + algo.cg_iters + algo.backtrack_iters) x algo.batch_size",
-            sum(loops.values()) * self.batch_size,
-        )
-
-
-class TRPO(OnPolicyAgent):
-    name = "trpo"
-    Config = TRPOConfig
-    HOOKS = frozenset({"advantages", "rewards"})
+class TRPO(TRPOSpec, OnPolicyAgent):
     MUST_BE_FINITE = frozenset({"kl", "surrogate_gain", "value_loss", "entropy", "std", "grad_norm"})
 
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
@@ -204,7 +166,3 @@ class TRPO(OnPolicyAgent):
             "explained_variance": explained_variance(b.values, b.returns),
             "advantage_mean": float(b.advantages.mean()),
         }
-
-
-# every baseline the paper cites normalises advantages
-register(Algorithm(TRPO, train_steps_per_s=1200.0, overrides={"adaptive": ["an"]}))

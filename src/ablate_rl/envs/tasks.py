@@ -57,7 +57,8 @@ def task_of(env: object) -> str:
     ``{name: finger_spin}`` and ``{suite: dmc, name: finger_spin}`` are ``finger_spin``;
     ``{suite: gym, name: Pendulum-v1}`` is ``gym:Pendulum-v1``.
     """
-    check(isinstance(env, DictConfig), "env", None, f"a task: {problem(None)}")
+    if not isinstance(env, DictConfig):  # the message lists dm_control's tasks: imported only here
+        check(False, "env", None, f"a task: {problem(None)}")
     assert isinstance(env, DictConfig)  # for the type checker: check raised otherwise
     unknown = sorted({str(key) for key in env.keys()} - ENV_KEYS)
     check(
@@ -69,8 +70,9 @@ def task_of(env: object) -> str:
     suite = env.get("suite", "dmc")
     check(suite in SUITES, "env.suite", suite, f"one of {', '.join(SUITES)}")
     gym = suite == "gym"
-    allowed = "a Gymnasium environment id, e.g. env=gym env.name=Pendulum-v1" if gym else f"a task: {problem(None)}"
-    check(not OmegaConf.is_missing(env, "name"), "env.name", "???", allowed)
+    if OmegaConf.is_missing(env, "name"):
+        allowed = "a Gymnasium environment id, e.g. env=gym env.name=Pendulum-v1" if gym else f"a task: {problem(None)}"
+        check(False, "env.name", "???", allowed)
     name = env.name
     check(
         gym or not str(name).startswith(GYM_PREFIX),

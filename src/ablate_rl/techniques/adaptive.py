@@ -28,82 +28,18 @@ minibatch (differentiated through).
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
-from functools import partial
 
 import torch
 
-from ablate_rl.checks import check, non_negative, one_of, positive, whole
-from ablate_rl.techniques.registry import Technique, register
-
-#: Option names, in the order the paper introduces them.
-NAMES = ("lrs", "an", "grad_clip", "kl_stop", "kl_cutoff")
-
-
-# -- configs (the one source of their defaults) -----------------------------------------------
-
-
-@dataclass
-class LRSConfig:
-    final_fraction: float = 0.0
-
-    def __post_init__(self):
-        check(0 <= self.final_fraction <= 1, "adaptive.lrs.final_fraction", self.final_fraction, "a number in [0, 1]")
-
-
-@dataclass
-class ANConfig:
-    eps: float = 1e-8
-
-    def __post_init__(self):
-        positive("adaptive.an.eps", self.eps)
-
-
-@dataclass
-class GradClipConfig:
-    max_norm: float = 0.5
-
-    def __post_init__(self):
-        positive("adaptive.grad_clip.max_norm", self.max_norm)
-
-
-@dataclass
-class KLStopConfig:
-    threshold: float = 0.01
-    scope: str = "batch"  # where the KL is estimated: the whole batch, or the current minibatch
-    check_every: int = 1  # scope=batch: check before every N-th policy minibatch step
-    margin: float = 1.0  # stop once KL > margin * threshold (Spinning Up uses 1.5)
-
-    def __post_init__(self):
-        positive("adaptive.kl_stop.threshold", self.threshold)
-        one_of("adaptive.kl_stop.scope", self.scope, ("batch", "minibatch"))
-        whole("adaptive.kl_stop.check_every", self.check_every)
-        check(
-            self.scope == "batch" or self.check_every == 1,
-            "adaptive.kl_stop.check_every",
-            self.check_every,
-            "1 with adaptive.kl_stop.scope=minibatch (it checks every minibatch)",
-        )
-        positive("adaptive.kl_stop.margin", self.margin)
-
-
-@dataclass
-class KLCutoffConfig:
-    threshold: float = 0.01
-    coef: float = 100.0
-
-    def __post_init__(self):
-        positive("adaptive.kl_cutoff.threshold", self.threshold)
-        non_negative("adaptive.kl_cutoff.coef", self.coef)
-
-
-ADAPTIVE_SCHEMAS = {
-    "lrs": LRSConfig,
-    "an": ANConfig,
-    "grad_clip": GradClipConfig,
-    "kl_stop": KLStopConfig,
-    "kl_cutoff": KLCutoffConfig,
-}
+from ablate_rl.techniques.configs import (  # noqa: F401  (their configs, re-exported)
+    ADAPTIVE_SCHEMAS,
+    NAMES,
+    ANConfig,
+    GradClipConfig,
+    KLCutoffConfig,
+    KLStopConfig,
+    LRSConfig,
+)
 
 
 class ConstantLR:
@@ -213,36 +149,3 @@ class KLCutoff(NoKLCutoff):
 def approx_kl(logp_old: torch.Tensor, logp_new: torch.Tensor) -> torch.Tensor:
     """The paper's sample estimate of KL(pi_old || pi_new)."""
     return (logp_old - logp_new).mean()
-
-
-# -- registration (the paper's order) -------------------------------------------------------
-
-register(
-    Technique(
-        "lrs",
-        LRSConfig,
-        frozenset({"learning_rate"}),
-        lambda c: partial(LinearLR, final_fraction=c.final_fraction),
-        lambda: ConstantLR,
-    )
-)
-register(Technique("an", ANConfig, frozenset({"advantages"}), lambda c: AdvantageNorm(c.eps), NoAdvantageNorm))
-register(Technique("grad_clip", GradClipConfig, frozenset({"gradients"}), lambda c: GradClip(c.max_norm), NoGradClip))
-register(
-    Technique(
-        "kl_stop",
-        KLStopConfig,
-        frozenset({"policy_kl_stop"}),
-        lambda c: KLStop(c.threshold, c.scope, c.check_every, c.margin),
-        NoKLStop,
-    )
-)
-register(
-    Technique(
-        "kl_cutoff",
-        KLCutoffConfig,
-        frozenset({"policy_kl_penalty"}),
-        lambda c: KLCutoff(c.threshold, c.coef),
-        NoKLCutoff,
-    )
-)

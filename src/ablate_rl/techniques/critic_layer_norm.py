@@ -5,22 +5,11 @@ Q network becomes ``act(LayerNorm(W x + b))``, with a learned gain (starting at 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import torch
 from torch import nn
 
-from ablate_rl.checks import positive
 from ablate_rl.nets import TwinQ
-from ablate_rl.techniques.registry import Technique, register
-
-
-@dataclass
-class CriticLayerNormConfig:
-    eps: float = 1e-5  # torch.nn.LayerNorm's
-
-    def __post_init__(self):
-        positive("adaptive.critic_layer_norm.eps", self.eps)
+from ablate_rl.techniques.configs import CriticLayerNormConfig  # noqa: F401  (re-exported)
 
 
 class LayerNormTwinQ(TwinQ):
@@ -67,8 +56,3 @@ class CriticLayerNorm:
 
     def critic_net(self, critic: TwinQ) -> TwinQ:
         return LayerNormTwinQ(critic, self.eps)
-
-
-register(
-    Technique("critic_layer_norm", CriticLayerNormConfig, frozenset({"critic_net"}), lambda c: CriticLayerNorm(c.eps))
-)

@@ -26,29 +26,14 @@ Only networks' linear layers are set: SAC's log-std head is not one of them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import torch
 from torch import nn
 
 from ablate_rl.nets import MLP, EnsembleLinear
+from ablate_rl.techniques.configs import SCHEMES, InitScheme  # noqa: F401  (re-exported)
 
-SCHEMES = ("default", "naive", "xavier", "kaiming", "lecun", "orthogonal")
 ROLES = ("policy", "value")
-
-
-@dataclass(frozen=True)
-class InitScheme:
-    name: str = "default"
-    policy_head_scale: float = 1.0
-    value_head_scale: float = 1.0
-
-    def __post_init__(self):
-        if self.name not in SCHEMES:
-            raise ValueError(f"init.name={self.name!r}; allowed: {', '.join(SCHEMES)}")
-        for key in ("policy_head_scale", "value_head_scale"):
-            if not getattr(self, key) > 0:
-                raise ValueError(f"init.{key}={getattr(self, key)}; allowed: a number > 0")
 
 
 def _weights(layer: nn.Linear | EnsembleLinear) -> list[torch.Tensor]:

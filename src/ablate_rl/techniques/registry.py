@@ -21,14 +21,14 @@ Hooks (what an agent that exposes one calls, and when):
 A technique that is not selected is absent: a slot holds its identity version, a pipeline is
 empty (an agent skips an empty one on its hot path). A selected technique's object is
 checkpointed with the agent when it has ``state_dict``/``load_state_dict``.
-Technique modules register on import; ``load()`` imports every module of this package, and every
-module an installed plugin names (``ablate_rl.plugins``).
+The package's techniques register in ``techniques.configs`` (torch-free: their configs, and builds
+that import each technique's module when a run builds it); ``load()`` imports it, and every module
+an installed plugin names (``ablate_rl.plugins``).
 """
 
 from __future__ import annotations
 
 import importlib
-import pkgutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -39,6 +39,8 @@ from hydra.core.config_store import ConfigStore
 GROUP = "adaptive"
 #: hooks at most one selected technique may fill
 SINGLE = frozenset({"value_loss"})
+#: the module that declares the package's techniques (it registers them on import)
+DECLARED_IN = "ablate_rl.techniques.configs"
 
 
 @dataclass(frozen=True)
@@ -64,19 +66,27 @@ def register(technique: Technique) -> Technique:
     return technique
 
 
+def lazy(path: str) -> Any:
+    """The object at ``"module:name"``, importing its module now (a build's heavy side loads late)."""
+    module, _, name = path.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
 def load() -> dict[str, Technique]:
-    """Every registered technique (importing each module of ``ablate_rl.techniques`` once, then the
-    plugins' ones: ``plugins.TECHNIQUES``), in the order of their modules' names and, within a
-    module, of registration (the plugins' after them): the same whichever module was imported first."""
-    import ablate_rl.techniques as package
+    """Every registered technique: the package's (``DECLARED_IN``: the paper's adaptive ones in its
+    order, ``NAMES``, then the others by name), then the plugins' (``plugins.TECHNIQUES``, in the order
+    they registered): the same order whichever module registered first."""
     from ablate_rl import plugins
 
-    modules = [f"{package.__name__}.{info.name}" for info in pkgutil.iter_modules(package.__path__)]
-    for module in modules:
-        importlib.import_module(module)
+    paper = list(importlib.import_module(DECLARED_IN).NAMES)
     plugins.load(plugins.TECHNIQUES, TECHNIQUES)
-    rank = {module: i for i, module in enumerate(modules)}
-    return dict(sorted(TECHNIQUES.items(), key=lambda item: rank.get(item[1].config.__module__, len(rank))))
+
+    def rank(name: str) -> tuple[bool, int, str]:
+        if TECHNIQUES[name].config.__module__ != DECLARED_IN:
+            return (True, 0, "")
+        return (False, paper.index(name) if name in paper else len(paper), name)
+
+    return {name: TECHNIQUES[name] for name in sorted(TECHNIQUES, key=rank)}
 
 
 def supported(agent_hooks: frozenset[str]) -> list[str]:

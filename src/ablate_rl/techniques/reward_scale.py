@@ -23,29 +23,9 @@ checkpointed with the agent.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from ablate_rl.checks import non_negative, positive, unit_interval
-from ablate_rl.techniques.registry import Technique, register
-
-
-@dataclass
-class RewardScaleConfig:
-    gamma: float | None = None  # the return's discount; None: the algorithm's algo.gamma
-    eps: float = 1e-8  # added to the variance (SB3's epsilon)
-    clip: float = 10.0  # |scaled reward| <= clip (SB3's clip_reward)
-    prior_var: float = 1.0  # the variance the moments start from (SB3's RunningMeanStd: 1)
-    prior_count: float = 1e-4  # its weight in steps (SB3's RunningMeanStd epsilon); 0: no prior
-
-    def __post_init__(self):
-        if self.gamma is not None:
-            unit_interval("adaptive.reward_scale.gamma", self.gamma)
-        positive("adaptive.reward_scale.eps", self.eps)
-        positive("adaptive.reward_scale.clip", self.clip)
-        non_negative("adaptive.reward_scale.prior_var", self.prior_var)
-        non_negative("adaptive.reward_scale.prior_count", self.prior_count)
+from ablate_rl.techniques.configs import RewardScaleConfig  # noqa: F401  (re-exported)
 
 
 class RewardScale:
@@ -104,13 +84,3 @@ class RewardScale:
     def load_state_dict(self, state: dict) -> None:
         self.ret = None if state["ret"] is None else np.array(state["ret"], np.float64)
         self.count, self.mean, self.var = float(state["count"]), float(state["mean"]), float(state["var"])
-
-
-register(
-    Technique(
-        "reward_scale",
-        RewardScaleConfig,
-        frozenset({"rewards"}),
-        lambda c: RewardScale(c.gamma, c.eps, c.clip, c.prior_var, c.prior_count),
-    )
-)

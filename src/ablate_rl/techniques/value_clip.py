@@ -6,20 +6,9 @@ to within ``clip`` of the value the batch was collected with,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import torch
 
-from ablate_rl.checks import positive
-from ablate_rl.techniques.registry import Technique, register
-
-
-@dataclass
-class ValueClipConfig:
-    clip: float = 0.2  # baselines uses the policy's clip range
-
-    def __post_init__(self):
-        positive("adaptive.value_clip.clip", self.clip)
+from ablate_rl.techniques.configs import ValueClipConfig  # noqa: F401  (re-exported)
 
 
 class ValueClip:
@@ -29,6 +18,3 @@ class ValueClip:
     def value_loss(self, pred: torch.Tensor, old_pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         clipped = old_pred + (pred - old_pred).clamp(-self.clip, self.clip)
         return torch.max((pred - target).pow(2), (clipped - target).pow(2)).mean()
-
-
-register(Technique("value_clip", ValueClipConfig, frozenset({"value_loss"}), lambda c: ValueClip(c.clip)))
