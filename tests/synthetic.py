@@ -246,3 +246,16 @@ def make_demo(root: Path) -> Path:
         kl={"lrs+an": 0.03, "lrs+an+kl_cutoff": 0.01},
         baseline={"adaptive": "lrs+an"},
     )
+
+
+def make_td3_init(root: Path) -> Path:
+    """Three of `td3_init`'s arms on the default tasks and seeds: final returns 500 (naive), 350
+    (kaiming) and 750 (orthogonal) planted."""
+    return make_study(
+        root,
+        "td3_init",
+        {a: {"init": a} for a in ("naive", "kaiming", "orthogonal")},
+        {"naive": 500.0, "kaiming": 350.0, "orthogonal": 750.0},
+        algo="td3",
+        seed=1,
+    )

@@ -19,14 +19,7 @@ from ablate_rl.analysis.report import build_all
 @pytest.fixture(scope="module")
 def runset(tmp_path_factory) -> load.RunSet:
     root = tmp_path_factory.mktemp("pool") / "runs"
-    synthetic.make_study(
-        root,
-        "td3_init",
-        {a: {"init": a} for a in ("naive", "kaiming", "orthogonal")},
-        {"naive": 500.0, "kaiming": 350.0, "orthogonal": 750.0},
-        algo="td3",
-        seed=1,
-    )
+    synthetic.make_td3_init(root)
     return load.load_runs(root, use_cache=False)
 
 
@@ -80,14 +73,7 @@ def test_an_unchanged_study_is_reused_and_a_changed_one_rebuilt(tmp_path, monkey
     from ablate_rl.analysis import pool
 
     root = tmp_path / "runs"
-    synthetic.make_study(
-        root,
-        "td3_init",
-        {a: {"init": a} for a in ("naive", "kaiming", "orthogonal")},
-        {"naive": 500.0, "kaiming": 350.0, "orthogonal": 750.0},
-        algo="td3",
-        seed=1,
-    )
+    synthetic.make_td3_init(root)
     recipes = [r for r in load_recipes(DEFAULT_RECIPES) if r.study == "td3_init"]
     out = tmp_path / "out"
     first = build_all(load.load_runs(root), recipes, out, studies=["td3_init"], n_resamples=200)

@@ -22,14 +22,7 @@ RECIPES = DEFAULT_RECIPES
 def runs(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("report") / "runs"
     synthetic.make_demo(root)
-    synthetic.make_study(
-        root,
-        "td3_init",
-        {a: {"init": a} for a in ("naive", "kaiming", "orthogonal")},
-        {"naive": 500.0, "kaiming": 350.0, "orthogonal": 750.0},
-        algo="td3",
-        seed=1,
-    )
+    synthetic.make_td3_init(root)
     return root
 
 

@@ -7,18 +7,11 @@ from pathlib import Path
 import pytest
 
 from ablate_rl.progress import final_evaluation
+from helpers import TINY as HELPERS_TINY
 from slurm_helpers import Launch, job_logs, job_name, run_dirs, status, unique_study
 
-#: a tiny PPO budget with ``progress`` at its default: a SLURM job has no TTY, so it writes lines
-TINY = [
-    "steps=2048",
-    "eval.every=1024",
-    "eval.episodes=2",
-    "algo.batch_size=512",
-    "algo.minibatch_size=128",
-    "algo.epochs=2",
-    "log.progress_fraction=0.5",
-]
+#: the tests' tiny PPO budget with ``progress`` at its default: a SLURM job has no TTY, so it writes lines
+TINY = [o for o in HELPERS_TINY if o != "progress=false"] + ["log.progress_fraction=0.5"]
 
 
 def logs_of(study_dir: Path, suffix: str) -> str:

@@ -6,17 +6,8 @@ import pandas as pd
 import pytest
 
 import ablate_rl.slurm as slurm
+from helpers import TINY
 from slurm_helpers import Launch, job_logs, job_name, run_dirs, slurm_job, status, unique_study, wait_sacct_state
-
-TINY = [
-    "steps=2048",
-    "eval.every=1024",
-    "eval.episodes=2",
-    "algo.batch_size=512",
-    "algo.minibatch_size=128",
-    "algo.epochs=2",
-    "progress=false",
-]
 
 
 @pytest.mark.slurm
