@@ -1,18 +1,21 @@
 """Time the analysis on a synthetic runs tree the size of the paper's grid.
 
-Builds ~3600 run folders x 100 evaluations (the ten studies of the analysis recipes, six
-tasks, 23 seeds) in a temporary folder, then times: loading without cache, loading and
-writing the Parquet cache, loading from the cache, the completeness report, per-step curve
-summaries with bootstrap CIs, per-run scores, every effect table and every across-task
-aggregate. Single process; prints a Markdown table.
+Builds the paper's grid as run folders x 100 evaluations (the ten studies of the analysis
+recipes, six tasks, the paper's 10 seeds) in a temporary folder, then times: loading without
+cache, loading and writing the Parquet cache, loading from the cache, the completeness report,
+per-step curve summaries, per-run scores, every effect table and every across-task aggregate,
+the claims (in this process), then the whole ``analysis report`` as a user runs it (a fresh
+process: into a new output folder, then again with nothing changed, when every study's figures
+are reused). Prints a Markdown table.
 
-    python benchmarks/bench_analysis.py [--seeds 23] [--evals 100] [--resamples 2000] [--keep DIR]
+    python benchmarks/bench_analysis.py [--seeds 10] [--evals 100] [--resamples 2000] [--jobs N] [--keep DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -106,12 +109,19 @@ def analyse(runset, resamples: int) -> tuple[int, int]:
     return rows
 
 
+def run(command: list[str]) -> None:
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode:
+        sys.exit(f"{' '.join(command)} exited {done.returncode}:\n{done.stderr[-2000:]}")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--seeds", type=int, default=23)
+    p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--evals", type=int, default=100)
     p.add_argument("--resamples", type=int, default=2000)
     p.add_argument("--keep", type=Path, default=None, help="build the tree here and keep it")
+    p.add_argument("--jobs", type=int, default=None, help="the report's worker processes (default: its own)")
     args = p.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench_analysis_")) if args.keep is None else args.keep
     root = tmp / "runs"
@@ -140,6 +150,10 @@ def main() -> None:
             "claims of analysis/claims.yaml (verdicts)",
             lambda: claims.evaluate(runset, *claims.load_claims(DEFAULT_CLAIMS)),
         )
+        report = [sys.executable, "-m", "ablate_rl.analysis", "report", str(root), "--out", str(tmp / "report")]
+        report += ["--quiet", "--resamples", str(args.resamples)] + (["--jobs", str(args.jobs)] if args.jobs else [])
+        timed(results, "analysis report, a new output folder (a fresh process)", lambda: run(report))
+        timed(results, "analysis report again, nothing changed (figures reused)", lambda: run(report))
         print(
             f"{n_runs} runs x {args.evals} evaluations = {len(runset.evals)} rows; "
             f"{rows} effect-table rows; {args.resamples} bootstrap resamples\n"
