@@ -339,6 +339,7 @@ def save_figure(fig, out_dir: Path, name: str) -> list[Path]:
     paths = [out_dir / f"{name}.png", out_dir / f"{name}.pdf"]
     png, pdf = io.BytesIO(), io.BytesIO()
     fig.savefig(png, format="png", dpi=150)
+    fig.set_layout_engine("none")  # the PDF keeps the layout the PNG's draw computed (computed once)
     fig.savefig(pdf, format="pdf", metadata={"CreationDate": None})
     for path, buffer in zip(paths, (png, pdf)):
         atomic_write_bytes(path, buffer.getvalue())

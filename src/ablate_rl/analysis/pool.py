@@ -58,7 +58,8 @@ class RecipeBuilds:
         self.ctx, self.recipes = ctx, recipes
         self.jobs = max(1, jobs)
         self.executor: ProcessPoolExecutor | None = None
-        self.keys = [reuse.key(ctx, r) for r in recipes]
+        studies: dict[str, bytes] = {}  # each study's digest, computed once
+        self.keys = [reuse.key(ctx, r, studies) for r in recipes]
         self.reused = [reuse.lookup(ctx, r, k) for r, k in zip(recipes, self.keys)]
         self.futures: dict[int, Future] = {}
 

@@ -42,28 +42,29 @@ def _code() -> str:
 
 
 def _frame_hash(frame: pd.DataFrame) -> bytes:
-    if frame.empty:
-        return b"empty:" + ",".join(map(str, frame.columns)).encode()
-    values = pd.util.hash_pandas_object(frame.astype(str), index=False).to_numpy()
-    return ",".join(map(str, frame.columns)).encode() + values.tobytes()
+    """The frame's columns and values, hashed column by column (a column of lists or dicts as text)."""
+    parts = [",".join(map(str, frame.columns)).encode()]
+    for name in frame.columns:
+        column = frame[name]
+        try:
+            values = pd.util.hash_pandas_object(column, index=False)
+        except TypeError:  # unhashable cells
+            values = pd.util.hash_pandas_object(column.astype(str), index=False)
+        parts.append(values.to_numpy().tobytes())
+    return b"\0".join(parts)
 
 
-def key(ctx: Context, recipe: Recipe) -> str | None:
-    """The recipe's key, or ``None`` when it is always built (also without the cache: ``--no-cache``)."""
-    if not ctx.use_cache or recipe.study is None or recipe.data:
-        return None
-    rs = ctx.runset
-    runs = rs.runs[rs.runs["study"] == recipe.study]
+def _study_digest(rs, study: str) -> bytes:
+    """What every recipe of ``study`` is drawn from: its rows, study.json and its runs' logs' stats."""
+    runs = rs.runs[rs.runs["study"] == study]
     names = set(runs["run"].astype(str))
-    digest = hashlib.sha1(f"{RECORD_VERSION}|{_code()}".encode())
-    settings = {"states": list(ctx.states), "n_resamples": ctx.n_resamples, "base_dir": str(ctx.base_dir)}
-    digest.update(json.dumps([dataclasses.asdict(recipe), settings], sort_keys=True, default=str).encode())
-    digest.update(json.dumps(rs.studies.get(recipe.study), sort_keys=True, default=str).encode())
-    digest.update(json.dumps(rs.arm_keys.get(recipe.study), sort_keys=True, default=str).encode())
+    digest = hashlib.sha1()
+    digest.update(json.dumps(rs.studies.get(study), sort_keys=True, default=str).encode())
+    digest.update(json.dumps(rs.arm_keys.get(study), sort_keys=True, default=str).encode())
     for frame in (
         runs,
-        rs.evals[rs.evals["run"].astype(str).isin(names)],
-        rs.expected[rs.expected["study"] == recipe.study],
+        rs.evals[rs.evals["run"].isin(names)],
+        rs.expected[rs.expected["study"] == study],
         rs.issues[rs.issues["run"].astype(str).isin(names)] if "run" in rs.issues else rs.issues,
     ):
         digest.update(_frame_hash(frame))
@@ -74,6 +75,21 @@ def key(ctx: Context, recipe: Recipe) -> str | None:
             except OSError:
                 continue
             digest.update(f"{name}/{log}\t{st.st_size}\t{st.st_mtime_ns}\n".encode())
+    return digest.digest()
+
+
+def key(ctx: Context, recipe: Recipe, studies: dict[str, bytes] | None = None) -> str | None:
+    """The recipe's key, or ``None`` when it is always built (also without the cache: ``--no-cache``);
+    ``studies`` keeps each study's digest for the next recipe of the same study."""
+    if not ctx.use_cache or recipe.study is None or recipe.data:
+        return None
+    studies = {} if studies is None else studies
+    if recipe.study not in studies:
+        studies[recipe.study] = _study_digest(ctx.runset, recipe.study)
+    digest = hashlib.sha1(f"{RECORD_VERSION}|{_code()}".encode())
+    settings = {"states": list(ctx.states), "n_resamples": ctx.n_resamples, "base_dir": str(ctx.base_dir)}
+    digest.update(json.dumps([dataclasses.asdict(recipe), settings], sort_keys=True, default=str).encode())
+    digest.update(studies[recipe.study])
     return digest.hexdigest()
 
 
