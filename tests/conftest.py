@@ -27,3 +27,13 @@ def scratch_sweep(tmp_runs):
         return name
 
     return write
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """A test that draws a figure without saving it leaves it open; close every figure after each test."""
+    yield
+    import sys
+
+    if "matplotlib.pyplot" in sys.modules:  # only where a test drew: importing pyplot costs time
+        sys.modules["matplotlib.pyplot"].close("all")
