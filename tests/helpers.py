@@ -57,3 +57,17 @@ def eval_frame(run_dir: Path) -> pd.DataFrame:
 
 def to_yaml(cfg) -> str:
     return OmegaConf.to_yaml(cfg)
+
+
+def assert_plan_refused(sweep: str, words) -> None:
+    """Planning study ``sweep`` fails in one line holding every one of ``words``."""
+    import pytest
+
+    from ablate_rl.config import ConfigError
+    from ablate_rl.study import plan
+
+    with pytest.raises(ConfigError) as e:
+        plan([f"sweep={sweep}"], multirun=True)
+    assert "\n" not in str(e.value)
+    for w in words:
+        assert w in str(e.value), str(e.value)

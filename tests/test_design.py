@@ -7,7 +7,7 @@ import pytest
 from ablate_rl.config import ConfigError
 from ablate_rl.design import Choice, Design
 from ablate_rl.study import plan
-from helpers import cli, run_dirs
+from helpers import assert_plan_refused, cli, run_dirs
 
 HEAD = """# @package _global_
 defaults:
@@ -141,12 +141,7 @@ BAD = [
 @pytest.mark.parametrize("design_line,choice_line,words", BAD, ids=[b[2][0] for b in BAD])
 def test_bad_design_input_fails_before_training_in_one_line(scratch_sweep, design_line, choice_line, words):
     text = HEAD.format(name="_scratch_bad") + f"{design_line}\nchoices:\n{choice_line}\n" + GRID
-    name = scratch_sweep("_scratch_bad", text)
-    with pytest.raises(ConfigError) as e:
-        plan([f"sweep={name}"], multirun=True)
-    assert "\n" not in str(e.value)
-    for w in words:
-        assert w in str(e.value), str(e.value)
+    assert_plan_refused(scratch_sweep("_scratch_bad", text), words)
 
 
 @pytest.mark.parametrize(

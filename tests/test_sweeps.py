@@ -8,6 +8,7 @@ from ablate_rl import catalog
 from ablate_rl.analysis.recipes import load_recipes
 from ablate_rl.config import ConfigError
 from ablate_rl.study import CONF_DIR, main, plan
+from helpers import assert_plan_refused
 
 RECIPES = CONF_DIR.parent / "analysis" / "recipes.yaml"
 SHIPPED = catalog.studies([CONF_DIR])
@@ -183,9 +184,4 @@ def test_command_line_narrows_a_study():
     ],
 )
 def test_malformed_study_files_fail_in_one_line(scratch_sweep, text, words):
-    name = scratch_sweep("_scratch_bad", text)
-    with pytest.raises(ConfigError) as e:
-        plan([f"sweep={name}"], multirun=True)
-    assert "\n" not in str(e.value)
-    for w in words:
-        assert w in str(e.value), str(e.value)
+    assert_plan_refused(scratch_sweep("_scratch_bad", text), words)
