@@ -5,10 +5,11 @@ PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 UV     := $(VENV)/bin/uv
 QUIET  := 2>&1 | grep -v "is ignored: it is neither" || true
-# Where the torch CPU wheel of the lock (torch==2.13.0+cpu) lies; a folder or a find-links URL.
+# Where the torch CPU wheel of the lock (torch==2.13.0+cpu) lies; a folder or a find-links URL
+# (default: a local wheel folder where there is one, else PyTorch's CPU index).
 # The extras the lock holds: all but wandb (about 25 packages of its own; `pip install wandb` to use it).
 LOCK_EXTRAS := dev bench video tensorboard tune gymnasium
-FIND_LINKS ?= /opt/wheels
+FIND_LINKS ?= $(if $(wildcard /opt/wheels/torch-*.whl),/opt/wheels,https://download.pytorch.org/whl/cpu/torch/)
 UV_VERSION := $(shell sed -n 's/^uv==//p' requirements.lock)
 S      ?= td3_init
 SMOKE  ?= 0

@@ -34,7 +34,7 @@ def test_the_options_read_from_source_are_those_the_registries_register():
     assert sorted(d.name for d in helptext.declared("adaptive")) == sorted(registry.load())
     declared = {d.name: d.selects for d in helptext.declared("algo")}
     assert declared == {name: dict(a.overrides) for name, a in algos.load().items()}
-    assert declared["ppo"] == {"adaptive": ["lrs", "an", "kl_cutoff"]}  # what README's "Running" says
+    assert declared["ppo"] == {"adaptive": ["lrs", "an", "kl_cutoff"]}  # what docs/running.md says
 
 
 def test_a_registration_the_reader_cannot_follow_is_not_listed():
