@@ -3,14 +3,14 @@
 `load_runs(root)` returns a `RunSet`: one row per run folder (`runs`), one row per
 (run, evaluation) (`evals`), the problems found (`issues`, one row each, with the run's
 path) and each study's expected grid (`expected`). Nothing is dropped silently: a run with
-broken logs stays in `runs` with its issues, and only the analysis chooses what to use.
+broken logs stays in `runs` with its issues (the checks that find them: `quality`), and only the
+analysis chooses what to use.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,7 +22,7 @@ import yaml
 from ablate_rl.logger import log_path
 from ablate_rl.names import inside, slug, unsafe
 
-from . import cache, grid
+from . import cache, grid, quality
 from .csvlog import RUN, read_logs
 from .factors import GROUP_KEYS, STATES, config_value, is_factor_key, override_values, split_top_level
 
@@ -153,19 +153,6 @@ def _hydra_choices(run_dir: Path) -> dict:
         return {}
 
 
-def mixed_code(history) -> str | None:
-    """Which code wrote which steps, when status.json's attempts ran more than one code."""
-    if not isinstance(history, list):
-        return None
-    wrote = [h for h in history if isinstance(h, dict) and (h.get("to_step") or 0) > (h.get("from_step") or 0)]
-    code = lambda h: (h.get("version"), h.get("git_rev"), json.dumps(h.get("versions"), sort_keys=True))  # noqa: E731
-    if len({code(h) for h in wrote}) < 2:
-        return None
-    return ", ".join(
-        f"steps {h.get('from_step') or 0}-{h.get('to_step')} by {h.get('version')} ({h.get('git_rev')})" for h in wrote
-    )
-
-
 def read_run(run_dir: Path, root: Path) -> dict:
     """The metadata of one run folder, as a grid entity plus `state`, `steps`, `issues`."""
     issues: list[str] = []
@@ -200,9 +187,7 @@ def read_run(run_dir: Path, root: Path) -> dict:
         if missing:
             choices = _hydra_choices(run_dir)
             values.update({k: str(choices[k]) for k in missing if k in choices})
-    mixed = mixed_code(status.get("history"))
-    if mixed:
-        issues.append(f"resumed under other code: {mixed}")
+    quality.resumed_under_other_code(status.get("history"), issues)
     state = status.get("state", "unknown")
     if state not in STATES:
         issues.append(f"status.json: unknown state {state!r}")
@@ -231,20 +216,6 @@ def _versions_label(versions) -> str | None:
     return " ".join(f"{k}={versions[k]}" for k in sorted(versions))
 
 
-def _flag_mixed_versions(runs: list[dict]) -> None:
-    """A study whose runs were made under different library versions: each run says so (arms too)."""
-    labels = {r["versions"] for r in runs if r.get("versions")}
-    if len(labels) < 2:
-        return
-    for r in runs:
-        arm_labels = {o["versions"] for o in runs if o["arm"] == r["arm"] and o.get("versions")}
-        where = f"arm {r['arm']}" if len(arm_labels) > 1 else "study"
-        r["issues"].append(
-            f"mixed library versions in the {where} ({len(labels)} installs); "
-            f"this run: {r.get('versions') or 'not recorded'}"
-        )
-
-
 def _precision_label(recorded, cfg) -> str | None:
     """``'networks=bfloat16 search=float32'``: the arithmetic status.json records
     (``ablate_rl.precision``); for a run from before it was recorded, what its config asked for
@@ -258,33 +229,6 @@ def _precision_label(recorded, cfg) -> str | None:
         if algo.get("name") == "cgp":
             recorded["search"] = algo.get("cem_precision", "float32")
     return " ".join(f"{k}={recorded[k]}" for k in sorted(recorded))
-
-
-PRECISION_KEYS = {"algo.precision", "algo.cem_precision"}
-
-
-def _flag_mixed_precision(runs: list[dict], arm_keys: list[str]) -> None:
-    """Runs of one study computed at different precisions: where precision is a factor of the
-    study (``arm_keys``), only an arm that mixes them is flagged (its arms differ on purpose);
-    where it is not, every run of the study is, since its contrasts would be confounded with it."""
-    labels = {r["precision"] for r in runs if r.get("precision")}
-    if len(labels) < 2:
-        return
-    by_arm: dict[str, set[str]] = {}
-    for r in runs:
-        if r.get("precision"):
-            by_arm.setdefault(r["arm"], set()).add(r["precision"])
-    a_factor = bool(PRECISION_KEYS & set(arm_keys))
-    for r in runs:
-        arm_labels = by_arm.get(r["arm"], set())
-        if a_factor and len(arm_labels) < 2:
-            continue
-        where = f"arm {r['arm']}" if len(arm_labels) > 1 else "study (precision is not one of its factors)"
-        shown = arm_labels if len(arm_labels) > 1 else labels
-        r["issues"].append(
-            f"mixed precisions in the {where} ({'; '.join(sorted(shown))}); "
-            f"this run: {r.get('precision') or 'not recorded'}"
-        )
 
 
 def safe_study(name, issues: list[str]) -> str:
@@ -347,93 +291,13 @@ def _sane_study(data, problems: list[str]) -> dict:
     return {**data, "jobs": good, "factors": factors, "baseline": baseline, "study": study}
 
 
-def _log_checks(records: list[dict], frame: pd.DataFrame, headers: list[tuple]) -> None:
-    """Evaluation counts, last steps and the issues they reveal (short runs, odd columns)."""
+def _count_evals(records: list[dict], frame: pd.DataFrame) -> None:
+    """Each run's number of evaluations (``n_evals``) and its last evaluation's step (``last_step``)."""
     counts = frame.groupby(RUN).size() if len(frame) else pd.Series(dtype=int)
     last = frame.groupby(RUN)["step"].max() if "step" in frame else pd.Series(dtype=float)
-    by_study: dict[str, list[tuple]] = {}
-    for r, h in zip(records, headers):
-        if h:
-            by_study.setdefault(r["study"], []).append(h)
-    common = {s: max(set(hs), key=hs.count) for s, hs in by_study.items()}
     for i, r in enumerate(records):
         r["n_evals"] = int(counts.get(i, 0))
         r["last_step"] = grid._int_or_none(last.get(i)) if r["n_evals"] else None
-        header = headers[i]
-        if header:
-            missing = [c for c in EVAL_COLUMNS if c not in header]
-            if missing:
-                r["issues"].append(f"eval.csv: columns of an older version? missing {missing}")
-            elif header != common.get(r["study"]):
-                r["issues"].append("eval.csv: columns differ from the other runs of the study")
-        if r["state"] == "completed" and r["steps"] is not None and (r["last_step"] or 0) < r["steps"]:
-            r["issues"].append(f"stops short: last evaluation at step {r['last_step']} of {r['steps']}")
-        if r["state"] == "completed" and r["n_evals"] == 0 and not any(s.startswith("eval.csv") for s in r["issues"]):
-            r["issues"].append("eval.csv: no evaluation rows")
-    _row_checks(records, frame)
-
-
-LEFT_OUT = " (run left out of the statistics)"  # the suffix of every issue that makes a run unusable
-
-
-def _whole_steps(frame: pd.DataFrame, records: list[dict]) -> pd.DataFrame:
-    """Drop the rows whose step is not a finite whole number (``inf``, text read as NaN): no grid
-    places them; their run is flagged and left out."""
-    if not len(frame) or "step" not in frame:
-        return frame
-    step = frame["step"].to_numpy(dtype=float)
-    bad = ~np.isfinite(step) | (step != np.round(step))
-    if not bad.any():
-        return frame
-    for i, n in frame.loc[bad, RUN].value_counts().items():
-        records[int(i)]["issues"].append(
-            f"eval.csv: {n} row(s) whose step is not a finite whole number (dropped){LEFT_OUT}"
-        )
-    return frame.loc[~bad].reset_index(drop=True)
-
-
-def _row_checks(records: list[dict], frame: pd.DataFrame) -> None:
-    """Rows no statistic may use: non-finite returns, repeated steps, steps beyond the budget."""
-    if not len(frame) or "step" not in frame:
-        return
-    ret = frame["return_mean"].to_numpy(dtype=float) if "return_mean" in frame else None
-    bad_return = frame.loc[~np.isfinite(ret), RUN].value_counts() if ret is not None else pd.Series(dtype=int)
-    repeated = frame.loc[frame.duplicated([RUN, "step"]), RUN].value_counts()
-    for i, r in enumerate(records):
-        if bad_return.get(i):
-            r["issues"].append(f"eval.csv: {bad_return[i]} non-finite return_mean (NaN or inf){LEFT_OUT}")
-        if repeated.get(i):
-            r["issues"].append(f"eval.csv: {repeated[i]} repeated step(s){LEFT_OUT}")
-        if r["steps"] is not None and r["last_step"] is not None and r["last_step"] > r["steps"]:
-            r["issues"].append(
-                f"eval.csv: an evaluation at step {r['last_step']}, beyond the budget steps={r['steps']}{LEFT_OUT}"
-            )
-
-
-def _arm_checks(records: list[dict], frame: pd.DataFrame) -> None:
-    """Within one (study, arm), every run has the arm's budget and evaluation steps (the most
-    common ones); runs that stop early (not completed) need only a prefix of those steps."""
-    grids = frame.groupby(RUN)["step"].agg(tuple) if len(frame) and "step" in frame else pd.Series(dtype=object)
-    arms: dict[tuple, list[int]] = {}
-    for i, r in enumerate(records):
-        arms.setdefault((r["study"], r["arm"]), []).append(i)
-    for members in arms.values():
-        budgets = Counter(records[i]["steps"] for i in members if records[i]["steps"] is not None)
-        budget = budgets.most_common(1)[0][0] if budgets else None
-        full = Counter(grids.get(i) for i in members if records[i]["state"] == "completed" and i in grids)
-        grid = full.most_common(1)[0][0] if full else None
-        for i in members:
-            r = records[i]
-            if budget is not None and r["steps"] is not None and r["steps"] != budget:
-                r["issues"].append(f"budget steps={r['steps']} differs from its arm's steps={budget}{LEFT_OUT}")
-            mine = grids.get(i)
-            if grid is None or mine is None or r["steps"] != budget:
-                continue
-            if mine != grid and (r["state"] == "completed" or mine != grid[: len(mine)]):
-                r["issues"].append(
-                    f"eval.csv: evaluation steps differ from its arm's ({len(mine)} steps, "
-                    f"the arm's {len(grid)}){LEFT_OUT}"
-                )
 
 
 def _resolve_studies(records: list[dict], studies: dict[str, dict]) -> tuple[dict[str, list[str]], list[dict]]:
@@ -458,16 +322,10 @@ def _resolve_studies(records: list[dict], studies: dict[str, dict]) -> tuple[dic
                 }
             )
         if study_json and study_json.get("jobs"):
-            for i in sorted(unmatched):
-                runs[i]["issues"].append("not in the grid of study.json")
-        _flag_mixed_versions(runs)
-        _flag_mixed_precision(runs, arm_keys[name])
-        seen: dict[tuple, str] = {}
-        for r in runs:
-            cell = (r["arm"], r["values"].get("env"), r["seed"])
-            if cell in seen:
-                r["issues"].append(f"duplicate of {seen[cell]} (same arm, env and seed)")
-            seen.setdefault(cell, r["run"])
+            quality.outside_grid(runs, unmatched)
+        quality.mixed_versions(runs)
+        quality.mixed_precision(runs, arm_keys[name])
+        quality.duplicates(runs)
     return arm_keys, expected_rows
 
 
@@ -478,7 +336,7 @@ def _runs_frame(records: list[dict], has_return: list[bool]) -> pd.DataFrame:
     for r, ok in zip(records, has_return):
         row = {"run": r["run"], "study": r["study"], "job": r["job"], "arm": r["arm"]}
         row.update({k: r["values"].get(k) for k in keys})
-        short = any(s.startswith("stops short") or s.endswith(LEFT_OUT) for s in r["issues"])
+        short = any(s.startswith("stops short") or s.endswith(quality.LEFT_OUT) for s in r["issues"])
         row.update(
             seed=r["seed"],
             state=r["state"],
@@ -540,10 +398,11 @@ def build(
     frame, log_issues, headers = read_logs([None if o else p for p, o in zip(logs, outside)])
     for r, extra, out in zip(records, log_issues, outside):
         r["issues"].extend([f"eval.csv: {out}"] if out else extra)
-    frame = _whole_steps(frame, records)
-    _log_checks(records, frame, headers)
-    arm_keys, expected = _resolve_studies(records, studies)
-    _arm_checks(records, frame)
+    frame = quality.whole_steps(frame, records)
+    _count_evals(records, frame)
+    quality.check_logs(records, frame, headers, EVAL_COLUMNS)
+    arm_keys, expected = _resolve_studies(records, studies)  # with the checks of each study's runs
+    quality.check_arms(records, frame)
     has_return = ["return_mean" in h for h in headers]
     runs = _runs_frame(records, has_return)
     for col in EVAL_COLUMNS:

@@ -13,7 +13,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps
 
-from .load import LEFT_OUT, RunSet
+from .load import RunSet
+from .quality import LEFT_OUT
 from .scores import run_scores
 
 RULES = ("floor", "drop")
