@@ -144,7 +144,7 @@ def markers(steps: int) -> tuple[str, str]:
 
 
 def launcher() -> str:
-    return "local" if (ROOT / "src" / "ablate_rl" / "conf" / "hydra" / "launcher" / "local.yaml").exists() else "basic"
+    return "local" if (ROOT / "conf" / "hydra" / "launcher" / "local.yaml").exists() else "basic"
 
 
 def launch(args) -> None:

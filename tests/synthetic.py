@@ -235,7 +235,7 @@ DEMO_ARMS = {"lrs+an": {"adaptive": ["lrs", "an"]}, "lrs+an+kl_cutoff": {"adapti
 
 
 def make_demo(root: Path) -> Path:
-    """The `demo` study's two arms (conf/sweep/demo.yaml) on cartpole_balance, 3 seeds, with a
+    """The `demo` study's two arms (sweeps/demo.yaml) on cartpole_balance, 3 seeds, with a
     train.csv KL per run: final returns 600 (`lrs+an`, the baseline) and 800 planted."""
     return make_study(
         root,

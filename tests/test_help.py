@@ -67,12 +67,12 @@ def test_help_lists_the_studies_shipped_and_the_users_and_flags_a_broken_file(tm
     write(tmp_runs, "sweep/broken.yaml", "a: [\n")
     out = help_of(tmp_runs, "algo=td3", "-h").stdout  # -h anywhere
     studies = out.split("== Studies")[1].split("\n\n")[0]
-    shipped, yours = studies.split("\nyours (conf/sweep):\n")
+    shipped, yours = studies.split("\nyours (user_conf/sweep):\n")
     assert [ln.split()[0] for ln in shipped.splitlines()[2:]] == [
         s for s in group_options("sweep") if s not in ("mine", "broken")
     ]
     assert yours.splitlines()[0].split() == ["mine", "My", "own", "study"]
-    assert yours.splitlines()[1].startswith("unreadable: conf/sweep/broken.yaml: invalid YAML")
+    assert yours.splitlines()[1].startswith("unreadable: user_conf/sweep/broken.yaml: invalid YAML")
     assert out.index("== Tools") < out.index("== Hydra's flags ==") and "--multirun,-m : Run multiple jobs" in out
 
 

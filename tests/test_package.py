@@ -106,8 +106,8 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
     run([UV, "pip", "install", "--offline", "--no-deps", "--python", python, wheel], tmp_path, env)
 
     work = tmp_path / "work"  # the user's folder, with an option of its own in conf/
-    (work / "conf" / "tuned").mkdir(parents=True)
-    (work / "conf" / "tuned" / "tiny.yaml").write_text("# @package _global_\neval:\n  episodes: 1\n")
+    (work / "user_conf" / "tuned").mkdir(parents=True)
+    (work / "user_conf" / "tuned" / "tiny.yaml").write_text("# @package _global_\neval:\n  episodes: 1\n")
     paths = [Path(p) for p in run([python, "-c", WHERE], work, env).split()]
     for p in paths:
         assert p.is_file() and p.is_relative_to(venv), p  # installed, not the source tree
@@ -155,4 +155,4 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
         env,
     )
     assert (work / "figs" / "report.md").is_file()
-    assert sorted(p.name for p in work.iterdir()) == ["conf", "figs", "runs_smoke"]  # nothing else written
+    assert sorted(p.name for p in work.iterdir()) == ["figs", "runs_smoke", "user_conf"]  # nothing else written

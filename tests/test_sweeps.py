@@ -4,13 +4,13 @@ about itself (``ablate_rl.catalog``) is what every list of studies reads."""
 import pytest
 import yaml
 
-from ablate_rl import catalog
+from ablate_rl import catalog, layout
 from ablate_rl.analysis.recipes import load_recipes
 from ablate_rl.config import ConfigError
 from ablate_rl.study import CONF_DIR, main, plan
 from helpers import assert_plan_refused
 
-RECIPES = CONF_DIR.parent / "analysis" / "recipes.yaml"
+RECIPES = layout.RECIPES
 SHIPPED = catalog.studies([CONF_DIR])
 GRIDS = [s.name for s in SHIPPED if s.design is None]  # a drawn design's jobs are no product (test_design)
 PAPER_TASKS = {"cartpole_balance", "cartpole_swingup", "acrobot_swingup", "cheetah_run", "hopper_hop", "walker_run"}
@@ -42,7 +42,7 @@ def test_study_expands_to_its_grid_and_every_job_validates(study):
 
 
 def test_every_study_file_says_what_it_is():
-    assert len(SHIPPED) == len(list((CONF_DIR / "sweep").glob("*.yaml")))
+    assert len(SHIPPED) == len(list(layout.SWEEPS_DIR.glob("*.yaml")))
     for s in SHIPPED:
         assert yaml.safe_load(s.path.read_text())["study"] == s.name  # its runs land in runs/<its name>/
         assert s.title or s.description, s.name

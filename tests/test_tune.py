@@ -107,7 +107,7 @@ def test_tuning_killed_and_resumed_writes_an_override_file_a_study_uses(tmp_path
     import optuna
 
     name = f"test_{uuid.uuid4().hex[:8]}"
-    override = tmp_path / "conf" / "tuned" / f"{name}.yaml"  # the user's config folder of the cwd
+    override = tmp_path / "user_conf" / "tuned" / f"{name}.yaml"  # the user's config folder of the cwd
     study_dir = tmp_path / "runs" / f"tune_{name}"
     try:
         with open(tmp_path / "first.log", "w") as out:

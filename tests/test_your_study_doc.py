@@ -80,15 +80,15 @@ def test_the_doc_marks_its_files_and_commands():
 def test_the_docs_study_plans_as_written(tmp_path):
     """Fast: the files and the marked plans."""
     assert write_files(tmp_path) == [
-        f"conf/sweep/{STUDY}.yaml",
+        f"user_conf/sweep/{STUDY}.yaml",
         "my_claims.yaml",
-        f"conf/budget_study/reduced_{STUDY}.yaml",
+        f"user_conf/budget_study/reduced_{STUDY}.yaml",
     ]
     plans = run_marked(tmp_path, ("test fast",))
     assert f"study {STUDY}: 20 runs" in plans[0]  # 2 normalisations x 2 tasks x 5 seeds
     assert f"study {STUDY}: 4 runs" in plans[1]  # narrowed: one task, two seeds
     assert f"study {STUDY}: 12 runs" in plans[2]  # budget=reduced: the doc's 3 seeds
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["conf", "my_claims.yaml"]  # nothing was started
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["my_claims.yaml", "user_conf"]  # nothing was started
 
 
 @pytest.mark.slow

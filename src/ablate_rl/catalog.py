@@ -1,7 +1,8 @@
 """The study catalogue: what each study file says about itself, read as plain YAML (no Hydra compose).
 
-A study file (``conf/sweep/<name>.yaml``) states its grid under ``hydra.sweeper.params`` and,
-under ``sweep_info``, what is said about it (none of it is part of a run's config)::
+A study file (``sweeps/<name>.yaml``; a plugin's or the user's: ``sweep/<name>.yaml`` of its config
+folder) states its grid under ``hydra.sweeper.params`` and, under ``sweep_info``, what is said
+about it (none of it is part of a run's config)::
 
     sweep_info:
       section: "4.1"      # the paper's section it reproduces; null: beyond the paper
@@ -10,7 +11,7 @@ under ``sweep_info``, what is said about it (none of it is part of a run's confi
       reproduce: 5        # its place in `make reproduce` (1 runs first); null: not in the reproduction
 
 Derived, not stated: its factors and arms (every factor but ``env`` and ``seed``), and its budgets
-(``paper``, the file's own grid, and each ``budget_study/<budget>_<name>.yaml`` beside it). The
+(``paper``, the file's own grid, and each ``budget_study/<budget>_<name>.yaml`` of the config folders). The
 figure recipes (``analysis/recipes.yaml``) take its title and baseline unless they state their own;
 ``python -m ablate_rl.study --list`` prints the catalogue, ``--list --reproduce`` the reproduction.
 """
@@ -26,14 +27,13 @@ import yaml
 
 from ablate_rl import plugins
 from ablate_rl.checks import ConfigError
+from ablate_rl.layout import CONF_DIR, group_dir  # where the shipped configs are
 
-#: The configs that ship with the package: Hydra's primary config folder.
-CONF_DIR = Path(__file__).resolve().parent / "conf"
-#: The user's own config folder, relative to the working directory, next on Hydra's search path
+#: The user's own config folder, relative to the working directory, last on Hydra's search path
 #: (``hydra.searchpath`` in conf/config.yaml names it): its files add options to the shipped
-#: groups, e.g. ``conf/tuned/NAME.yaml`` from ``python -m ablate_rl.tune`` or a study of one's own
-#: in ``conf/sweep/``; a shipped file of the same name wins.
-USER_CONF = Path("conf")
+#: groups, e.g. ``user_conf/tuned/NAME.yaml`` from ``python -m ablate_rl.tune`` or a study of one's
+#: own in ``user_conf/sweep/``. A file named like an option found before it is refused (``shadows``).
+USER_CONF = Path("user_conf")
 SWEEP, BUDGET, BUDGET_STUDY = "sweep", "budget", "budget_study"
 PAPER_BUDGET = "paper"  # the study file's own grid (conf/budget/paper.yaml changes nothing)
 NOT_ARMS = ("env", "seed")  # the factors every arm is run over
@@ -88,9 +88,37 @@ def values(key: str, value: str) -> list[str]:
 
 
 def conf_dirs() -> list[Path]:
-    """The config folders Hydra searches, in its order: the shipped ones, the study plugins'
-    (``plugins.conf_dirs``; ``hydra_plugins/ablate_rl_studies`` puts them on Hydra's path), the user's."""
+    """The config folders Hydra searches, in its order: the shipped ones (with sweeps/: ``group_dir``),
+    the study plugins' (``plugins.conf_dirs``; ``hydra_plugins/ablate_rl_studies`` puts them on
+    Hydra's path), the user's."""
     return [CONF_DIR, *plugins.conf_dirs(), USER_CONF]
+
+
+def option_files(conf_dir: Path) -> dict[tuple[str, str], Path]:
+    """Each option file of a config folder, by (group, option): ``env/dmc.yaml`` is ("env", "dmc"),
+    the primary ``config.yaml`` is ("", "config")."""
+    folders = [(conf_dir, "")] + ([(group_dir(conf_dir, SWEEP), SWEEP)] if conf_dir == CONF_DIR else [])
+    out = {}
+    for folder, group in folders:
+        for p in sorted(folder.rglob("*.yaml")) if folder.is_dir() else []:
+            rel = p.relative_to(folder).parent.as_posix()
+            out[("/".join(g for g in (group, rel) if g not in ("", ".")), p.stem)] = p
+    return out
+
+
+def shadows(dirs: Sequence[Path] | None = None) -> list[str]:
+    """One line for each option file named like one an earlier config folder has: Hydra would load
+    the earlier one and never this one, so it is refused rather than silently ignored."""
+    dirs = conf_dirs() if dirs is None else list(dirs)
+    seen: dict[tuple[str, str], Path] = {}
+    lines = []
+    for d in dirs:
+        for (group, name), path in option_files(d).items():
+            if (group, name) in seen:
+                what = f"option {name} of group {group}" if group else f"primary config {name}"
+                lines.append(f"{path} is refused: {seen[(group, name)]} is the {what}; give yours another name")
+            seen.setdefault((group, name), path)
+    return lines
 
 
 def _read(path: Path) -> dict:
@@ -155,7 +183,7 @@ def files(dirs: Iterable[Path]) -> dict[str, Path]:
     """Each study's file: the first of ``dirs`` that has it wins, as in Hydra's search path."""
     out: dict[str, Path] = {}
     for d in dirs:
-        for p in sorted((d / SWEEP).glob("*.yaml")):
+        for p in sorted(group_dir(d, SWEEP).glob("*.yaml")):
             out.setdefault(p.stem, p)
     return out
 

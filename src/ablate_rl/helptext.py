@@ -2,7 +2,7 @@
 studies found, the tools, then Hydra's own flags.
 
 Everything is read from the config folders Hydra searches (``catalog.conf_dirs``: the shipped ones,
-the study plugins', the working directory's ``conf/``) and from the source of the registries'
+the study plugins', the working directory's ``user_conf/``) and from the source of the registries'
 modules, so ``--help`` imports neither torch nor dm_control. The algorithms and techniques register
 themselves in code (``algos/registry.py``, ``techniques/registry.py``) by a literal call in their
 module, ``register(Algorithm(Spec, overrides={...}))`` with the declared class's ``name = "..."``, or
@@ -21,7 +21,7 @@ import yaml
 
 #: the packages whose modules register the options of a group registered in code
 REGISTERING = {"algo": "ablate_rl.algos", "adaptive": "ablate_rl.techniques"}
-#: how the options and studies of the working directory's ``conf/`` are marked
+#: how the options and studies of the working directory's ``user_conf/`` are marked
 YOURS = "yours"
 #: config folders outside this package's own tree listed with their groups (Hydra's other groups: --hydra-help)
 HYDRA_GROUPS = ("hydra/launcher",)
@@ -108,7 +108,7 @@ def derived_groups(defaults: dict[str, object]) -> set[str]:
 @dataclass
 class Option:
     name: str
-    where: str  # "" for the shipped configs, else who adds it ("conf/", "plugin my_pkg")
+    where: str  # "" for the shipped configs, else who adds it ("yours", "plugin my_pkg")
 
 
 def file_groups(dirs: list[tuple[Path, str]]) -> dict[str, list[Option]]:
@@ -169,6 +169,7 @@ def groups_text() -> str:
 
 def studies_text() -> str:
     from ablate_rl import catalog
+    from ablate_rl.layout import group_dir
 
     found, bad = catalog.survey([d for d, _ in sources()])
     lines = [
@@ -176,13 +177,14 @@ def studies_text() -> str:
     ]
     width = max((len(s.name) for s in found), default=0)
     for folder, mark in sources():
-        mine = [s for s in found if s.path.parent.parent == folder]
+        mine = [s for s in found if s.path.parent == group_dir(folder, catalog.SWEEP)]
         if mine:
-            lines.append(f"{mark or 'shipped'} ({folder / catalog.SWEEP}):")
+            lines.append(f"{mark or 'shipped'} ({group_dir(folder, catalog.SWEEP)}):")
             lines += [f"  {s.name:<{width}}  {s.title or s.description or ''}".rstrip() for s in mine]
     if not found:
         lines.append("(none found)")
     lines += [f"unreadable: {line}" for line in bad]
+    lines += [f"error: {line}" for line in catalog.shadows([d for d, _ in sources()])]
     return "\n".join(lines)
 
 

@@ -27,12 +27,12 @@ from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
-from ablate_rl import catalog, plugins
+from ablate_rl import catalog
 from ablate_rl import contract as C
 from ablate_rl import design as designs
 from ablate_rl.algos import registry as algos
 from ablate_rl.analysis.factors import normalize_value
-from ablate_rl.catalog import CONF_DIR, USER_CONF, conf_dirs  # where the configs are (used here, and by many)
+from ablate_rl.catalog import CONF_DIR, USER_CONF, conf_dirs, group_dir  # where the configs are (here and many)
 from ablate_rl.config import ConfigError, check_seed, cores, validate
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
 from ablate_rl.logger import atomic_write_text, number, read_json, write_json
@@ -62,11 +62,14 @@ def load_stored() -> None:
 
 def load_or_exit() -> None:
     """Every plugin (``ablate_rl.plugins``: its techniques, algorithms and study folders) at the start
-    of a command-line entry point: a broken one ends it in one line (exit status 2), before any work."""
+    of a command-line entry point, and the config folders' names checked (``catalog.shadows``): a
+    broken plugin or a file shadowing another ends it in one line (exit status 2), before any work."""
     try:
         load_stored()
-        conf_dirs()
-    except plugins.PluginError as e:
+        refused = catalog.shadows()
+        if refused:
+            raise ConfigError(refused[0])
+    except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
 
@@ -417,7 +420,7 @@ def check_paths(root: Path, jobs: list[Job]) -> None:
             raise ConfigError(
                 f"the run folder name of job [{' '.join(job.overrides)[:80]}...] is {n} bytes: at most "
                 f"{limit} (the filesystem's limit); override fewer keys on the command line, or put them in a "
-                f"study file (conf/sweep/) whose values are not named in the folder"
+                f"study file whose values are not named in the folder"
             )
     for path in [root, *(j.dir for j in jobs)]:
         if os.path.lexists(path) and not path.is_dir():
@@ -578,19 +581,19 @@ def _validate(cfg) -> RunConfig:
 def group_options(group: str) -> list[str]:
     """The options of a config group: its files, and for algorithms and techniques the registered ones."""
     stored = STORED[group]() if group in STORED else {}
-    return sorted({p.stem for d in conf_dirs() for p in (d / group).glob("*.yaml")} | set(stored))
+    return sorted({p.stem for d in conf_dirs() for p in group_dir(d, group).glob("*.yaml")} | set(stored))
 
 
 def is_group(name: str) -> bool:
     """Whether ``name`` is a config group (a folder of options, or one registered in code)."""
-    return "." not in name and (any((d / name).is_dir() for d in conf_dirs()) or name in STORED)
+    return "." not in name and (any(group_dir(d, name).is_dir() for d in conf_dirs()) or name in STORED)
 
 
 def check_group_choices(overrides) -> None:
     """``group=option`` names an existing option file (Hydra's own error spans many lines)."""
     for o in overrides:
         group = o.key_or_group
-        is_group = any((d / group).is_dir() for d in conf_dirs()) or group in STORED
+        is_group = any(group_dir(d, group).is_dir() for d in conf_dirs()) or group in STORED
         if "." in group or not is_group or o.is_delete():
             continue
         values = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.get_value_element_as_str()]
@@ -625,7 +628,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from ablate_rl.cli import prog_name, quiet_on_closed_pipe
 
-    p = argparse.ArgumentParser(prog=prog_name("study"), description="The studies Hydra finds (conf/sweep/).")
+    p = argparse.ArgumentParser(prog=prog_name("study"), description="The studies: sweeps/, plugins', user_conf/sweep/")
     p.add_argument(
         "--list",
         action="store_true",
@@ -642,6 +645,7 @@ def main(argv: list[str] | None = None) -> int:
     @quiet_on_closed_pipe
     def show() -> int:
         found, bad = catalog.survey()
+        bad = [*catalog.shadows(), *bad]
         try:
             chosen = catalog.reproduction(found) if args.reproduce else found
         except ConfigError as e:

@@ -13,7 +13,7 @@ Optuna keeps the study in sqlite (``runs/tune_NAME/optuna.db``): a tuner that is
 and started again with the same command continues, re-running the trials the kill left
 unfinished (their runs resume from their checkpoints) until ``--trials`` have finished.
 After every trial the best values so far are written as an override file,
-``conf/tuned/NAME.yaml`` in the working directory (the user's config folder, ``study.USER_CONF``,
+``user_conf/tuned/NAME.yaml`` in the working directory (the user's config folder, ``study.USER_CONF``,
 never the installed package), that a study launched from there selects per arm with ``+tuned=NAME``.
 """
 
@@ -338,7 +338,7 @@ def wait_for_runs(jobs, poll_s: float = 2.0) -> None:
 
 def die_with(tuner: int):
     """For the trial's launcher (``preexec_fn``): SIGTERM when the tuner ``tuner`` dies, even by
-    SIGKILL (Linux), so its runs stop (``loop.STOP_GRACE_S``, at once inside a long update) and say
+    SIGKILL (Linux), so its runs stop (``stopping.STOP_GRACE_S``, at once inside a long update) and say
     interrupted instead of training on unwatched; a tuner that died before the signal was armed
     is noticed too."""
 
@@ -415,7 +415,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         "--out",
         type=Path,
         default=None,
-        help="the override file (default conf/tuned/NAME.yaml of the working directory)",
+        help="the override file (default user_conf/tuned/NAME.yaml of the working directory)",
     )
     args = p.parse_args(argv)
     args.arm = arm
@@ -527,7 +527,7 @@ def main(argv: list[str] | None = None) -> int:
     use = (
         f"; a study launched from here selects it with +tuned={path.stem}"
         if here
-        else " (copy it into conf/tuned/ of the launch's working directory to select it with +tuned=...)"
+        else " (copy it into user_conf/tuned/ of the launch's working directory to select it with +tuned=...)"
     )
     print(
         f"best: trial {best.number} {best.params} = {best.value:.2f} ({args.objective} over {args.seeds} "

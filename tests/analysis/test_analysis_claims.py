@@ -15,6 +15,7 @@ import yaml
 from scipy import stats
 
 import synthetic
+from ablate_rl import layout
 from ablate_rl.analysis import artefacts, completeness, outcomes
 from ablate_rl.analysis import claims as cl
 from ablate_rl.analysis import contrast as ct
@@ -22,7 +23,6 @@ from ablate_rl.analysis import verdicts as verdicts_module
 from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS, DEFAULT_RECIPES, main
 from ablate_rl.analysis.load import load_runs
 from ablate_rl.analysis.recipes import load_recipes, make_recipe
-from ablate_rl.study import CONF_DIR
 
 REPO = Path(__file__).resolve().parents[2]
 ENVS = ("cartpole_balance", "cheetah_run")
@@ -289,7 +289,7 @@ def _labels(values: list[str]) -> set[str]:
 
 def test_the_recipes_name_real_studies_arms():
     """A recipe arm that is no arm of its study would silently drop out of the figure."""
-    sweeps = dict(_sweep_arms(p) for p in (CONF_DIR / "sweep").glob("*.yaml"))
+    sweeps = dict(_sweep_arms(p) for p in layout.SWEEPS_DIR.glob("*.yaml"))
     checked = 0
     for r in load_recipes(DEFAULT_RECIPES):
         if not r.arms or r.study not in sweeps or len(sweeps[r.study]) != 1:
@@ -302,7 +302,7 @@ def test_the_recipes_name_real_studies_arms():
 
 def test_the_recipes_label_real_arms():
     """A label for no arm of the study would leave the arm under its raw name (`k=v, k=v`)."""
-    sweeps = dict(_sweep_arms(p) for p in (CONF_DIR / "sweep").glob("*.yaml"))
+    sweeps = dict(_sweep_arms(p) for p in layout.SWEEPS_DIR.glob("*.yaml"))
     checked = 0
     for r in load_recipes(DEFAULT_RECIPES):
         if not r.labels or r.study not in sweeps:
@@ -329,7 +329,7 @@ def test_a_recipe_arm_the_study_lacks_is_not_drawn_silently(tmp_path):
 
 def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
     parsed, _ = cl.load_claims(DEFAULT_CLAIMS)
-    sweeps = dict(_sweep_arms(p) for p in (CONF_DIR / "sweep").glob("*.yaml"))
+    sweeps = dict(_sweep_arms(p) for p in layout.SWEEPS_DIR.glob("*.yaml"))
     for c in parsed:
         if c.all_of or c.two_sd_of or c.metric in cl.INITDIST_METRICS:
             continue
@@ -342,9 +342,7 @@ def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
             else:
                 (values,) = factors.values()
                 assert spec in _labels(values), (c.id, spec, values)
-        tasks = yaml.safe_load((CONF_DIR / "sweep" / f"{c.study}.yaml").read_text())["hydra"]["sweeper"]["params"][
-            "env"
-        ]
+        tasks = yaml.safe_load((layout.SWEEPS_DIR / f"{c.study}.yaml").read_text())["hydra"]["sweeper"]["params"]["env"]
         assert set(c.tasks or ()) <= set(tasks.split(",")), c.id
     ids = " ".join(c.id for c in parsed)
     for needed in (

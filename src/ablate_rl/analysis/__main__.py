@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ablate_rl import layout
 from ablate_rl.cli import positive_int, prog_name, quiet_on_closed_pipe
 from ablate_rl.logger import atomic_write_bytes, atomic_write_text
 
@@ -31,8 +32,8 @@ from .tables import to_markdown
 from .verdicts import display
 
 # the paper's recipes and claims, shipped with the package
-DEFAULT_RECIPES = Path(__file__).resolve().parent / "recipes.yaml"
-DEFAULT_CLAIMS = DEFAULT_RECIPES.with_name("claims.yaml")
+DEFAULT_RECIPES = layout.RECIPES
+DEFAULT_CLAIMS = layout.CLAIMS
 COMMAND_KINDS = {"curves": FIGURE_KINDS, "effects": TABLE_KINDS, "report": KINDS}
 
 

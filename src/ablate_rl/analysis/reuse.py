@@ -24,6 +24,8 @@ from pathlib import Path
 import matplotlib
 import pandas as pd
 
+from ablate_rl import layout
+
 from .artefacts import Artefact, Context
 from .load import CACHE_DIR
 from .recipes import Recipe
@@ -36,7 +38,7 @@ def _code() -> str:
     """The analysis code's contents (an edit changes every key) and the plotting library's version."""
     digest = hashlib.sha1(matplotlib.__version__.encode())
     here = Path(__file__).parent
-    for path in sorted([*here.glob("*.py"), *here.glob("*.yaml")]):
+    for path in sorted([*here.glob("*.py"), *layout.ANALYSIS_DIR.glob("*.yaml")], key=lambda p: p.name):
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 
