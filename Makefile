@@ -37,7 +37,7 @@ lock: | $(UV)            ## regenerate requirements.lock from pyproject.toml's r
 	  --python-version 3.11 --python-platform x86_64-manylinux_2_28 -o requirements.lock
 
 test-latest: | $(UV)     ## canary, not in CI: the newest releases pyproject.toml allows, in a throwaway venv
-	bash ci/test-latest.sh $(UV) $(FIND_LINKS) "$(addprefix --extra ,$(LOCK_EXTRAS))"
+	bash .ci/test-latest.sh $(UV) $(FIND_LINKS) "$(addprefix --extra ,$(LOCK_EXTRAS))"
 
 lint: install            ## ruff (lint + format check), mypy and the import contracts (import-linter), configured in pyproject.toml
 	$(VENV)/bin/ruff check .
@@ -48,7 +48,7 @@ lint: install            ## ruff (lint + format check), mypy and the import cont
 test: install            ## the default suite: everything but the slow real runs and SLURM (durations: CONTRIBUTING.md)
 	$(PY) -m pytest -q -m "not slow and not slurm"
 
-test-slow: install       ## the rest: real multi-process runs, kills, full disks, tuning; SLURM (skips unless a cluster is up: ci/slurm/start.sh)
+test-slow: install       ## the rest: real multi-process runs, kills, full disks, tuning; SLURM (skips unless a cluster is up: .ci/slurm/start.sh)
 	$(PY) -m pytest -q -m "slow or slurm"
 
 test-all: install        ## both, in one pytest run (what .ci/run checks, in two steps)

@@ -1,4 +1,4 @@
-"""SLURM tests (``@pytest.mark.slurm``) run against the cluster of ``ci/slurm/start.sh``.
+"""SLURM tests (``@pytest.mark.slurm``) run against the cluster of ``.ci/slurm/start.sh``.
 
 Without a cluster they skip, with the reason; with ``ABLATE_RL_REQUIRE_SLURM=1`` (CI,
 ``.ci/run``) they fail instead, so that a CI machine whose cluster did not come up

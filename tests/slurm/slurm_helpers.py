@@ -1,6 +1,6 @@
 """Helpers for the SLURM tests: is a cluster there, launch the CLI, read sacct.
 
-The tests expect the single-node cluster of ``ci/slurm/start.sh`` (partitions ``debug``,
+The tests expect the single-node cluster of ``.ci/slurm/start.sh`` (partitions ``debug``,
 the default, and ``preempt``, whose jobs preempt and requeue ``debug`` jobs).
 """
 
@@ -17,7 +17,7 @@ import uuid
 from pathlib import Path
 
 REQUIRE_ENV = "ABLATE_RL_REQUIRE_SLURM"
-START_HINT = "start one with `sudo bash ci/slurm/start.sh` (docs/slurm.md)"
+START_HINT = "start one with `sudo bash .ci/slurm/start.sh` (docs/slurm.md)"
 PARTITIONS = ("debug", "preempt")
 
 
@@ -45,7 +45,7 @@ def cluster_problem() -> str | None:
     if missing:
         return (
             f"this SLURM cluster has no partition {', '.join(missing)} (partitions: "
-            f"{', '.join(states) or 'none'}); the tests need the cluster of ci/slurm/start.sh"
+            f"{', '.join(states) or 'none'}); the tests need the cluster of .ci/slurm/start.sh"
         )
     bad = {p: s for p, s in states.items() if p in PARTITIONS and s.rstrip("*~#") not in ("idle", "mix", "alloc")}
     if bad:

@@ -1,7 +1,7 @@
 """SLURM time-out and preemption: submitit requeues the job, the run resumes, logs are whole.
 
 On USR2 (``signal_delay_s`` before the time limit, or at preemption on the ``preempt``
-partition of ci/slurm/start.sh, whose slurm.conf has ``preempt_send_user_signal``) the
+partition of .ci/slurm/start.sh, whose slurm.conf has ``preempt_send_user_signal``) the
 launcher's ``checkpoint()`` requeues the same job; the relaunched job lands in the same
 run folder and resumes from the run's newest checkpoint (taken every ``checkpoint.every``
 steps at an episode boundary). These tests check that for real, on the cluster.

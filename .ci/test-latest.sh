@@ -2,7 +2,7 @@
 # Canary for the next upstream release (make test-latest; not in CI): resolve the newest versions
 # pyproject.toml allows (torch stays the CPU wheel of constraints.txt), say which packages differ
 # from requirements.lock, install them into a throwaway venv and run the fast suite there.
-# Usage: ci/test-latest.sh UV FIND_LINKS "--extra a --extra b ..."
+# Usage: .ci/test-latest.sh UV FIND_LINKS "--extra a --extra b ..."
 set -euo pipefail
 uv=$(realpath "$1"); find_links=$2; extras=$3
 cd "$(dirname "$0")/.."
