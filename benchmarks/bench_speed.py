@@ -211,7 +211,7 @@ def gym_env(task: str, steps: int) -> dict[str, float]:
 
 
 class Driver:
-    """The loop's act/step/observe/update cycle (``loop.Run._train`` without its bookkeeping:
+    """The loop's act/step/observe/update cycle (``loop.Run._steps`` without its bookkeeping:
     evaluation, logging, finiteness checks, checkpoints)."""
 
     def __init__(self, agent, envs):

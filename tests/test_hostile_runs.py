@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ablate_rl import checkpoint, evaluate, loop
+from ablate_rl import checkpoint, evaluate, loop, provenance, stopping
 from ablate_rl.loop import Run
 from ablate_rl.study import compose_run
 from helpers import TINY, cli, eval_frame, run_dirs
@@ -189,7 +189,7 @@ def test_a_resume_under_other_code_keeps_the_history_and_the_analysis_flags_it(t
     )
     assert Run(cfg, run_dir).execute() == "completed"
     final = status(run_dir)
-    assert final["git_rev"] == loop.git_rev() and final["attempts"] == 2  # top-level keys: this code
+    assert final["git_rev"] == provenance.git_rev() and final["attempts"] == 2  # top-level keys: this code
     old, new = final["history"]
     assert (old["git_rev"], old["version"], old["from_step"], old["to_step"]) == ("0ld0ld0", "0.0.1", 0, first["step"])
     assert (new["git_rev"], new["from_step"], new["to_step"], new["state"]) == (
@@ -395,7 +395,7 @@ def test_a_huge_epochs_count_is_refused_by_the_cli_before_anything_is_made(tmp_p
 
 @pytest.fixture
 def short_grace(monkeypatch):
-    monkeypatch.setattr(loop, "STOP_GRACE_S", 0.3)
+    monkeypatch.setattr(stopping, "STOP_GRACE_S", 0.3)
     return 0.3
 
 
@@ -637,7 +637,7 @@ def test_tune_reads_a_bad_eval_csv_as_no_score(tmp_path):
 @pytest.mark.slow
 def test_a_killed_tuner_takes_a_trial_inside_a_long_update_with_it(tmp_path):
     """SIGKILL of the tuner while its trial's run is inside a long update: the launcher gets SIGTERM
-    (PR_SET_PDEATHSIG), the run stops where it is once ``loop.STOP_GRACE_S`` passes, and exits."""
+    (PR_SET_PDEATHSIG), the run stops where it is once ``stopping.STOP_GRACE_S`` passes, and exits."""
     cmd = [sys.executable, "-m", "ablate_rl.tune", "k", "--param", "algo.epochs=int:3000:4000", "--seeds", "1"]
     cmd += ["--launcher", "local", "--", *[a for a in TINY if not a.startswith("algo.epochs")]]
     with open(tmp_path / "tune.log", "w") as log:
@@ -652,7 +652,7 @@ def test_a_killed_tuner_takes_a_trial_inside_a_long_update_with_it(tmp_path):
         pid = status(run_dir)["pid"]
         proc.kill()
         proc.wait()
-        deadline = time.monotonic() + loop.STOP_GRACE_S + 60
+        deadline = time.monotonic() + stopping.STOP_GRACE_S + 60
         while status(run_dir)["state"] == "running" or alive(pid):
             assert time.monotonic() < deadline, status(run_dir)
             time.sleep(0.5)

@@ -9,7 +9,8 @@ import pytest
 
 from ablate_rl import contract as C
 from ablate_rl.config import ConfigError
-from ablate_rl.loop import Run, config_hash
+from ablate_rl.contract import config_hash
+from ablate_rl.loop import Run
 from ablate_rl.progress import LOGGER, ProgressLines, evaluation_text, final_evaluation
 from ablate_rl.study import compose_run, plan
 from helpers import TINY, cli, run_dirs

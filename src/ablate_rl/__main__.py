@@ -176,7 +176,7 @@ def main(argv: list[str] | None = None) -> None:
                     )
                     sys.exit(1)
                 launch.set_aside(launch.jobs[0])
-    if multirun:  # the local launcher's workers stop if this process dies (loop.follow_launcher)
+    if multirun:  # the local launcher's workers stop if this process dies (stopping.follow_launcher)
         os.environ["ABLATE_RL_LAUNCHER_PID"] = str(os.getpid())
     from ablate_rl.app import PLANNED, hydra_main
     from ablate_rl.hydra_compat import launching_only

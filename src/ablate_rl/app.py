@@ -30,7 +30,9 @@ PLANNED: dict[tuple[str, ...], RunConfig] = {}
 def hydra_main(cfg: DictConfig) -> str:
     import torch  # deferred, with the loop: training code that --cfg never runs (load_stored imports torch still)
 
-    from ablate_rl.loop import Run, RunLocked, follow_launcher, orphaned
+    from ablate_rl.loop import Run
+    from ablate_rl.runfolder import RunLocked
+    from ablate_rl.stopping import follow_launcher, orphaned
 
     hc = HydraConfig.get()
     try:

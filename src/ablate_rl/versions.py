@@ -1,7 +1,7 @@
 """The library versions a run computes with, and the simulator pairs known not to work.
 
 The versions are part of a run's identity: ``status.json`` records them, a resume under other
-versions is refused (``loop.Run.execute``) and the analysis flags arms that mix them. They are
+versions is refused (``runfolder.refuse_other_versions``) and the analysis flags arms that mix them. They are
 read from the installed packages' metadata, so this module imports none of them.
 """
 
