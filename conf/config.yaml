@@ -36,7 +36,6 @@ log:
   progress_minutes: 10     # ... or every 10 minutes, whichever comes first
 
 hydra:
-  searchpath: [file://user_conf]  # the user's own configs, after these (ablate_rl.study.USER_CONF; CONTRIBUTING.md)
   callbacks:
     study_progress:
       _target_: ablate_rl.callbacks.StudyProgress

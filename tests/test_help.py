@@ -12,7 +12,8 @@ import pytest
 
 from ablate_rl import helptext
 from ablate_rl.algos import registry as algos
-from ablate_rl.study import USER_CONF, group_options
+from ablate_rl.catalog import USER_CONF
+from ablate_rl.study import group_options
 from ablate_rl.techniques import registry
 
 HEAVY = ("torch", "dm_control", "mujoco")

@@ -19,6 +19,7 @@ figure recipes (``analysis/recipes.yaml``) take its title and baseline unless th
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,11 +30,12 @@ from ablate_rl import plugins
 from ablate_rl.checks import ConfigError
 from ablate_rl.layout import CONF_DIR, group_dir  # where the shipped configs are
 
-#: The user's own config folder, relative to the working directory, last on Hydra's search path
-#: (``hydra.searchpath`` in conf/config.yaml names it): its files add options to the shipped
-#: groups, e.g. ``user_conf/tuned/NAME.yaml`` from ``python -m ablate_rl.tune`` or a study of one's
-#: own in ``user_conf/sweep/``. A file named like an option found before it is refused (``shadows``).
-USER_CONF = Path("user_conf")
+#: The user's own config folder: ``user_conf/`` of the working directory, or the folder that
+#: ``ABLATE_RL_USER_CONF`` names; last on Hydra's search path (``hydra_plugins/ablate_rl_studies``).
+#: Its files add options to the shipped groups, e.g. ``user_conf/tuned/NAME.yaml`` from
+#: ``python -m ablate_rl.tune`` or a study of one's own in ``user_conf/sweep/``. A file named like an
+#: option found before it is refused (``shadows``).
+USER_CONF = Path(os.environ.get("ABLATE_RL_USER_CONF") or "user_conf")
 SWEEP, BUDGET, BUDGET_STUDY = "sweep", "budget", "budget_study"
 PAPER_BUDGET = "paper"  # the study file's own grid (conf/budget/paper.yaml changes nothing)
 NOT_ARMS = ("env", "seed")  # the factors every arm is run over
@@ -119,6 +121,13 @@ def shadows(dirs: Sequence[Path] | None = None) -> list[str]:
                 lines.append(f"{path} is refused: {seen[(group, name)]} is the {what}; give yours another name")
             seen.setdefault((group, name), path)
     return lines
+
+
+def check_shadows(dirs: Sequence[Path] | None = None) -> None:
+    """Raise ``ConfigError`` (the first of ``shadows``) when a config folder shadows another's option."""
+    refused = shadows(dirs)
+    if refused:
+        raise ConfigError(refused[0])
 
 
 def _read(path: Path) -> dict:

@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import re
 import sys
-import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -32,7 +30,7 @@ from ablate_rl import contract as C
 from ablate_rl import design as designs
 from ablate_rl.algos import registry as algos
 from ablate_rl.analysis.factors import normalize_value
-from ablate_rl.catalog import CONF_DIR, USER_CONF, conf_dirs, group_dir  # where the configs are (here and many)
+from ablate_rl.catalog import CONF_DIR, conf_dirs, group_dir  # where the configs are (used here, and by many)
 from ablate_rl.config import ConfigError, check_seed, cores, validate
 from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
 from ablate_rl.logger import atomic_write_text, number, read_json, write_json
@@ -43,11 +41,6 @@ from ablate_rl.techniques import registry
 
 if TYPE_CHECKING:
     from ablate_rl.config import RunConfig
-
-# Hydra warns about a search-path folder that does not exist; the user's is optional.
-warnings.filterwarnings(
-    "ignore", re.escape(f"provider=hydra.searchpath in main, path={USER_CONF} is not available"), UserWarning
-)
 
 
 #: the config groups whose options are registered in code (Hydra's ConfigStore), not files
@@ -66,9 +59,7 @@ def load_or_exit() -> None:
     broken plugin or a file shadowing another ends it in one line (exit status 2), before any work."""
     try:
         load_stored()
-        refused = catalog.shadows()
-        if refused:
-            raise ConfigError(refused[0])
+        catalog.check_shadows()
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
@@ -288,6 +279,7 @@ def plan(overrides: list[str], multirun: bool) -> Plan:
         parsed = parser.parse_overrides(overrides)
     except HydraException as e:
         raise ConfigError(f"cannot parse overrides: {_one_line(e)}") from None
+    catalog.check_shadows()  # a file of user_conf/ (or a plugin's) that Hydra would never load
     check_group_choices(parsed)
     warnings = given_twice(parsed)
     check_one_folder(parsed)

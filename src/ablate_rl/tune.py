@@ -13,7 +13,7 @@ Optuna keeps the study in sqlite (``runs/tune_NAME/optuna.db``): a tuner that is
 and started again with the same command continues, re-running the trials the kill left
 unfinished (their runs resume from their checkpoints) until ``--trials`` have finished.
 After every trial the best values so far are written as an override file,
-``user_conf/tuned/NAME.yaml`` in the working directory (the user's config folder, ``study.USER_CONF``,
+``user_conf/tuned/NAME.yaml`` in the working directory (the user's config folder, ``catalog.USER_CONF``,
 never the installed package), that a study launched from there selects per arm with ``+tuned=NAME``.
 """
 
@@ -33,11 +33,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ablate_rl.catalog import USER_CONF
 from ablate_rl.cli import prog_name
 from ablate_rl.config import ConfigError
 from ablate_rl.logger import atomic_write_text, read_json
 from ablate_rl.status import is_stale, slurm_jobs
-from ablate_rl.study import USER_CONF, plan
+from ablate_rl.study import plan
 
 DIVERGED_SCORE = 0.0  # the lowest DMC return: a setting that diverges is as bad as one that does nothing
 SEED_OFFSET = 1000  # tuning seeds never coincide with a study's seeds 0, 1, ...

@@ -3,8 +3,8 @@
 
 When ablate_rl's shipped configs (``ablate_rl.layout.CONF_DIR``) are the primary config folder,
 the search path gets, after them, the shipped study files (``sweeps/``, as group ``sweep``), then
-the study plugins' config folders (``ablate_rl.plugins``); the user's folder (``user_conf/``, named
-in conf/config.yaml's ``hydra.searchpath``) comes last. Any other Hydra application's search path is
+the other folders of ``ablate_rl.catalog.conf_dirs`` that exist, in its order: the study plugins'
+(``ablate_rl.plugins``), the user's (``user_conf/``). Any other Hydra application's search path is
 left as it is.
 
 Why a ``ConfigSource``: the study files live in a folder of their own, ``sweeps/``, while users
@@ -76,8 +76,11 @@ class AblateRLStudies(SearchPathPlugin):
         main = [e.path for e in search_path.get_path() if e.provider == "main"]
         if layout is None or not main or Path(main[0].removeprefix("file://")).resolve() != layout.CONF_DIR:
             return
-        from ablate_rl.plugins import conf_dirs
+        from ablate_rl import catalog
 
-        search_path.append(provider="ablate_rl studies", path=f"{StudyFiles.scheme()}://{layout.SWEEPS_DIR}")
-        for folder in conf_dirs():
-            search_path.append(provider="ablate_rl plugin", path=f"file://{folder}")
+        for folder in catalog.conf_dirs():
+            if folder == layout.CONF_DIR:  # on the path already (provider main): its study files next
+                search_path.append(provider="ablate_rl studies", path=f"{StudyFiles.scheme()}://{layout.SWEEPS_DIR}")
+            elif folder.is_dir():  # a plugin's; the user's, where the working directory has one
+                who = "user" if folder == catalog.USER_CONF else "plugin"
+                search_path.append(provider=f"ablate_rl {who}", path=f"file://{folder}")
