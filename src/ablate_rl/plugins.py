@@ -14,10 +14,10 @@ package's own modules do, under the entry point's name. The registries' ``load()
 group here (once per process, in the order of the entry points' names), so every process that asks
 a registry has the plugins: a run, a study's planner, ``evaluate``, a local or SLURM worker
 (which unpickles ``ablate_rl.app``, whose import loads the registries). A study entry point names
-a package whose folder has the layout of ``conf/`` (``sweep/``, ``budget_study/``, ``env/``...):
-Hydra searches it after the shipped configs and before the working directory's ``conf/``
+a package whose folder is laid out as a config folder (``sweep/``, ``budget_study/``, ``env/``...):
+Hydra searches it after the shipped configs and before the user's ``user_conf/``
 (``hydra_plugins/ablate_rl_studies``), and the planner's option check knows its files
-(``study.conf_dirs``). A plugin that does not load raises ``PluginError``: one line naming the
+(``catalog.conf_dirs``). A plugin that does not load raises ``PluginError``: one line naming the
 entry point, its package and the cause. This module imports nothing heavy (no torch).
 """
 
