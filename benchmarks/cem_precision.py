@@ -48,7 +48,7 @@ def states(built, n: int) -> torch.Tensor:
     agent, envs = built.agent, built.envs
     obs, out = envs.reset(), []
     while len(out) < n:
-        x = agent.normalizer(torch.from_numpy(obs))
+        x = agent.observations(torch.from_numpy(obs))
         out.append(x)
         a = (agent.policy(x) + 0.3 * torch.randn(x.shape[0], envs.act_dim)).clamp(-1, 1)
         obs = envs.step(a.numpy())

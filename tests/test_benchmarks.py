@@ -134,11 +134,12 @@ def test_cem_precision_compares_the_fused_search_with_float32():
     import cem_precision
     from ablate_rl.algos.base import Techniques
     from ablate_rl.algos.cgp import CGP
-    from ablate_rl.techniques.normalize import ObsNormalizer
+    from ablate_rl.techniques.configs import NormalizationConfig
 
     torch.manual_seed(0)
     cfg = CGP.Config(hidden=[32, 32], cem_samples=16, cem_elites=3)
-    agent = CGP(3, 2, cfg, Techniques(normalizer=ObsNormalizer), total_steps=1000, num_envs=1, seed=0)
+    techniques = Techniques.of(normalization=NormalizationConfig("obs"))
+    agent = CGP(3, 2, cfg, techniques, total_steps=1000, num_envs=1, seed=0)
     out = cem_precision.compare(SimpleNamespace(agent=agent), torch.randn(200, 3), 2, "float32_fused")
     for r in out.values():  # rounding-level differences: the same action almost everywhere
         assert r["same action"] > 0.9 and r["|alt - fp32|"] < r["seed noise"]

@@ -32,7 +32,8 @@ def write(root, rel: str, text: str) -> None:
 
 
 def test_the_options_read_from_source_are_those_the_registries_register():
-    assert sorted(d.name for d in helptext.declared("adaptive")) == sorted(registry.load())
+    for group in ("adaptive", "init", "normalization"):
+        assert sorted(d.name for d in helptext.declared(group)) == sorted(registry.options(group))
     declared = {d.name: d.selects for d in helptext.declared("algo")}
     assert declared == {name: dict(a.overrides) for name, a in algos.load().items()}
     assert declared["ppo"] == {"adaptive": ["lrs", "an", "kl_cutoff"]}  # what docs/running.md says
@@ -44,7 +45,10 @@ def test_a_registration_the_reader_cannot_follow_is_not_listed():
         "register(Algorithm(A, overrides={'init': 'orthogonal'}))\nregister(Algorithm(B))\n"
         "register(Technique('t', C, frozenset()))\nregister(Technique(NAME, C, frozenset()))\nregister(other)\n"
     )
-    assert helptext._declared_in(source) == [helptext.Declared("a", {"init": "orthogonal"}), helptext.Declared("t")]
+    assert helptext._declared_in(source) == [
+        helptext.Declared("a", {"init": "orthogonal"}),
+        helptext.Declared("t", group="adaptive"),
+    ]
 
 
 def test_help_lists_every_group_with_its_options_and_the_users_own(tmp_runs):

@@ -71,14 +71,14 @@ def test_reward_scale_state_is_in_the_agent_checkpoint():
     assert state["techniques"]["reward_scale"]["count"] == 1e-4 + 1 + 1 + 1  # SB3's prior weight, three steps
     fresh = agent_class("td3")(5, 1, run.algo, make_techniques(run), 1000, 1, 0)
     fresh.load_checkpoint_state(state)
-    assert fresh.tech.reward_scale.state_dict() == agent.tech.reward_scale.state_dict()
+    assert fresh.tech.selected["reward_scale"].state_dict() == agent.tech.selected["reward_scale"].state_dict()
     assert agent.buffer.state_dict()["rewards"].tolist() == [1.0, 2.0, -1.0]  # off-policy: raw
 
 
 def test_an_absent_technique_leaves_no_trace():
     default = compose_run(["algo=ppo"])
     assert not {"reward_scale", "value_clip"} & set(default.adaptive)
-    assert Techniques().pipeline("rewards") == [] and "techniques" not in Techniques().state_dict()
+    assert Techniques.of().pipeline("rewards") == [] and Techniques.of().state_dict() == {}
 
 
 # -- PPO value-function clipping -----------------------------------------------------------------

@@ -5,7 +5,7 @@ import io
 import numpy as np
 import torch
 
-from ablate_rl.techniques.normalize import IdentityNormalizer, ObsNormalizer
+from ablate_rl.techniques.normalize import ObsNormalizer
 
 
 def test_streamed_uneven_batches_match_numpy():
@@ -72,8 +72,13 @@ def test_checkpoint_round_trip():
     assert torch.equal(norm(x), other(x)) and float(other.count) == 17
 
 
-def test_identity_normalizer_is_a_no_op():
-    x = torch.randn(3, 2)
-    n = IdentityNormalizer()
-    n.update(x)
-    assert n(x) is x
+def test_sized_later_is_the_same_module():
+    """As an ``observations`` stage: built from its config, sized by the agent."""
+    late = ObsNormalizer(clip=2.0)
+    late.size(3)
+    assert {k: v.shape for k, v in late.state_dict().items()} == {
+        k: v.shape for k, v in ObsNormalizer(3).state_dict().items()
+    }
+    x = torch.randn(5, 3)
+    late.update(x)
+    assert torch.equal(late.observations(x), late(x))

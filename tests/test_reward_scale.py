@@ -125,7 +125,7 @@ def test_the_off_policy_buffer_holds_raw_rewards_and_a_sampled_batch_is_scaled_b
         agent.observe(obs, act, rewards[t], obs, terminated[t], truncated[t])
         step(reference)
     np.testing.assert_array_equal(agent.buffer.rewards[:300], rewards[:, 0])  # raw, bit for bit
-    assert agent.tech.reward_scale.var == pytest.approx(float(reference.ret_rms.var), rel=1e-12)
+    assert agent.tech.selected["reward_scale"].var == pytest.approx(float(reference.ret_rms.var), rel=1e-12)
 
     sampled, batches = [], []
     real_sample = agent.buffer.sample
@@ -141,12 +141,12 @@ def test_the_off_policy_buffer_holds_raw_rewards_and_a_sampled_batch_is_scaled_b
 
 
 def test_gamma_is_the_algorithms_unless_set():
-    assert off_policy_agent("td3", ["algo.gamma=0.97"]).tech.reward_scale.gamma == 0.97
+    assert off_policy_agent("td3", ["algo.gamma=0.97"]).tech.selected["reward_scale"].gamma == 0.97
     set_apart = off_policy_agent("td3", ["algo.gamma=0.97", "adaptive.reward_scale.gamma=0.9"])
-    assert set_apart.tech.reward_scale.gamma == 0.9
+    assert set_apart.tech.selected["reward_scale"].gamma == 0.9
     run = compose_run(["algo=ppo", "adaptive=[reward_scale]", "algo.gamma=0.98"])
     agent = agent_class("ppo")(3, 1, run.algo, make_techniques(run), 2048, run.algo.num_envs, 0)
-    assert agent.tech.reward_scale.gamma == 0.98
+    assert agent.tech.selected["reward_scale"].gamma == 0.98
     with pytest.raises(RuntimeError, match="discount"):
         RewardScale().rewards(np.ones(1, np.float32), np.zeros(1, bool), np.zeros(1, bool))
 

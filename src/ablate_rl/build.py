@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import partial
 
 import torch
 
@@ -12,19 +11,13 @@ from ablate_rl.algos import registry as algos
 from ablate_rl.checks import check
 from ablate_rl.config import RunConfig
 from ablate_rl.envs import VecEnv, make_vec_env
-from ablate_rl.techniques import registry
-from ablate_rl.techniques.normalize import ObsNormalizer, identity_normalizer
 
 TRAIN_STREAM, EVAL_STREAM = 0, 1
 
 
 def make_techniques(run: RunConfig) -> Techniques:
-    norm, known = run.normalization, registry.load()
-    return Techniques(
-        init=run.init,
-        normalizer=partial(ObsNormalizer, clip=norm.clip, eps=norm.eps) if norm.name == "obs" else identity_normalizer,
-        **{name: known[name].build(cfg) for name, cfg in run.adaptive.items()},
-    )
+    """The run's techniques (``init``, ``normalization``, ``adaptive``), built through the registry."""
+    return Techniques.of(run.init, run.normalization, run.adaptive)
 
 
 def resolve_device(requested: str) -> torch.device:

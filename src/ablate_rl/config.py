@@ -21,7 +21,6 @@ from ablate_rl.checks import ConfigError, bounded_update, check, one_of, positiv
 from ablate_rl.envs.tasks import task_of
 from ablate_rl.names import unsafe
 from ablate_rl.techniques import registry
-from ablate_rl.techniques.configs import InitScheme
 
 SEED_MAX = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
 EPISODES_MAX = 1000  # eval.episodes: one simulator each, all built up front
@@ -80,18 +79,6 @@ class LogConfig:
         positive("log.progress_minutes", self.progress_minutes)
 
 
-@dataclass
-class NormalizationConfig:
-    name: str = "none"
-    clip: float = 10.0
-    eps: float = 1e-8
-
-    def __post_init__(self):
-        check(self.name in ("none", "obs"), "normalization", self.name, "one of none, obs")
-        positive("normalization.clip", self.clip)
-        positive("normalization.eps", self.eps)
-
-
 TOP_LEVEL = {
     "study",
     "run_root",
@@ -135,8 +122,8 @@ class RunConfig:
 
     algo: Any
     env: str
-    init: Any
-    normalization: NormalizationConfig
+    init: Any  # the config of its option of group init (techniques.configs.InitScheme)
+    normalization: Any  # the config of its option of group normalization (techniques.configs.NormalizationConfig)
     adaptive: dict[str, Any]
     study: str = "adhoc"
     run_root: str = "runs"
@@ -194,6 +181,15 @@ def typed(schema: type, node: Any, key: str):
         raise ConfigError(str(e)) from None
 
 
+def typed_option(group: str, node: Any):
+    """The config of the option of a one-option technique group (``init``, ``normalization``) that
+    ``node`` names (its ``name``), typed by that option's dataclass."""
+    options = registry.options(group)
+    name = node.get("name") if isinstance(node, DictConfig) else None
+    check(name in options, group if name is None else f"{group}.name", name, f"one of {', '.join(options)}")
+    return typed(options[str(name)].config, node, group)
+
+
 def validate(cfg: DictConfig) -> RunConfig:
     """Turn a composed config into a ``RunConfig``, or raise a one-line ``ConfigError``."""
     unknown = {str(k) for k in cfg.keys()} - TOP_LEVEL
@@ -212,13 +208,14 @@ def validate(cfg: DictConfig) -> RunConfig:
     for name in adaptive_node:
         check(name in techniques, "adaptive", name, f"one of {', '.join(techniques)}")
         adaptive[name] = typed(techniques[name].config, adaptive_node[name], f"adaptive.{name}")
+    init, normalization = (typed_option(group, cfg.get(group)) for group in ("init", "normalization"))
     scalars = typed(Scalars, {k: cfg[k] for k in dataclasses.asdict(Scalars()) if k in cfg}, "run")
     try:
         run = RunConfig(
             algo=typed(algos.ALGORITHMS[str(algo_name)].config, cfg.algo, "algo"),
             env=env_name,
-            init=typed(InitScheme, cfg.get("init"), "init"),
-            normalization=typed(NormalizationConfig, cfg.get("normalization"), "normalization"),
+            init=init,
+            normalization=normalization,
             adaptive=adaptive,
             eval=typed(EvalConfig, cfg.get("eval"), "eval"),
             checkpoint=typed(CheckpointConfig, cfg.get("checkpoint"), "checkpoint"),
@@ -227,7 +224,7 @@ def validate(cfg: DictConfig) -> RunConfig:
         )
     except ConfigError:
         raise
-    except ValueError as e:  # range checks of dataclasses defined elsewhere (InitScheme)
+    except ValueError as e:  # range checks of dataclasses defined elsewhere
         raise ConfigError(str(e)) from None
     check_compatible(run)
     check_updates(run)
@@ -294,13 +291,9 @@ def check_compatible(run: RunConfig) -> None:
         sorted(run.adaptive),
         f"at most one technique of {', '.join(clash)} (each replaces the same computation)",
     )
-    if run.normalization.name != "none":
-        check(
-            algo.normalizes,
-            "normalization",
-            run.normalization.name,
-            f"algo={run.algo.name} supports normalization=none only",
-        )
+    for group in ("init", "normalization"):
+        name, allowed = getattr(run, group).name, registry.supported(algo.hooks, group)
+        check(name in allowed, group, name, f"algo={run.algo.name} supports {group}={', '.join(allowed)} only")
 
 
 def to_dict(run: RunConfig) -> dict:

@@ -6,8 +6,9 @@ the study plugins', the working directory's ``user_conf/``) and from the source 
 modules, so ``--help`` imports neither torch nor dm_control. The algorithms and techniques register
 themselves in code (``algos/registry.py``, ``techniques/registry.py``) by a literal call in their
 module, ``register(Algorithm(Spec, overrides={...}))`` with the declared class's ``name = "..."``, or
-``register(Technique("name", ...))``; their names are read from those calls, and a plugin's from its
-entry point's name (which ``plugins.load`` requires to be the name it registers).
+``register(Technique("name", ..., group="init"))`` (group ``adaptive`` without ``group=``); their names
+are read from those calls, and a plugin's from its entry point's name (which ``plugins.load``
+requires to be the name it registers).
 """
 
 from __future__ import annotations
@@ -20,7 +21,10 @@ from pathlib import Path
 import yaml
 
 #: the packages whose modules register the options of a group registered in code
-REGISTERING = {"algo": "ablate_rl.algos", "adaptive": "ablate_rl.techniques"}
+REGISTERING = {
+    "algo": "ablate_rl.algos",
+    **dict.fromkeys(("adaptive", "init", "normalization"), "ablate_rl.techniques"),
+}
 #: how the options and studies of the working directory's ``user_conf/`` are marked
 YOURS = "yours"
 #: config folders outside this package's own tree listed with their groups (Hydra's other groups: --hydra-help)
@@ -34,6 +38,7 @@ class Declared:
     name: str
     selects: dict[str, object] = field(default_factory=dict)  # Algorithm(overrides=...): group -> option(s)
     where: str = ""  # "" for this package's own, else the plugin that adds it
+    group: str = "algo"  # the group it is an option of
 
 
 def _class_names(tree: ast.Module) -> dict[str, str]:
@@ -66,7 +71,8 @@ def _declared_in(source: str) -> list[Declared]:
             continue
         kind, first = getattr(inner.func, "id", None), inner.args[0]
         if kind == "Technique" and isinstance(first, ast.Constant) and isinstance(first.value, str):
-            found.append(Declared(first.value))
+            group = next((k.value for k in inner.keywords if k.arg == "group"), None)
+            found.append(Declared(first.value, group=ast.literal_eval(group) if group is not None else "adaptive"))
         elif kind == "Algorithm" and isinstance(first, ast.Name) and first.id in classes:
             overrides = next((k.value for k in inner.keywords if k.arg == "overrides"), None)
             selects = ast.literal_eval(overrides) if overrides is not None else {}
@@ -88,9 +94,10 @@ def declared(group: str) -> list[Declared]:
     spec = importlib.util.find_spec(REGISTERING[group])
     assert spec is not None and spec.submodule_search_locations is not None
     folder = Path(next(iter(spec.submodule_search_locations)))
-    options = [d for path in sorted(folder.glob("*.py")) for d in _declared_in(path.read_text())]
-    group_of_plugins = {"algo": plugins.ALGOS, "adaptive": plugins.TECHNIQUES}[group]
-    return options + [Declared(ep.name, where=plugin_mark(ep)) for ep in plugins.found(group_of_plugins)]
+    options = [d for path in sorted(folder.glob("*.py")) for d in _declared_in(path.read_text()) if d.group == group]
+    group_of_plugins = {"algo": plugins.ALGOS, "adaptive": plugins.TECHNIQUES}.get(group)
+    found = plugins.found(group_of_plugins) if group_of_plugins else []
+    return options + [Declared(ep.name, where=plugin_mark(ep), group=group) for ep in found]
 
 
 def defaults_list(conf_dir: Path) -> dict[str, object]:

@@ -14,6 +14,7 @@ import os
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
@@ -44,7 +45,10 @@ if TYPE_CHECKING:
 
 
 #: the config groups whose options are registered in code (Hydra's ConfigStore), not files
-STORED: dict[str, Callable[[], Mapping[str, Any]]] = {registry.GROUP: registry.load, algos.GROUP: algos.load}
+STORED: dict[str, Callable[[], Mapping[str, Any]]] = {
+    **{group: partial(registry.options, group) for group in registry.GROUPS},
+    algos.GROUP: algos.load,
+}
 
 
 def load_stored() -> None:

@@ -66,7 +66,7 @@ def test_fused_search_finds_what_the_plain_search_finds():
 def _agent(**kw):
     from ablate_rl.algos.base import Techniques
     from ablate_rl.algos.cgp import CGP
-    from ablate_rl.techniques.normalize import ObsNormalizer
+    from ablate_rl.techniques.configs import NormalizationConfig
 
     torch.manual_seed(0)
     cfg = CGP.Config(
@@ -80,7 +80,7 @@ def _agent(**kw):
         cem_elites=2,
         **kw,
     )
-    return CGP(3, 2, cfg, Techniques(normalizer=ObsNormalizer), total_steps=1000, num_envs=1, seed=0)
+    return CGP(3, 2, cfg, Techniques.of(normalization=NormalizationConfig("obs")), total_steps=1000, num_envs=1, seed=0)
 
 
 def test_cgp_with_the_fused_search_trains():

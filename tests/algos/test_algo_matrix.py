@@ -11,15 +11,19 @@ from ablate_rl.config import ConfigError, validate
 from ablate_rl.techniques import registry
 
 SMALL = ["eval.episodes=1", "steps=5000", "eval.every=1000"]  # steps: every default batch fits (TRPO 5000)
-OFF_POLICY = {"lrs", "grad_clip", "reward_scale", "critic_layer_norm"}
-#: the specification the registry's hooks must reproduce: which algorithm honours which technique
-HONOURS = {
-    "ppo": {"lrs", "an", "grad_clip", "kl_stop", "kl_cutoff", "reward_scale", "value_clip"},
-    "trpo": {"an", "reward_scale"},
+EVERY = {"initialize", "observations", "rewards"}
+OFF_POLICY = EVERY | {"learning_rate", "gradients", "critic_net"}
+#: the specification the agents' HOOKS must reproduce: which hooks each algorithm's code calls (a
+#: technique is honoured where all its hooks are: a new technique needs no row here)
+EXPOSES = {
+    "ppo": EVERY | {"advantages", "learning_rate", "gradients", "policy_kl_stop", "policy_kl_penalty", "value_loss"},
+    "trpo": EVERY | {"advantages"},
     "td3": OFF_POLICY,
     "sac": OFF_POLICY,
     "cgp": OFF_POLICY,
 }
+#: every option of the one-option groups, as an override
+GROUP_OPTIONS = [f"{g}={o}" for g in ("init", "normalization") for o in registry.options(g)]
 
 
 def compose_run(overrides):
@@ -49,11 +53,11 @@ def test_build_flushes_denormals_to_zero():
 
 
 @pytest.mark.parametrize("algo", sorted(algos.load()))
-@pytest.mark.parametrize("technique", [*registry.load(), "normalization=obs"])
+@pytest.mark.parametrize("technique", [*registry.load(), *GROUP_OPTIONS])
 def test_algo_technique_pair_builds_or_is_rejected(algo, technique):
     override = technique if "=" in technique else f"adaptive=[{technique}]"
-    cls = algos.agent_class(algo)
-    allowed = cls.NORMALIZES if "=" in technique else technique in HONOURS[algo]
+    group, _, option = technique.rpartition("=")
+    allowed = registry.options(group or registry.GROUP)[option].hooks <= EXPOSES[algo]
     if allowed:
         assert build(compose_run([f"algo={algo}", override, *SMALL])).agent is not None
     else:
@@ -86,5 +90,5 @@ def test_bad_values_fail_in_one_line_naming_the_key(override, key):
     assert key in str(e.value) and "\n" not in str(e.value)
 
 
-def test_registry_reproduces_the_specification():
-    assert {n: set(registry.supported(a.agent.HOOKS)) for n, a in algos.load().items()} == HONOURS
+def test_agents_expose_the_specified_hooks():
+    assert {n: set(a.agent.HOOKS) for n, a in algos.load().items()} == EXPOSES

@@ -10,7 +10,7 @@ import torch
 from ablate_rl.algos.base import Techniques
 from ablate_rl.algos.offpolicy import td_target, twin_critic_loss
 from ablate_rl.algos.registry import agent_class, names
-from ablate_rl.techniques.normalize import ObsNormalizer
+from ablate_rl.techniques.configs import NormalizationConfig
 
 OFF_POLICY = names("off-policy")
 
@@ -22,7 +22,8 @@ def make(algo, seed=0, **kw):
     if algo == "cgp":
         base.update(cem_samples=8, cem_elites=2)
     cfg = cls.Config(**{**base, **kw})
-    return cls(3, 2, cfg, Techniques(normalizer=ObsNormalizer), total_steps=1000, num_envs=1, seed=seed)
+    techniques = Techniques.of(normalization=NormalizationConfig("obs"))
+    return cls(3, 2, cfg, techniques, total_steps=1000, num_envs=1, seed=seed)
 
 
 def feed(agent, n, rng, offset=0.0):

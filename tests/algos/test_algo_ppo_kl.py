@@ -15,7 +15,6 @@ from ablate_rl.algos.onpolicy import Batch
 from ablate_rl.algos.ppo import PPO, PPOConfig
 from ablate_rl.nets import gaussian_kl
 from ablate_rl.techniques import adaptive
-from ablate_rl.techniques.normalize import IdentityNormalizer
 
 THRESHOLD = 0.01
 
@@ -29,7 +28,7 @@ def scripted_ppo(kl_stop=None, kl_cutoff=None, signal=0.0):
     torch.manual_seed(0)
     cfg = PPOConfig(hidden=[16, 16], num_envs=1)
     selected = {k: v for k, v in (("kl_stop", kl_stop), ("kl_cutoff", kl_cutoff)) if v is not None}
-    tech = Techniques(normalizer=lambda d: IdentityNormalizer(), **selected)  # the others absent
+    tech = Techniques.of(adaptive=selected)  # the others absent
     agent = PPO(3, 1, cfg, tech, total_steps=10**6, num_envs=1, seed=0)
     g = torch.Generator().manual_seed(1)
     n = cfg.batch_size
@@ -65,7 +64,7 @@ def policy_steps(metrics) -> int:
 
 
 def test_batch_scope_does_not_stop_on_minibatch_noise():
-    agent, checks = scripted_ppo(adaptive.KLStop(THRESHOLD, "batch"))
+    agent, checks = scripted_ppo(adaptive.KLStopConfig(THRESHOLD, "batch"))
     m = agent.update(2048)
     assert len(checks) == 10 * 32 - 1  # before every policy step but the first
     for _, value, reference, _ in checks:
@@ -81,7 +80,7 @@ def test_batch_scope_does_not_stop_on_minibatch_noise():
 
 def test_minibatch_scope_stops_on_noise():
     """The former rule: one 64-sample estimate crosses 0.01 while the policy has barely moved."""
-    agent, checks = scripted_ppo(adaptive.KLStop(THRESHOLD, "minibatch"))
+    agent, checks = scripted_ppo(adaptive.KLStopConfig(THRESHOLD, "minibatch"))
     m = agent.update(2048)
     assert checks == []  # never looks at the whole batch
     assert m["kl_stopped"] == 1.0 and m["epochs"] < 5 and m["kl_stop_value"] > THRESHOLD
@@ -90,11 +89,11 @@ def test_minibatch_scope_stops_on_noise():
 
 @pytest.mark.parametrize("check_every", [1, 4, 7])
 def test_batch_scope_stops_within_its_check_interval_once_the_batch_kl_crosses(check_every):
-    every_step, checks = scripted_ppo(adaptive.KLStop(THRESHOLD, "batch"), signal=1.0)
+    every_step, checks = scripted_ppo(adaptive.KLStopConfig(THRESHOLD, "batch"), signal=1.0)
     first = policy_steps(every_step.update(2048))  # the estimate exceeds 0.01 after `first` steps
     assert checks[-1][0] == first and checks[-1][1] > THRESHOLD >= checks[-2][1]
     assert 0.5 * THRESHOLD < checks[-1][3] < 2 * THRESHOLD  # the policy really moved by ~0.01
-    agent, sparse = scripted_ppo(adaptive.KLStop(THRESHOLD, "batch", check_every), signal=1.0)
+    agent, sparse = scripted_ppo(adaptive.KLStopConfig(THRESHOLD, "batch", check_every), signal=1.0)
     m = agent.update(2048)
     done = policy_steps(m)
     assert first <= done < first + check_every and done % check_every == 0
@@ -103,18 +102,17 @@ def test_batch_scope_stops_within_its_check_interval_once_the_batch_kl_crosses(c
 
 
 def test_margin_scales_the_threshold():
-    agent, checks = scripted_ppo(adaptive.KLStop(THRESHOLD, "batch", margin=1.5), signal=1.0)
+    agent, checks = scripted_ppo(adaptive.KLStopConfig(THRESHOLD, "batch", margin=1.5), signal=1.0)
     agent.update(2048)
     assert checks[-1][1] > 1.5 * THRESHOLD >= checks[-2][1]
 
 
 def test_kl_cutoff_logs_the_share_of_minibatches_with_a_penalty():
-    cut = adaptive.KLCutoff(THRESHOLD, 100.0)
-    agent, _ = scripted_ppo(kl_cutoff=cut)
-    seen, penalty = [], adaptive.KLCutoff.__call__
+    agent, _ = scripted_ppo(kl_cutoff=adaptive.KLCutoffConfig(THRESHOLD, 100.0))
+    seen, penalty = [], adaptive.KLCutoff.penalty
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(
-            adaptive.KLCutoff, "__call__", lambda self, kl: (seen.append(float(kl.detach())), penalty(self, kl))[1]
+            adaptive.KLCutoff, "penalty", lambda self, kl: (seen.append(float(kl.detach())), penalty(self, kl))[1]
         )
         m = agent.update(2048)
     assert len(seen) == 320

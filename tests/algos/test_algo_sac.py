@@ -12,8 +12,8 @@ from ablate_rl.algos.base import Techniques
 from ablate_rl.algos.sac import SAC, SACConfig
 from ablate_rl.config import ConfigError
 from ablate_rl.nets import TanhGaussianActor, tanh_gaussian_log_prob, tanh_log_det_jacobian
+from ablate_rl.techniques.configs import NormalizationConfig
 from ablate_rl.techniques.init import SCHEMES, InitScheme, initialize
-from ablate_rl.techniques.normalize import ObsNormalizer
 
 
 def test_log_prob_matches_transformed_distribution():
@@ -49,7 +49,7 @@ def test_actor_sample_is_reparameterised_and_bounded():
 
 def make_sac(scheme: str, seed: int = 0, **cfg) -> SAC:
     torch.manual_seed(seed)
-    techniques = Techniques(normalizer=ObsNormalizer, init=InitScheme(scheme))
+    techniques = Techniques.of(InitScheme(scheme), NormalizationConfig("obs"))
     return SAC(5, 3, SACConfig(hidden=[64, 48], **cfg), techniques, total_steps=1000, num_envs=1, seed=seed)
 
 

@@ -6,13 +6,12 @@ from torch import nn
 from ablate_rl.algos.base import Techniques
 from ablate_rl.algos.td3 import TD3, TD3Config, smoothed_target_action
 from ablate_rl.techniques.init import InitScheme
-from ablate_rl.techniques.normalize import IdentityNormalizer
 
 
 def make_td3(**kw):
     torch.manual_seed(0)
     cfg = TD3Config(hidden=[8, 8], buffer_size=100, batch_size=4, **kw)
-    tech = Techniques(init=InitScheme("orthogonal"), normalizer=lambda d: IdentityNormalizer())
+    tech = Techniques.of(InitScheme("orthogonal"))
     return TD3(2, 2, cfg, tech, total_steps=1000, num_envs=1, seed=0)
 
 

@@ -6,7 +6,6 @@ import torch
 from ablate_rl.algos.base import Techniques
 from ablate_rl.algos.trpo import TRPO, TRPOConfig, conjugate_gradient, line_search, max_step
 from ablate_rl.nets import gaussian_kl, gaussian_log_prob
-from ablate_rl.techniques.normalize import IdentityNormalizer
 
 
 def test_conjugate_gradient_matches_numpy_solve():
@@ -40,7 +39,7 @@ def test_line_search_backtracks_and_rejects():
 def make_trpo(max_kl=0.01):
     torch.manual_seed(0)
     cfg = TRPOConfig(hidden=[16, 16], batch_size=64, num_envs=1, max_kl=max_kl)
-    tech = Techniques(normalizer=lambda d: IdentityNormalizer())
+    tech = Techniques.of()
     return TRPO(3, 2, cfg, tech, total_steps=1000, num_envs=1, seed=0)
 
 

@@ -9,7 +9,7 @@ arm can never be a silent no-op.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any, ClassVar
 
 import numpy as np
@@ -18,8 +18,8 @@ from torch import nn
 
 from ablate_rl.algos.registry import Declaration
 from ablate_rl.techniques import registry
-from ablate_rl.techniques.init import InitScheme
-from ablate_rl.techniques.normalize import IdentityNormalizer, ObsNormalizer, identity_normalizer
+from ablate_rl.techniques.adaptive import global_grad_norm
+from ablate_rl.techniques.configs import InitScheme, NormalizationConfig
 
 
 class StopNow(Exception):
@@ -32,43 +32,53 @@ def never() -> bool:
 
 
 class Techniques:
-    """Everything under test, as ready-made objects: ``init``, the observation ``normalizer``
-    factory, and the selected techniques of the registry (``techniques.registry``) by name. A
-    slot that is not selected reads as its identity version; ``pipeline(hook)`` lists the
-    selected objects that fill a pipeline hook (empty when none is selected)."""
+    """The run's selected techniques, built: ``built`` holds each with its object (``None``: it
+    applies nothing, as ``normalization=none``), in pipeline order (``registry.GROUPS``: the adaptive
+    ones in their listed order, then init's, then normalization's). ``pipeline(hook)`` lists the
+    objects that fill a hook, empty when none is selected; ``selected`` maps each adaptive
+    technique's name to its object."""
 
-    def __init__(
-        self,
+    def __init__(self, built: list[tuple[registry.Technique, Any]] | None = None):
+        self.built = [(t, obj) for t, obj in built or [] if obj is not None]
+        self.selected = {t.name: obj for t, obj in self.built if t.group == registry.GROUP}
+
+    @classmethod
+    def of(
+        cls,
         init: InitScheme | None = None,
-        normalizer: Callable[[int], ObsNormalizer | IdentityNormalizer] = identity_normalizer,
-        **selected: Any,
-    ):
-        self.init = init if init is not None else InitScheme()
-        self.normalizer = normalizer
-        self.selected = selected
+        normalization: NormalizationConfig | None = None,
+        adaptive: Mapping[str, Any] | None = None,
+    ) -> Techniques:
+        """The techniques these configs select (``init`` and ``normalization``: their dataclasses'
+        defaults when None; ``adaptive``: name -> config), built."""
+        groups: dict[str, Any] = {"init": init or InitScheme(), "normalization": normalization or NormalizationConfig()}
         known = registry.load()
-        for name, obj in selected.items():
+        chosen = []
+        for name, config in (adaptive or {}).items():
             if name not in known:
-                raise ValueError(f"technique {name!r}: one of {', '.join(known)}")
-            setattr(self, name, obj)
-
-    def __getattr__(self, name: str):  # only for names not set: a slot left off
-        technique = registry.load().get(name)
-        if technique is None or technique.off is None:
-            raise AttributeError(name)
-        obj = technique.off()
-        setattr(self, name, obj)
-        return obj
+                raise ValueError(f"adaptive={name!r} is not allowed: one of {', '.join(known)}")
+            chosen.append((known[name], config))
+        chosen += [(registry.options(group)[config.name], config) for group, config in groups.items()]
+        return cls([(t, t.build(config)) for t, config in chosen])
 
     def pipeline(self, hook: str) -> list:
-        return [obj for name, obj in self.selected.items() if hook in registry.TECHNIQUES[name].hooks]
+        return [obj for t, obj in self.built if hook in t.hooks]
+
+    def modules(self) -> dict[str, nn.Module]:
+        """The technique objects that are modules, by the name the agent keeps each under."""
+        return {registry.MODULE_NAMES.get(t.group, t.name): obj for t, obj in self.built if isinstance(obj, nn.Module)}
 
     def state_dict(self) -> dict:
-        return {name: obj.state_dict() for name, obj in self.selected.items() if hasattr(obj, "state_dict")}
+        """The other objects' state (the modules' is the agent's own)."""
+        return {
+            name: obj.state_dict()
+            for name, obj in self.selected.items()
+            if hasattr(obj, "state_dict") and not isinstance(obj, nn.Module)
+        }
 
     def load_state_dict(self, state: dict) -> None:
         for name, obj in self.selected.items():
-            if hasattr(obj, "load_state_dict"):
+            if hasattr(obj, "load_state_dict") and not isinstance(obj, nn.Module):
                 obj.load_state_dict(state[name])
 
 
@@ -86,8 +96,16 @@ class Agent(Declaration, nn.Module):
         self.tech, self.total_steps, self.num_envs = techniques, total_steps, num_envs
         self.gen = torch.Generator().manual_seed(seed)
         self.rng = np.random.default_rng(seed)
-        self.normalizer = techniques.normalizer(obs_dim)
-        self.reward_pipeline = techniques.pipeline("rewards")  # empty unless a technique is selected
+        # The hooks every agent calls, each a pipeline of the selected techniques (techniques.registry)
+        self.init_pipeline = techniques.pipeline("initialize")
+        self.observation_pipeline = techniques.pipeline("observations")
+        self.reward_pipeline = techniques.pipeline("rewards")
+        self.gradient_pipeline = techniques.pipeline("gradients")
+        self.lr_pipeline = techniques.pipeline("learning_rate")
+        for name, module in techniques.modules().items():  # their state is the agent's (checkpoints)
+            self.add_module(name, module)
+        for stage in self.observation_pipeline:
+            stage.size(obs_dim)
         self.updates = 0
         self.stop_overdue: Callable[[], bool] = never  # the loop's stop, once watched (``watch_stop``)
         self.device = torch.device("cpu")  # where the networks are (``place``)
@@ -141,6 +159,49 @@ class Agent(Declaration, nn.Module):
     def precision(self) -> dict[str, str]:
         """The arithmetic this agent computes with, as ``status.json`` records it (``ablate_rl.precision``)."""
         return {"networks": "float32"}
+
+    # -- the hooks every agent calls ----------------------------------------------
+    def initialized(self, net: nn.Module, role: str) -> Any:
+        """``net`` through the ``initialize`` pipeline (the init scheme), in place; ``role``: policy or value."""
+        for technique in self.init_pipeline:
+            technique.initialize(net, role)
+        return net
+
+    def observations(self, x: torch.Tensor) -> torch.Tensor:
+        """What the networks see of observations ``x``: each ``observations`` stage in turn."""
+        for stage in self.observation_pipeline:
+            x = stage.observations(x)
+        return x
+
+    def learn_observations(self, x: torch.Tensor) -> None:
+        """Update each ``observations`` stage's statistics from training observations ``x``, as the
+        stages before it pass them on."""
+        for i, stage in enumerate(self.observation_pipeline):
+            if i:
+                x = self.observation_pipeline[i - 1].observations(x)
+            stage.update(x)
+
+    def learning_rate(self, lr: float, progress: float) -> float:
+        """``lr`` through the ``learning_rate`` pipeline at ``progress`` (the fraction of env steps done)."""
+        for technique in self.lr_pipeline:
+            lr = technique.learning_rate(lr, progress)
+        return lr
+
+    def set_learning_rate(self, opt: torch.optim.Optimizer, lr: float, progress: float) -> float:
+        """Set ``opt``'s learning rate from ``lr`` through the pipeline; returns it (logged)."""
+        lr = self.learning_rate(lr, progress)
+        for group in opt.param_groups:
+            group["lr"] = lr
+        return lr
+
+    def clip_gradients(self, params: Iterable[torch.Tensor]) -> float:
+        """The ``gradients`` pipeline on ``params``' gradients; returns their global L2 norm before
+        clipping (measured when the pipeline is empty)."""
+        params = list(params)
+        if not self.gradient_pipeline:
+            return float(global_grad_norm(params))
+        norms = [technique.gradients(params) for technique in self.gradient_pipeline]
+        return norms[0]
 
     def train_rewards(self, rewards: np.ndarray, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
         """The training rewards after the ``rewards`` pipeline (call only when it is not empty)."""

@@ -45,7 +45,6 @@ from ablate_rl.checks import ConfigError, check
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.optim import adam
 from ablate_rl.precision import compute_dtype, require_native
-from ablate_rl.techniques.init import initialize
 
 
 class CGP(CGPSpec, OffPolicyAgent):
@@ -55,7 +54,7 @@ class CGP(CGPSpec, OffPolicyAgent):
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         self.policy = DeterministicActor(obs_dim, act_dim, cfg.hidden, cfg.activation)
-        initialize(self.policy, techniques.init, "policy")
+        self.initialized(self.policy, "policy")
         self.at_precision(self.policy)
         self.policy_params = list(self.policy.parameters())
         self.policy_opt = adam(self.policy_params, cfg.lr)

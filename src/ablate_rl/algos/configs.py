@@ -2,7 +2,7 @@
 imports this module alone; each agent (its module, torch) loads when a run is built.
 
 Each algorithm is declared by a class holding what the config, the planner and the validation
-read (``name``, ``Config``, ``FAMILY``, ``HOOKS``, ``NORMALIZES``; ``algos.base.Agent``) and
+read (``name``, ``Config``, ``FAMILY``, ``HOOKS``; ``algos.base.Agent``) and
 registered with where its agent lives (``Algorithm(agent_at=...)``); the agent class subclasses its
 declaration, so each of these facts has one source. Each config dataclass is the one source of
 its algorithm's defaults.
@@ -102,17 +102,22 @@ class OffPolicyConfig:
         one_of("algo.precision", self.precision, PRECISIONS)
 
 
+#: the hooks both agent families call (``Agent.initialized``, ``Agent.observations``; techniques.registry)
+EVERY_AGENT = frozenset({"initialize", "observations"})
+
+
 class OnPolicy(Declaration):
     """What the Gaussian policy-gradient methods (PPO, TRPO) share."""
 
     FAMILY = "on-policy"
+    HOOKS = EVERY_AGENT | {"advantages", "rewards"}
 
 
 class OffPolicy(Declaration):
     """What TD3, SAC and CGP share."""
 
     FAMILY = "off-policy"
-    HOOKS = frozenset({"learning_rate", "gradients", "rewards", "critic_net"})
+    HOOKS = EVERY_AGENT | {"learning_rate", "gradients", "rewards", "critic_net"}
 
 
 # -- the algorithms, by name -----------------------------------------------------------------
@@ -191,9 +196,7 @@ class PPOConfig(OnPolicyConfig):
 class PPOSpec(OnPolicy):
     name = "ppo"
     Config = PPOConfig
-    HOOKS = frozenset(
-        {"learning_rate", "advantages", "gradients", "policy_kl_stop", "policy_kl_penalty", "rewards", "value_loss"}
-    )
+    HOOKS = OnPolicy.HOOKS | {"learning_rate", "gradients", "policy_kl_stop", "policy_kl_penalty", "value_loss"}
 
 
 @dataclass
@@ -277,7 +280,6 @@ class TRPOConfig(OnPolicyConfig):
 class TRPOSpec(OnPolicy):
     name = "trpo"
     Config = TRPOConfig
-    HOOKS = frozenset({"advantages", "rewards"})
 
 
 # -- registration: what each algorithm changes in the rest of the run, and its rate ------------

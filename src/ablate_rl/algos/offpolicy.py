@@ -1,10 +1,10 @@
 """Shared mechanics of the replay-buffer methods (TD3, SAC, CGP).
 
-The agent owns a ``ReplayBuffer`` of *raw* observations and rewards (normalised and scaled
-at sampling time with the current statistics; the observation normaliser and the ``rewards``
-techniques' statistics are updated in ``observe`` from training transitions only, as SB3's
-``ReplayBuffer`` under ``VecNormalize``), twin critics evaluated as one ensemble (``TwinQ``)
-with a target copy, and the update cadence:
+The agent owns a ``ReplayBuffer`` of *raw* observations and rewards (passed through the
+``observations`` pipeline and scaled at sampling time with the current statistics; the
+observation stages' and the ``rewards`` techniques' statistics are updated in ``observe`` from
+training transitions only, as SB3's ``ReplayBuffer`` under ``VecNormalize``), twin critics
+evaluated as one ensemble (``TwinQ``) with a target copy, and the update cadence:
 
 * the first ``warmup_steps`` env steps act uniformly at random in [-1, 1]^A (Fujimoto
   et al.'s replay warm start, paper §4; default 0, the paper's baseline has none);
@@ -22,8 +22,8 @@ Subclasses implement ``policy_action(x, explore)`` and ``gradient_step(batch)``,
 returns a dict of the metrics it computed; ``update`` averages them over the round and
 reports NaN for a metric of ``METRICS`` that no step of the round computed (e.g. a
 delayed actor loss). ``lrs`` scales every optimiser's learning rate by env-step progress;
-``grad_clip`` clips each network's gradient separately (its identity version measures
-the norm that is logged).
+``grad_clip`` clips each network's gradient separately (without it the agent measures the norm
+that is logged).
 """
 
 from __future__ import annotations
@@ -42,7 +42,6 @@ from ablate_rl.buffers import ReplayBuffer
 from ablate_rl.nets import MLP, TwinQ
 from ablate_rl.optim import adam
 from ablate_rl.precision import compute_dtype, require_native
-from ablate_rl.techniques.init import initialize
 
 # -- pure functions -------------------------------------------------------------------------
 
@@ -93,13 +92,12 @@ class OffPolicyAgent(OffPolicy, Agent):
         self.critic = TwinQ(obs_dim, act_dim, cfg.hidden, cfg.activation)
         for technique in techniques.pipeline("critic_net"):
             self.critic = technique.critic_net(self.critic)
-        initialize(self.critic, techniques.init, "value")
+        self.initialized(self.critic, "value")
         self.at_precision(self.critic)
         self.critic_target = frozen_copy(self.critic)  # member i of the target copies member i
         self.critic_params = list(self.critic.parameters())
         self.critic_target_params = list(self.critic_target.parameters())
         self.critic_opt = adam(self.critic_params, cfg.lr)
-        self.lr_schedule = techniques.lrs(cfg.lr)
         for technique in self.reward_pipeline:
             technique.discount(cfg.gamma)
         self.env_steps = 0
@@ -110,13 +108,14 @@ class OffPolicyAgent(OffPolicy, Agent):
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         if explore and self.env_steps < self.cfg.warmup_steps:
             return self.rng.uniform(-1.0, 1.0, (obs.shape[0], self.act_dim)).astype(np.float32)
-        return self.policy_action(self.normalizer(self.on_device(obs)), explore).cpu().numpy()
+        return self.policy_action(self.observations(self.on_device(obs)), explore).cpu().numpy()
 
     def observe(self, obs, actions, rewards, next_obs, terminated, truncated) -> None:
         if self.reward_pipeline:  # updates its statistics; the buffer keeps the raw rewards
             self.train_rewards(rewards, terminated, truncated)
         self.buffer.add(obs, actions, rewards, next_obs, terminated, truncated)
-        self.normalizer.update(self.on_device(obs))
+        if self.observation_pipeline:
+            self.learn_observations(self.on_device(obs))
         self.env_steps += len(rewards)
 
     def ready(self) -> bool:
@@ -126,14 +125,14 @@ class OffPolicyAgent(OffPolicy, Agent):
         cfg = self.cfg
         lr = math.nan
         for opt in self.optimizers().values():
-            lr = self.lr_schedule.apply(opt, step / self.total_steps)
+            lr = self.set_learning_rate(opt, cfg.lr, step / self.total_steps)
         g, b = cfg.gradient_steps, cfg.batch_size
         data = self.buffer.sample(g * b)
         if self.reward_pipeline:  # in host memory, as the techniques' statistics
             data["rewards"] = self.scaled_rewards(data["rewards"])
         data = {k: self.on_device(v) for k, v in data.items()}  # one copy per round (none on the cpu)
-        data["obs"] = self.normalizer(data["obs"])
-        data["next_obs"] = self.normalizer(data["next_obs"])
+        data["obs"] = self.observations(data["obs"])
+        data["next_obs"] = self.observations(data["next_obs"])
         sums: dict[str, torch.Tensor | float] = dict.fromkeys(self.METRICS, 0.0)
         counts = dict.fromkeys(self.METRICS, 0)
         for i in range(g):
@@ -174,7 +173,7 @@ class OffPolicyAgent(OffPolicy, Agent):
         """
         for p, grad in zip(params, torch.autograd.grad(loss, params)):
             p.grad = grad
-        norm = self.tech.grad_clip(params)
+        norm = self.clip_gradients(params)
         opt.step()
         return norm
 

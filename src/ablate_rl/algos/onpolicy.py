@@ -1,8 +1,8 @@
 """Shared mechanics of the Gaussian policy-gradient methods (PPO, TRPO).
 
 Acting samples from an unbounded diagonal Gaussian (the env clips to the action
-limits, as in the paper). Observations are normalised when acted upon and stored
-normalised, so the update sees exactly what the acting policy saw. Values are
+limits, as in the paper). Observations pass the ``observations`` pipeline (normalisation) when
+acted upon and are stored as the policy saw them, so the update sees exactly that. Values are
 computed once per batch, in one forward pass, after the rollout.
 """
 
@@ -17,7 +17,6 @@ from ablate_rl.algos.base import Agent
 from ablate_rl.algos.configs import OnPolicy, OnPolicyConfig  # noqa: F401  (its config, re-exported)
 from ablate_rl.buffers import RolloutBuffer, gae
 from ablate_rl.nets import MLP, GaussianPolicy
-from ablate_rl.techniques.init import initialize
 
 
 @dataclass
@@ -37,8 +36,9 @@ class OnPolicyAgent(OnPolicy, Agent):
             raise ValueError(f"algo.batch_size={cfg.batch_size} must be a multiple of algo.num_envs={num_envs}")
         self.policy = GaussianPolicy(obs_dim, act_dim, cfg.hidden, cfg.activation, cfg.init_std)
         self.value = MLP(obs_dim, cfg.hidden, 1, cfg.activation)
-        initialize(self.policy.mean, techniques.init, "policy")
-        initialize(self.value, techniques.init, "value")
+        self.initialized(self.policy.mean, "policy")
+        self.initialized(self.value, "value")
+        self.advantage_pipeline = techniques.pipeline("advantages")
         self.buffer = RolloutBuffer(cfg.batch_size // num_envs, num_envs, obs_dim, act_dim)
         for technique in self.reward_pipeline:
             technique.discount(cfg.gamma)
@@ -47,7 +47,7 @@ class OnPolicyAgent(OnPolicy, Agent):
     @torch.inference_mode()
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         """The mean (evaluation) or a sample; log-probs are computed once per batch in ``batch``."""
-        x = self.normalizer(self.on_device(obs))
+        x = self.observations(self.on_device(obs))
         mean = self.policy.mean(x)
         if not explore:
             return mean.cpu().numpy()
@@ -61,9 +61,10 @@ class OnPolicyAgent(OnPolicy, Agent):
         x, a = self._pending
         if self.reward_pipeline:
             rewards = self.train_rewards(rewards, terminated, truncated)
-        next_x = self.normalizer(self.on_device(next_obs)).cpu().numpy()
+        next_x = self.observations(self.on_device(next_obs)).cpu().numpy()
         self.buffer.add(x, a, rewards, next_x, terminated, truncated)
-        self.normalizer.update(self.on_device(obs))
+        if self.observation_pipeline:
+            self.learn_observations(self.on_device(obs))
 
     def ready(self) -> bool:
         return self.buffer.full
@@ -79,6 +80,12 @@ class OnPolicyAgent(OnPolicy, Agent):
         logp, _ = self.policy.log_prob(obs, actions)  # the policy has not changed since acting
         flat = lambda t: t.reshape(-1, *t.shape[2:])  # noqa: E731
         return Batch(flat(obs), flat(actions), flat(logp), flat(adv), flat(ret), flat(values))
+
+    def advantages(self, adv: torch.Tensor) -> torch.Tensor:
+        """The batch's advantages through the ``advantages`` pipeline (normalised under ``an``)."""
+        for technique in self.advantage_pipeline:
+            adv = technique.advantages(adv)
+        return adv
 
     def extra_state(self) -> dict:
         return {"buffer": self.buffer.state_dict()}

@@ -1,5 +1,5 @@
 """The algorithm registry: each algorithm is declared in one ``register(Algorithm(...))`` call: the
-class that carries its ``name``, ``Config``, ``FAMILY``, ``HOOKS`` and ``NORMALIZES`` (its agent
+class that carries its ``name``, ``Config``, ``FAMILY`` and ``HOOKS`` (its agent
 class, or a torch-free declaration its agent class subclasses, with ``agent_at`` naming where the
 agent lives), what it changes in the rest of the run's config, and its rate for the SLURM time
 limit. Nothing else lists the algorithms: ask ``load()``.
@@ -43,15 +43,14 @@ class Declaration:
     #: ``on-policy`` or ``off-policy`` (``FAMILIES``).
     FAMILY: ClassVar[str]
     #: The technique hooks this algorithm exposes (``techniques.registry``): it honours the
-    #: techniques whose hooks are all among them.
+    #: techniques whose hooks are all among them (of every group: ``init``, ``normalization``,
+    #: ``adaptive``).
     HOOKS: ClassVar[frozenset[str]] = frozenset()
-    #: Whether ``normalization=obs`` is meaningful for this algorithm.
-    NORMALIZES: ClassVar[bool] = True
 
 
 @dataclass(frozen=True)
 class Algorithm:
-    declared: type[Declaration]  # carries name, Config, FAMILY, HOOKS, NORMALIZES: the agent class, or its declaration
+    declared: type[Declaration]  # carries name, Config, FAMILY, HOOKS: the agent class, or its declaration
     train_steps_per_s: float  # one run on one core, for the SLURM limit (slurm.py)
     overrides: Mapping[str, Any] = field(default_factory=dict)  # group -> option it selects
     settings: Mapping[str, Any] = field(default_factory=dict)  # other run keys it sets
@@ -74,11 +73,6 @@ class Algorithm:
     def hooks(self) -> frozenset[str]:
         """The technique hooks it exposes (``techniques.registry``)."""
         return self.declared.HOOKS
-
-    @property
-    def normalizes(self) -> bool:
-        """Whether ``normalization=obs`` is meaningful for it."""
-        return self.declared.NORMALIZES
 
     @property
     def agent(self) -> type[Agent]:

@@ -27,7 +27,6 @@ from ablate_rl.algos.configs import SACConfig, SACSpec  # noqa: F401  (its confi
 from ablate_rl.algos.offpolicy import OffPolicyAgent, td_target, twin_min
 from ablate_rl.nets import TanhGaussianActor
 from ablate_rl.optim import adam
-from ablate_rl.techniques.init import initialize
 
 
 class SAC(SACSpec, OffPolicyAgent):
@@ -58,7 +57,7 @@ class SAC(SACSpec, OffPolicyAgent):
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         self.actor = TanhGaussianActor(obs_dim, act_dim, cfg.hidden, cfg.activation, cfg.init_std)
-        initialize(self.actor, techniques.init, "policy")
+        self.initialized(self.actor, "policy")
         self.at_precision(self.actor)
         self.actor_params = list(self.actor.parameters())
         self.actor_opt = adam(self.actor_params, cfg.lr)

@@ -25,7 +25,6 @@ from ablate_rl.algos.offpolicy import (
 )
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.optim import adam
-from ablate_rl.techniques.init import initialize
 
 
 def smoothed_target_action(mu_next: torch.Tensor, noise: torch.Tensor, noise_clip: float) -> torch.Tensor:
@@ -40,7 +39,7 @@ class TD3(TD3Spec, OffPolicyAgent):
     def __init__(self, obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed):
         super().__init__(obs_dim, act_dim, cfg, techniques, total_steps, num_envs, seed)
         self.actor = DeterministicActor(obs_dim, act_dim, cfg.hidden, cfg.activation)
-        initialize(self.actor, techniques.init, "policy")
+        self.initialized(self.actor, "policy")
         self.actor_target = frozen_copy(self.at_precision(self.actor))
         self.actor_params = list(self.actor.parameters())
         self.actor_target_params = list(self.actor_target.parameters())

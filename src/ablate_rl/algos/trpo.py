@@ -146,13 +146,13 @@ class TRPO(TRPOSpec, OnPolicyAgent):
         loss = (self.value(obs).squeeze(-1) - returns).pow(2).mean()
         self.value_opt.zero_grad(set_to_none=True)
         loss.backward()
-        self.value_grad_norm = self.tech.grad_clip(self.value.parameters())
+        self.value_grad_norm = self.clip_gradients(self.value.parameters())
         self.value_opt.step()
         return loss.detach()
 
     def update(self, step: int) -> dict[str, float]:
         b = self.batch()
-        metrics = self.policy_step(b.obs, b.actions, self.tech.an(b.advantages))
+        metrics = self.policy_step(b.obs, b.actions, self.advantages(b.advantages))
         value_loss = sum(float(self.fit_value(b.obs, b.returns)) for _ in range(self.cfg.value_epochs))
         self.buffer.clear()
         self.updates += 1

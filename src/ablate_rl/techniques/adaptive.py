@@ -1,11 +1,12 @@
-"""Adaptive learning techniques of the paper (§3.3), each with an identity version.
+"""Adaptive learning techniques of the paper (§3.3); each fills one hook (``techniques.registry``).
 
 * ``LinearLR`` (lrs): ``lr_t = lr_0 (1 - t / t_total)``, ``t`` in env steps at the
-  start of the update.
+  start of the update (without it the learning rate stays ``lr_0``).
 * ``AdvantageNorm`` (an): advantages to zero mean, unit std over the batch.
 * ``GradClip`` (grad_clip): rescale gradients so their global L2 norm is at most
   ``max_norm`` (the paper's printed rule divides by the squared norm; we use the
-  standard global-norm rule of the baselines it cites). Returns the norm *before* clipping.
+  standard global-norm rule of the baselines it cites). Returns the norm *before* clipping
+  (without it the agent measures that norm, ``global_grad_norm``, for its logs).
 * ``KLStop`` (kl_stop): once the approximate KL of the current policy from the
   data-collecting policy exceeds ``margin * threshold``, the *policy* stops optimising on
   this batch: it leaves every remaining minibatch and epoch. The value network keeps
@@ -32,7 +33,6 @@ from collections.abc import Iterable
 import torch
 
 from ablate_rl.techniques.configs import (  # noqa: F401  (their configs, re-exported)
-    ADAPTIVE_SCHEMAS,
     NAMES,
     ANConfig,
     GradClipConfig,
@@ -42,81 +42,42 @@ from ablate_rl.techniques.configs import (  # noqa: F401  (their configs, re-exp
 )
 
 
-class ConstantLR:
-    """lrs off: the learning rate never changes."""
+class LinearLR:
+    """lrs: linear decay from the algorithm's ``lr`` at progress 0 to ``lr * final_fraction`` at 1."""
 
-    def __init__(self, lr: float):
-        self.lr0 = lr
-
-    def __call__(self, progress: float) -> float:
-        return self.lr0
-
-    def apply(self, optimizer: torch.optim.Optimizer, progress: float) -> float:
-        lr = self(progress)
-        for group in optimizer.param_groups:
-            group["lr"] = lr
-        return lr
-
-
-class LinearLR(ConstantLR):
-    """Linear decay from ``lr0`` at progress 0 to ``lr0 * final_fraction`` at progress 1."""
-
-    def __init__(self, lr: float, final_fraction: float = 0.0):
-        super().__init__(lr)
+    def __init__(self, final_fraction: float = 0.0):
         self.final_fraction = final_fraction
 
-    def __call__(self, progress: float) -> float:
+    def learning_rate(self, lr: float, progress: float) -> float:
         p = min(max(progress, 0.0), 1.0)
-        return self.lr0 * (1.0 - p * (1.0 - self.final_fraction))
+        return lr * (1.0 - p * (1.0 - self.final_fraction))
 
 
-class NoAdvantageNorm:
-    def __call__(self, adv: torch.Tensor) -> torch.Tensor:
-        return adv
-
-
-class AdvantageNorm(NoAdvantageNorm):
+class AdvantageNorm:
     def __init__(self, eps: float = 1e-8):
         self.eps = eps
 
-    def __call__(self, adv: torch.Tensor) -> torch.Tensor:
+    def advantages(self, adv: torch.Tensor) -> torch.Tensor:
         return (adv - adv.mean()) / (adv.std() + self.eps)
 
 
-def global_grad_norm(params: Iterable[torch.nn.Parameter]) -> torch.Tensor:
+def global_grad_norm(params: Iterable[torch.Tensor]) -> torch.Tensor:
     grads = [p.grad for p in params if p.grad is not None]
     if not grads:
         return torch.zeros(())
     return torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads)))
 
 
-class NoGradClip:
-    """grad_clip off: measures the global gradient norm, changes nothing."""
-
-    def __call__(self, params: Iterable[torch.nn.Parameter]) -> float:
-        return float(global_grad_norm(params))
-
-
-class GradClip(NoGradClip):
+class GradClip:
     def __init__(self, max_norm: float = 0.5):
         self.max_norm = max_norm
 
-    def __call__(self, params: Iterable[torch.nn.Parameter]) -> float:
+    def gradients(self, params: Iterable[torch.Tensor]) -> float:
+        """Clip in place; the global norm before clipping."""
         return float(torch.nn.utils.clip_grad_norm_(list(params), self.max_norm, foreach=True))
 
 
-class NoKLStop:
-    scope = "batch"
-
-    def due(self, policy_steps: int) -> bool:
-        """Whether the whole-batch KL is to be checked before policy step ``policy_steps``."""
-        return False
-
-    def __call__(self, approx_kl: float) -> bool:
-        return False
-
-
-class KLStop(NoKLStop):
+class KLStop:
     SCOPES = ("batch", "minibatch")
 
     def __init__(self, threshold: float = 0.01, scope: str = "batch", check_every: int = 1, margin: float = 1.0):
@@ -125,23 +86,19 @@ class KLStop(NoKLStop):
         self.threshold, self.scope, self.check_every, self.margin = threshold, scope, check_every, margin
 
     def due(self, policy_steps: int) -> bool:
+        """Whether the whole-batch KL is to be checked before policy step ``policy_steps``."""
         # Step 0 is never checked: the policy is still the one that collected the batch.
         return self.scope == "batch" and policy_steps > 0 and policy_steps % self.check_every == 0
 
-    def __call__(self, approx_kl: float) -> bool:
+    def stops(self, approx_kl: float) -> bool:
         return approx_kl > self.margin * self.threshold
 
 
-class NoKLCutoff:
-    def __call__(self, approx_kl: torch.Tensor) -> torch.Tensor:
-        return approx_kl.new_zeros(())
-
-
-class KLCutoff(NoKLCutoff):
+class KLCutoff:
     def __init__(self, threshold: float = 0.01, coef: float = 100.0):
         self.threshold, self.coef = threshold, coef
 
-    def __call__(self, approx_kl: torch.Tensor) -> torch.Tensor:
+    def penalty(self, approx_kl: torch.Tensor) -> torch.Tensor:
         excess = torch.clamp(approx_kl - self.threshold, min=0.0)
         return self.coef * excess.pow(2)
 

@@ -1,5 +1,6 @@
-"""The techniques' configs and their registration, torch-free: composing or checking a config
-imports this module alone; each technique's object (its module, torch) loads when a run builds it.
+"""The package's techniques' configs and their registration, torch-free: composing or checking a
+config imports this module alone (and the other technique modules that register themselves, such
+as ``obs_clip``); each technique's object (its module, torch) loads when a run builds it.
 
 Each config dataclass is the one source of its technique's defaults.
 """
@@ -7,33 +8,49 @@ Each config dataclass is the one source of its technique's defaults.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import partial
 
 from ablate_rl.checks import check, non_negative, one_of, positive, unit_interval, whole
-from ablate_rl.techniques.registry import Technique, lazy, register
+from ablate_rl.techniques.registry import OPTIONS, Technique, lazy, register
 
 ADAPTIVE = "ablate_rl.techniques.adaptive"
+INIT = "ablate_rl.techniques.init"
 
 #: The adaptive techniques, in the order the paper introduces them.
 NAMES = ("lrs", "an", "grad_clip", "kl_stop", "kl_cutoff")
 
-# -- init (a config group of its own: ``init=<scheme>``) ---------------------------------------
-
-SCHEMES = ("default", "naive", "xavier", "kaiming", "lecun", "orthogonal")
+# -- init (a group of its own: ``init=<scheme>``; techniques.init) ------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass
 class InitScheme:
+    """The weight initialisation scheme (``init=<name>``) and the output layers' scales."""
+
     name: str = "default"
-    policy_head_scale: float = 1.0
-    value_head_scale: float = 1.0
+    policy_head_scale: float = 1.0  # the policy's output layer: the scheme's weights times this
+    value_head_scale: float = 1.0  # the value or Q output layer: the scheme's weights times this
 
     def __post_init__(self):
-        if self.name not in SCHEMES:
-            raise ValueError(f"init.name={self.name!r}; allowed: {', '.join(SCHEMES)}")
-        for key in ("policy_head_scale", "value_head_scale"):
-            if not getattr(self, key) > 0:
-                raise ValueError(f"init.{key}={getattr(self, key)}; allowed: a number > 0")
+        one_of("init.name", self.name, SCHEMES)
+        positive("init.policy_head_scale", self.policy_head_scale)
+        positive("init.value_head_scale", self.value_head_scale)
+
+
+# -- normalization (a group of its own: ``normalization=<name>``; techniques.normalize) ----------
+
+
+@dataclass
+class NormalizationConfig:
+    """``obs``: Welford running mean and variance of the observations, updated from training
+    transitions only; ``none``: the observations as they are (its fields unused)."""
+
+    name: str = "none"
+    clip: float = 10.0  # normalised observations are clipped to [-clip, clip]
+    eps: float = 1e-8  # added to the variance before the square root
+
+    def __post_init__(self):
+        one_of("normalization", self.name, tuple(OPTIONS["normalization"]))
+        positive("normalization.clip", self.clip)
+        positive("normalization.eps", self.eps)
 
 
 # -- adaptive (techniques.adaptive) ------------------------------------------------------------
@@ -93,14 +110,6 @@ class KLCutoffConfig:
         non_negative("adaptive.kl_cutoff.coef", self.coef)
 
 
-ADAPTIVE_SCHEMAS = {
-    "lrs": LRSConfig,
-    "an": ANConfig,
-    "grad_clip": GradClipConfig,
-    "kl_stop": KLStopConfig,
-    "kl_cutoff": KLCutoffConfig,
-}
-
 # -- the other techniques ----------------------------------------------------------------------
 
 
@@ -137,15 +146,48 @@ class ValueClipConfig:
         positive("adaptive.value_clip.clip", self.clip)
 
 
-# -- registration: the paper's adaptive techniques in its order, then the others by name ----------
+# -- registration: init's schemes, normalization's options, the paper's adaptive techniques in
+# its order, then the others by name ----------------------------------------------------------
+
+INITIALIZES = frozenset({"initialize"})
+
+
+def build_init(scheme: InitScheme):
+    return lazy(f"{INIT}:Initializer")(scheme)
+
+
+# PyTorch's default: weights and biases ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)) (the paper's PPO/TRPO tables)
+register(Technique("default", InitScheme, INITIALIZES, build_init, group="init"))
+# the paper's "LeCun" (the authors' code calls it naive): those weights for every layer, zero biases
+register(Technique("naive", InitScheme, INITIALIZES, build_init, group="init"))
+# Glorot/Xavier uniform: U(+-g*sqrt(6/(fan_in+fan_out))), g the activation's gain; zero biases
+register(Technique("xavier", InitScheme, INITIALIZES, build_init, group="init"))
+# He/Kaiming normal: N(0, g^2/fan_in); zero biases
+register(Technique("kaiming", InitScheme, INITIALIZES, build_init, group="init"))
+# LeCun normal: N(0, 1/fan_in) for every layer; zero biases
+register(Technique("lecun", InitScheme, INITIALIZES, build_init, group="init"))
+# Orthogonal (Saxe et al.): g * a random orthogonal matrix; zero biases
+register(Technique("orthogonal", InitScheme, INITIALIZES, build_init, group="init"))
+#: the schemes of ``techniques.init`` (the options registered above)
+SCHEMES = tuple(name for name, t in OPTIONS["init"].items() if t.config is InitScheme)
+
+register(Technique("none", NormalizationConfig, frozenset(), lambda c: None, group="normalization"))
+register(
+    Technique(
+        "obs",
+        NormalizationConfig,
+        frozenset({"observations"}),
+        lambda c: lazy("ablate_rl.techniques.normalize:ObsNormalizer")(clip=c.clip, eps=c.eps),
+        group="normalization",
+    )
+)
 
 register(
     Technique(
         "lrs",
         LRSConfig,
         frozenset({"learning_rate"}),
-        lambda c: partial(lazy(f"{ADAPTIVE}:LinearLR"), final_fraction=c.final_fraction),
-        lambda: lazy(f"{ADAPTIVE}:ConstantLR"),
+        lambda c: lazy(f"{ADAPTIVE}:LinearLR")(c.final_fraction),
     )
 )
 register(
@@ -154,7 +196,6 @@ register(
         ANConfig,
         frozenset({"advantages"}),
         lambda c: lazy(f"{ADAPTIVE}:AdvantageNorm")(c.eps),
-        lambda: lazy(f"{ADAPTIVE}:NoAdvantageNorm")(),
     )
 )
 register(
@@ -163,7 +204,6 @@ register(
         GradClipConfig,
         frozenset({"gradients"}),
         lambda c: lazy(f"{ADAPTIVE}:GradClip")(c.max_norm),
-        lambda: lazy(f"{ADAPTIVE}:NoGradClip")(),
     )
 )
 register(
@@ -172,7 +212,6 @@ register(
         KLStopConfig,
         frozenset({"policy_kl_stop"}),
         lambda c: lazy(f"{ADAPTIVE}:KLStop")(c.threshold, c.scope, c.check_every, c.margin),
-        lambda: lazy(f"{ADAPTIVE}:NoKLStop")(),
     )
 )
 register(
@@ -181,7 +220,6 @@ register(
         KLCutoffConfig,
         frozenset({"policy_kl_penalty"}),
         lambda c: lazy(f"{ADAPTIVE}:KLCutoff")(c.threshold, c.coef),
-        lambda: lazy(f"{ADAPTIVE}:NoKLCutoff")(),
     )
 )
 register(

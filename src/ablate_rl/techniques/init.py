@@ -1,4 +1,4 @@
-"""Weight initialisation schemes, applied to any network through ``initialize``.
+"""Weight initialisation schemes (``init=<scheme>``), applied to any network through ``initialize``.
 
 Each scheme fixes a weight distribution per layer from its fan-in/fan-out and a gain:
 
@@ -60,7 +60,7 @@ def init_weight(w: torch.Tensor, scheme: str, gain: float) -> None:
         nn.init.orthogonal_(q, gain=gain)
         w.copy_(q)
     else:
-        raise ValueError(f"init.name={scheme!r}; allowed: {', '.join(SCHEMES)}")
+        raise ValueError(f"init.name={scheme!r} is not allowed: one of {', '.join(SCHEMES)}")
 
 
 @torch.no_grad()
@@ -80,10 +80,20 @@ def hidden_gain(scheme: str, activation: str) -> float:
 def initialize(net: MLP, scheme: InitScheme, role: str) -> MLP:
     """Initialise ``net`` in place with ``scheme``; ``role`` picks the head scale."""
     if role not in ROLES:
-        raise ValueError(f"role={role!r}; allowed: {', '.join(ROLES)}")
+        raise ValueError(f"role={role!r} is not allowed: one of {', '.join(ROLES)}")
     for layer in net.hidden_layers():
         _init_layer(layer, scheme.name, hidden_gain(scheme.name, net.activation))
     head_scale = scheme.policy_head_scale if role == "policy" else scheme.value_head_scale
     for layer in net.head_layers():
         _init_layer(layer, scheme.name, head_scale)
     return net
+
+
+class Initializer:
+    """An ``init=<scheme>`` technique: the ``initialize`` hook (``techniques.registry``)."""
+
+    def __init__(self, scheme: InitScheme):
+        self.scheme = scheme
+
+    def initialize(self, net: MLP, role: str) -> MLP:
+        return initialize(net, self.scheme, role)

@@ -5,8 +5,11 @@ yield the variance. We keep Welford's sum of squared deviations ``M2``
 (``M2_n = M2_{n-1} + (s_n - mu_{n-1})(s_n - mu_n)``, ``var = M2 / n``) and update it a
 batch at a time with Chan et al.'s exact merge, which equals the per-sample recurrence.
 
-The normaliser is agent state: a module with buffers (saved in checkpoints), updated
-only from training transitions, never during evaluation.
+The normaliser (``normalization=obs``) is the last stage of the ``observations`` pipeline
+(``techniques.registry``) and agent state: the agent's module ``normalizer``, with buffers saved
+in checkpoints, updated only from training transitions, never during evaluation.
+``normalization=none`` builds nothing: the observations reach the networks as the stages before
+pass them on.
 """
 
 from __future__ import annotations
@@ -25,9 +28,14 @@ class ObsNormalizer(nn.Module):
     _scale: torch.Tensor
     _shift: torch.Tensor
 
-    def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-8):
+    def __init__(self, dim: int | None = None, clip: float = 10.0, eps: float = 1e-8):
         super().__init__()
         self.clip, self.eps = float(clip), float(eps)
+        if dim is not None:
+            self.size(dim)
+
+    def size(self, dim: int) -> None:
+        """The statistics of ``dim``-dimensional observations, none seen yet."""
         self.register_buffer("count", torch.zeros((), dtype=torch.float64))
         self.register_buffer("mean", torch.zeros(dim, dtype=torch.float64))
         self.register_buffer("m2", torch.zeros(dim, dtype=torch.float64))
@@ -71,17 +79,6 @@ class ObsNormalizer(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return ((x - self._shift) * self._scale).clamp_(-self.clip, self.clip)
 
-
-class IdentityNormalizer(nn.Module):
-    """``normalization=none``: same interface, does nothing."""
-
-    def update(self, x: torch.Tensor) -> None:
-        pass
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return x
-
-
-def identity_normalizer(obs_dim: int) -> IdentityNormalizer:
-    """The normalizer factory of ``normalization=none`` (``ObsNormalizer``'s is ``ObsNormalizer``)."""
-    return IdentityNormalizer()
+    def observations(self, x: torch.Tensor) -> torch.Tensor:
+        """The ``observations`` hook: normalised with the current statistics (no update)."""
+        return self(x)
