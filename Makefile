@@ -26,7 +26,7 @@ $(UV):
 # Exactly the lock (uv pip sync removes anything else), then this package itself, editable.
 # --compile-bytecode: uv writes no .pyc by default, and where PYTHONDONTWRITEBYTECODE is set
 # (CI) every process would compile torch from source (the cost: CONTRIBUTING.md).
-$(VENV)/.installed: requirements.lock pyproject.toml | $(UV)
+$(VENV)/.installed: requirements.lock pyproject.toml setup.py | $(UV)
 	$(UV) pip sync -q --compile-bytecode --python $(PY) --find-links $(FIND_LINKS) requirements.lock
 	$(UV) pip install -q --python $(PY) --no-deps -e .
 	$(PY) -m ablate_rl.versions --check

@@ -3,7 +3,7 @@
 # Format: docs/analysis.md. An entry with a list of kinds expands to `<name>_<kind>` recipes.
 # Arm labels: the value of the study's varying factor (`naive`, `obs`, `lrs+an`), or
 # `key=value, key=value` when several factors vary (see docs/analysis.md).
-# A recipe's title and baseline are its study's (sweep_info of conf/sweep/<study>.yaml) unless it
+# A recipe's title and baseline are its study's (sweep_info of sweeps/<study>.yaml) unless it
 # states its own.
 defaults:
   facets: env

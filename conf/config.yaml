@@ -7,7 +7,7 @@ defaults:            # this file's values first, so an algo's config may overrid
   - adaptive: []
   - algo: ppo
   - env: cartpole_balance
-  - sweep: null        # a study file of conf/sweep/: sweep=td3_init or +sweep=td3_init
+  - sweep: null        # a study file of sweeps/: sweep=td3_init or +sweep=td3_init
   - budget: paper      # budget=reduced: every study at a reduced budget, into runs_reduced/
   - optional budget_study: ${budget}_${sweep}   # its per-study part: conf/budget_study/
   - debug: null        # debug=smoke: same grid, tiny budget, into runs_smoke/

@@ -1,6 +1,8 @@
-"""The built wheel works on its own: installed into a fresh venv, it runs a small study from an
-unrelated folder, with the shipped configs and an option from that folder's conf/, and analyses
-it with the shipped recipes; the source tree is never imported. The wheel ships no test fixture."""
+"""The built wheel works on its own: it ships the top-level conf/, sweeps/ and analysis/, and
+installed into a fresh venv it lists and plans the shipped studies, loads the shipped recipes and
+claims, runs a small study from an unrelated folder with the shipped configs and an option from that
+folder's user_conf/, and analyses it; the source tree is never imported. The wheel ships no test
+fixture."""
 
 from __future__ import annotations
 
@@ -18,6 +20,8 @@ import pandas as pd
 import pytest
 import yaml
 
+from ablate_rl import layout
+
 ROOT = Path(__file__).resolve().parents[1]
 UV = shutil.which("uv", path=str(Path(sys.executable).parent))
 FOLDERS = [f"+tuned=tiny,algo=ppo,env=cartpole_balance,seed={s}" for s in (0, 1)]
@@ -26,9 +30,20 @@ FOLDERS = [f"+tuned=tiny,algo=ppo,env=cartpole_balance,seed={s}" for s in (0, 1)
 FIXTURES = {p.stem for p in (ROOT / "tests").rglob("*.py") if not p.stem.startswith(("test_", "conftest", "__"))}
 #: the wheel's top-level names: the package, and the hook that puts study plugins on Hydra's path
 SHIPPED = {"ablate_rl", "hydra_plugins"}
+#: the top-level folders the wheel ships inside the package (ablate_rl/shipped/), each with its files
+DATA = {d.name: sorted(p.relative_to(ROOT) for p in d.rglob("*.yaml")) for d in layout.SHIPPED}
+#: what the wheel is built from (setup.py maps the folders of data into the package)
+SOURCES = ("src", *DATA, "pyproject.toml", "setup.py", "README.md")
 WHERE = """
-import ablate_rl, ablate_rl.analysis.__main__ as a, ablate_rl.study as s
-print(ablate_rl.__file__, s.CONF_DIR / 'config.yaml', a.DEFAULT_RECIPES, a.DEFAULT_CLAIMS, sep='\\n')
+import ablate_rl, ablate_rl.analysis.__main__ as a, ablate_rl.layout as l, ablate_rl.study as s
+print(ablate_rl.__file__, s.CONF_DIR / 'config.yaml', l.SWEEPS_DIR / 'td3_init.yaml', a.DEFAULT_RECIPES,
+      a.DEFAULT_CLAIMS, sep='\\n')
+"""
+ANALYSIS = """
+import ablate_rl.analysis.__main__ as a
+from ablate_rl.analysis.claims import load_claims
+from ablate_rl.analysis.recipes import load_recipes
+print(len(load_recipes(a.DEFAULT_RECIPES)), len(load_claims(a.DEFAULT_CLAIMS)[0]))
 """
 
 
@@ -76,9 +91,11 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     env.update(MUJOCO_GL="disable", PYTHONNOUSERSITE="1")
     source = tmp_path / "source"  # a copy: building writes build/ and *.egg-info beside the sources
-    shutil.copytree(ROOT / "src", source / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-    for name in ("pyproject.toml", "README.md"):
-        shutil.copy(ROOT / name, source)
+    for name in SOURCES:
+        if (ROOT / name).is_dir():
+            shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+        else:
+            shutil.copy(ROOT / name, source)
     run(
         [
             UV,
@@ -101,16 +118,26 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
     assert [f for f in files if f.parts[0] not in SHIPPED and not f.parts[0].endswith(".dist-info")] == []
     assert [f for f in files if f.parts[0] == "hydra_plugins"] == [Path("hydra_plugins/ablate_rl_studies/__init__.py")]
     assert [f for f in files if f.suffix == ".py" and f.stem in FIXTURES] == []
+    for folder, data in DATA.items():  # each shipped folder whole, as ablate_rl/shipped/<folder>/
+        inside = Path("ablate_rl", "shipped")
+        assert sorted(f.relative_to(inside) for f in files if f.is_relative_to(inside / folder)) == data, folder
     venv = tmp_path / "venv"
     python = fresh_venv(venv)
     run([UV, "pip", "install", "--offline", "--no-deps", "--python", python, wheel], tmp_path, env)
 
-    work = tmp_path / "work"  # the user's folder, with an option of its own in conf/
+    work = tmp_path / "work"  # the user's folder, with an option of its own in user_conf/
     (work / "user_conf" / "tuned").mkdir(parents=True)
     (work / "user_conf" / "tuned" / "tiny.yaml").write_text("# @package _global_\neval:\n  episodes: 1\n")
     paths = [Path(p) for p in run([python, "-c", WHERE], work, env).split()]
     for p in paths:
         assert p.is_file() and p.is_relative_to(venv), p  # installed, not the source tree
+
+    listed = run([python, "-m", "ablate_rl.study", "--list"], work, env)  # every shipped study
+    assert [ln.split(" | ")[0].lstrip("| ") for ln in listed.splitlines()[2:]] == [p.stem for p in DATA["sweeps"]]
+    planned = run([python, "-m", "ablate_rl", "-m", "sweep=td3_init", "budget=reduced", "--dry-run"], work, env)
+    assert "study td3_init: " in planned and "dry run: nothing was started" in planned
+    recipes, claims = map(int, run([python, "-c", ANALYSIS], work, env).split())
+    assert recipes > 0 and claims > 0
 
     run(
         [

@@ -3,11 +3,13 @@ about itself (``ablate_rl.catalog``) is what every list of studies reads."""
 
 import pytest
 import yaml
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
 
 from ablate_rl import catalog, layout
 from ablate_rl.analysis.recipes import load_recipes
 from ablate_rl.config import ConfigError
-from ablate_rl.study import CONF_DIR, main, plan
+from ablate_rl.study import CONF_DIR, load_stored, main, plan
 from helpers import assert_plan_refused
 
 RECIPES = layout.RECIPES
@@ -39,6 +41,21 @@ def test_study_expands_to_its_grid_and_every_job_validates(study):
         assert {j.run.seed for j in launch.jobs} == set(range(SEEDS))
         run = launch.jobs[0].run
         assert (run.steps, run.eval.every, run.eval.episodes) == (STEPS, EVAL_EVERY, EVAL_EPISODES)
+
+
+def test_hydra_serves_the_files_of_sweeps_as_group_sweep():
+    """hydra_plugins/ablate_rl_studies: Hydra's own options of group ``sweep`` are the files of
+    sweeps/, a study composes by its name with its ``# @package _global_`` header, and the defaults
+    list derives its budget file from the choice."""
+    load_stored()
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        options = GlobalHydra.instance().config_loader().get_group_options("sweep")
+        cfg = compose("config", overrides=["sweep=td3_init", "budget=reduced"], return_hydra_config=True)
+    assert options == sorted(p.stem for p in layout.SWEEPS_DIR.glob("*.yaml"))
+    assert cfg.hydra.runtime.choices["sweep"] == "td3_init"
+    assert cfg.hydra.runtime.choices["budget_study"] == "reduced_td3_init"
+    assert cfg.study == "td3_init" and "sweep" not in cfg  # the file's keys are the whole config's
+    assert cfg.hydra.sweeper.params.init == "naive,kaiming,orthogonal"
 
 
 def test_every_study_file_says_what_it_is():

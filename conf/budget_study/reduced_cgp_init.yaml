@@ -1,5 +1,5 @@
 # @package _global_
-# budget=reduced for conf/sweep/cgp_init.yaml.
+# budget=reduced for sweeps/cgp_init.yaml.
 # Keeps: every initialisation scheme as in the paper's other algorithms (they act from the first
 #   step); CGP's defaults.
 # Changes: 2k training steps (not 1M: CGP's CEM action search makes each step costly), 5 seeds

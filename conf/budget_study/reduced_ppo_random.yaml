@@ -1,5 +1,5 @@
 # @package _global_
-# budget=reduced for conf/sweep/ppo_random.yaml.
+# budget=reduced for sweeps/ppo_random.yaml.
 # Keeps: the paper's 1M training steps, so every schedule runs over the paper's horizon (LRS anneals
 #   to zero at 1M), and the evaluation grid of the reduced PPO studies (reduced_ppo_adaptive.yaml),
 #   so a configuration they share with ppo_adaptive or ppo_adaptive_extra is trained once; the

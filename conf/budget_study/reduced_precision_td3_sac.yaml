@@ -1,5 +1,5 @@
 # @package _global_
-# budget=reduced for conf/sweep/precision_td3_sac.yaml: the cost issue's minimum (5 seeds, 2 tasks,
+# budget=reduced for sweeps/precision_td3_sac.yaml: the cost issue's minimum (5 seeds, 2 tasks,
 # 100k steps); why in docs/performance.md ("bfloat16").
 steps: 100000
 eval:

@@ -1,5 +1,5 @@
 # @package _global_
-# budget=reduced for conf/sweep/sac_init.yaml.
+# budget=reduced for sweeps/sac_init.yaml.
 # Keeps: every technique as in the paper (initialisation and normalisation act from the first
 #   step; no schedule depends on the run's length); the algorithm's defaults.
 # Changes: 20k training steps (not 1M: the early phase, where the paper's differences appear),

@@ -1,5 +1,5 @@
 # @package _global_
-# budget=reduced for conf/sweep/td3_warmstart.yaml.
+# budget=reduced for sweeps/td3_warmstart.yaml.
 # Keeps: the paper's 10,000-transition uniform-action warm start, as a small share of the run
 #   (20% of 50k steps; 1% in the paper), so most of the run learns from the warmed buffer.
 # Changes: 50k training steps (not 1M), 5 seeds (not 10), two tasks (not 6), an evaluation every

@@ -1,5 +1,5 @@
 # @package _global_
-# debug=smoke for conf/sweep/td3_warmstart.yaml: its 10,000-transition warm start must end inside the
+# debug=smoke for sweeps/td3_warmstart.yaml: its 10,000-transition warm start must end inside the
 # run, or the warm-started arms would never update (validation refuses them): 12,288 steps.
 steps: 12288
 eval:

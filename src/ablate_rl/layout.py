@@ -1,9 +1,10 @@
 """Where the shipped configs, studies and analysis files are: the one place that says so.
 
-In a checkout (and an editable install, whose path names ``src/``) they are the repository's
-top-level ``conf/`` (the Hydra groups), ``sweeps/`` (one file per study) and ``analysis/`` (the
-figure recipes and the paper's claims). A wheel ships the same three folders inside the package,
-under ``ablate_rl/shipped/`` (pyproject.toml's ``package-dir``). This module imports nothing heavy.
+In a checkout (and an editable install of it) they are the repository's top-level ``conf/`` (the
+Hydra groups), ``sweeps/`` (one file per study) and ``analysis/`` (the figure recipes and the
+paper's claims). A wheel ships the same three folders inside the package, as
+``ablate_rl/shipped/<folder>/`` (setup.py's ``package_dir``; tests/test_package.py checks the
+wheel). This module imports nothing.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ ROOT = _PACKAGE / "shipped" if (_PACKAGE / "shipped").is_dir() else _PACKAGE.par
 CONF_DIR = ROOT / "conf"  # Hydra's primary config folder
 SWEEPS_DIR = ROOT / "sweeps"  # the study files: Hydra's group ``sweep``
 ANALYSIS_DIR = ROOT / "analysis"
+SHIPPED = (CONF_DIR, SWEEPS_DIR, ANALYSIS_DIR)  # the folders a wheel ships (setup.py)
 RECIPES = ANALYSIS_DIR / "recipes.yaml"
 CLAIMS = ANALYSIS_DIR / "claims.yaml"
 
