@@ -19,7 +19,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ablate_rl import plugins
+from ablate_rl import catalog, layout, plugins
+from ablate_rl.catalog import CONF_DIR
 
 ROOT = Path(__file__).resolve().parents[1]
 PLUGIN = ROOT / "tests" / "plugin_pkg"
@@ -214,3 +215,18 @@ def test_a_study_entry_point_must_name_a_package(entry_points_of):
     entry_points_of(plugins.STUDIES, "mine", "ablate_rl.conf_of_nobody")
     with pytest.raises(plugins.PluginError, match="does not load: ModuleNotFoundError"):
         plugins.conf_dirs()
+
+
+def test_a_plugin_file_named_like_an_earlier_option_is_refused(tmp_path):
+    """Hydra would load the first file of that name on its path and never the plugin's (or the
+    user's, after the plugin's): catalog.shadows names both files."""
+    plugin, user = tmp_path / "plugin", tmp_path / "user"
+    for path in (plugin / "sweep" / "td3_init.yaml", plugin / "env" / "mine.yaml", user / "env" / "mine.yaml"):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("# @package _global_\n")
+    assert catalog.shadows([CONF_DIR, plugin, user]) == [
+        f"{plugin / 'sweep' / 'td3_init.yaml'} is refused: {layout.SWEEPS_DIR / 'td3_init.yaml'} is the option "
+        "td3_init of group sweep; give yours another name",
+        f"{user / 'env' / 'mine.yaml'} is refused: {plugin / 'env' / 'mine.yaml'} is the option mine of group env; "
+        "give yours another name",
+    ]
