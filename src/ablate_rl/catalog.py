@@ -28,7 +28,7 @@ import yaml
 
 from ablate_rl import plugins
 from ablate_rl.checks import ConfigError
-from ablate_rl.layout import CONF_DIR, group_dir  # where the shipped configs are
+from ablate_rl.layout import CONF_DIR, SWEEP, group_dir  # where the shipped configs are
 
 #: The user's own config folder: ``user_conf/`` of the working directory, or the folder that
 #: ``ABLATE_RL_USER_CONF`` names; last on Hydra's search path (``hydra_plugins/ablate_rl_studies``).
@@ -36,7 +36,7 @@ from ablate_rl.layout import CONF_DIR, group_dir  # where the shipped configs ar
 #: ``python -m ablate_rl.tune`` or a study of one's own in ``user_conf/sweep/``. A file named like an
 #: option found before it is refused (``shadows``).
 USER_CONF = Path(os.environ.get("ABLATE_RL_USER_CONF") or "user_conf")
-SWEEP, BUDGET, BUDGET_STUDY = "sweep", "budget", "budget_study"
+BUDGET, BUDGET_STUDY = "budget", "budget_study"
 PAPER_BUDGET = "paper"  # the study file's own grid (conf/budget/paper.yaml changes nothing)
 NOT_ARMS = ("env", "seed")  # the factors every arm is run over
 #: the keys of ``sweep_info`` and what each may hold

@@ -15,7 +15,8 @@ _PACKAGE = Path(__file__).resolve().parent
 #: the folder that holds conf/, sweeps/ and analysis/: the wheel's copy, else the checkout's top level
 ROOT = _PACKAGE / "shipped" if (_PACKAGE / "shipped").is_dir() else _PACKAGE.parents[1]
 CONF_DIR = ROOT / "conf"  # Hydra's primary config folder
-SWEEPS_DIR = ROOT / "sweeps"  # the study files: Hydra's group ``sweep``
+SWEEPS_DIR = ROOT / "sweeps"  # the study files: the options of Hydra's group SWEEP
+SWEEP = "sweep"  # sweep=td3_init (hydra_plugins/ablate_rl_studies serves SWEEPS_DIR as this group)
 ANALYSIS_DIR = ROOT / "analysis"
 SHIPPED = (CONF_DIR, SWEEPS_DIR, ANALYSIS_DIR)  # the folders a wheel ships (setup.py)
 RECIPES = ANALYSIS_DIR / "recipes.yaml"
@@ -26,4 +27,4 @@ def group_dir(conf_dir: Path, group: str) -> Path:
     """The folder of a config group's option files in a config folder: ``<conf_dir>/<group>``, but the
     shipped study files (group ``sweep``) are ``sweeps/`` (``hydra_plugins/ablate_rl_studies`` serves
     them to Hydra as that group)."""
-    return SWEEPS_DIR if group == "sweep" and conf_dir == CONF_DIR else conf_dir / group
+    return SWEEPS_DIR if group == SWEEP and conf_dir == CONF_DIR else conf_dir / group

@@ -11,8 +11,8 @@ Why a ``ConfigSource``: the study files live in a folder of their own, ``sweeps/
 select them as Hydra's group ``sweep`` (``sweep=td3_init``; ``optional budget_study:
 ${budget}_${sweep}``). A ``file://`` entry can only name a folder holding ``sweep/``; a ConfigStore
 entry per study would parse every study file whenever anything composes (one malformed file would
-stop every command) and lose the file's path. This source is a ``file://`` source that serves one
-folder as that one group, read lazily, with the file's own ``# @package`` header.
+stop every command) and lose the file's path. This source is Hydra 1.3's ``file://`` source
+serving one folder as that one group, read lazily, with the file's own ``# @package`` header.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from hydra.core.object_type import ObjectType
 from hydra.plugins.config_source import ConfigLoadError, ConfigResult
 from hydra.plugins.search_path_plugin import SearchPathPlugin
 
-GROUP = "sweep"  # the Hydra group the study files are options of (ablate_rl.catalog.SWEEP)
+GROUP = "sweep"  # ablate_rl.layout.SWEEP (this module imports no ablate_rl: Hydra scans it in every app)
 
 
 class StudyFiles(FileConfigSource):
