@@ -55,6 +55,7 @@ import pkgutil
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
@@ -133,7 +134,7 @@ def _import_declaring_modules() -> None:
     for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda m: m.name):
         spec = importlib.util.find_spec(f"{PACKAGE}.{info.name}")
         origin = spec.origin if spec is not None else None
-        if origin and origin.endswith(".py") and _REGISTERS.search(open(origin, encoding="utf-8").read()):
+        if origin and origin.endswith(".py") and _REGISTERS.search(Path(origin).read_text(encoding="utf-8")):
             importlib.import_module(f"{PACKAGE}.{info.name}")
     _declared = True
 
