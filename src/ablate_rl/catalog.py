@@ -117,7 +117,7 @@ def shadows(dirs: Sequence[Path] | None = None) -> list[str]:
     for d in dirs:
         for (group, name), path in option_files(d).items():
             if (group, name) in seen:
-                what = f"option {name} of group {group}" if group else f"primary config {name}"
+                what = f"option {name} of group {group}" if group else "primary config"
                 lines.append(f"{path} is refused: {seen[(group, name)]} is the {what}; give yours another name")
             seen.setdefault((group, name), path)
     return lines
