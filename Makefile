@@ -2,6 +2,8 @@
 PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
+# the console scripts: $(BIN)/ablate-rl-study is $(PY) -m ablate_rl.launch.study
+BIN    := $(VENV)/bin
 PIP    := $(PY) -m pip
 UV     := $(VENV)/bin/uv
 QUIET  := 2>&1 | grep -v "is ignored: it is neither" || true
@@ -29,7 +31,7 @@ $(UV):
 $(VENV)/.installed: requirements.lock pyproject.toml setup.py | $(UV)
 	$(UV) pip sync -q --compile-bytecode --python $(PY) --find-links $(FIND_LINKS) requirements.lock
 	$(UV) pip install -q --python $(PY) --no-deps -e .
-	$(PY) -m ablate_rl.versions --check
+	$(BIN)/ablate-rl-versions --check
 	touch $@
 
 lock: | $(UV)            ## regenerate requirements.lock from pyproject.toml's ranges + constraints.txt (CONTRIBUTING.md)
@@ -66,19 +68,19 @@ figures: install $(FIGURES)/data/initdist_td3.csv $(FIGURES)/data/initdist_sac.c
 	$(PY) -m ablate_rl.analysis report $(RUNS) --out $(FIGURES)   ## every figure, table and claim verdict from whatever runs exist (RUNS=runs_reduced: the reduced budget)
 
 $(FIGURES)/data/initdist_%.csv: | install   ## the paper's initial action distributions (no training needed): study <algo>_init's init arms, and lecun
-	$(PY) -m ablate_rl.initdist --algo $* --study $*_init --out $@
+	$(BIN)/ablate-rl-initdist --algo $* --study $*_init --out $@
 
 sweep: install           ## make sweep S=<study> [SMOKE=1] [BUDGET=reduced] [LAUNCHER=local|slurm] [DRY_RUN=1]
 	$(PY) -m ablate_rl sweep=$(S) -m hydra/launcher=$(LAUNCHER) $(if $(filter 1,$(SMOKE)),debug=smoke,) \
 	  $(if $(BUDGET),budget=$(BUDGET),) $(if $(filter 1,$(DRY_RUN)),--dry-run,)
 
 # The reproduction (docs/reproduction.md): at budget=reduced on local workers, every study whose file
-# gives its place (sweep_info.reproduce; `python -m ablate_rl.study --list --reproduce` prints them in
+# gives its place (sweep_info.reproduce; `ablate-rl-study --list --reproduce` prints them in
 # order), the 1M-step on-policy ones first; after each study its finished runs go into the results store
 # (results/reduced/, committed), and a run the store holds is not trained again; then the figures and the
 # claims table from the store. Resumable: rerun it (on any machine with a checkout).
 reproduce: install       ## make reproduce [REPRODUCE="<studies>"]: a failed study is reported, the rest still run
-	@studies="$(or $(REPRODUCE),$$($(PY) -m ablate_rl.study --list --reproduce))" || exit 1; \
+	@studies="$(or $(REPRODUCE),$$($(BIN)/ablate-rl-study --list --reproduce))" || exit 1; \
 	failed=""; for s in $$studies; do \
 	  $(MAKE) --no-print-directory sweep S=$$s BUDGET=reduced || failed="$$failed $$s"; \
 	  $(MAKE) --no-print-directory archive RUNS=runs_reduced/$$s || failed="$$failed archive:$$s"; done; \
@@ -87,7 +89,7 @@ reproduce: install       ## make reproduce [REPRODUCE="<studies>"]: a failed stu
 
 RESULTS ?= results
 archive: install         ## make archive RUNS=<runs folder> [RESULTS=results]: its finished runs' logs, no weights, into the results store RESULTS/<budget>/<study>/ (docs/run_contract.md)
-	$(PY) -m ablate_rl.archive $(RUNS) $(RESULTS)
+	$(BIN)/ablate-rl-archive $(RUNS) $(RESULTS)
 
 bench: install
 	$(PY) benchmarks/bench_speed.py

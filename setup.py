@@ -1,5 +1,5 @@
 """The wheel's packages: every package under src/, and the top-level conf/, sweeps/ and analysis/
-inside ablate_rl as ablate_rl/shipped/<folder> (where ablate_rl.layout finds them once installed).
+inside ablate_rl as ablate_rl/shipped/<folder> (where ablate_rl.config.layout finds them once installed).
 Code, since pyproject.toml's `packages` is either found in one folder or listed by hand; the rest
 of the packaging is in pyproject.toml."""
 

@@ -21,6 +21,6 @@ fi
 python3 -m venv "$tmp/venv"
 "$uv" pip sync -q --compile-bytecode --python "$tmp/venv/bin/python" --find-links "$find_links" "$tmp/latest.txt"
 "$uv" pip install -q --python "$tmp/venv/bin/python" --no-deps -e .
-"$tmp/venv/bin/python" -m ablate_rl.versions --lock "$tmp/latest.txt" --check
+"$tmp/venv/bin/python" -m ablate_rl.config.versions --lock "$tmp/latest.txt" --check
 ABLATE_RL_LOCK="$tmp/latest.txt" MUJOCO_GL=disable "$tmp/venv/bin/python" -m pytest -q -x -m "not slurm" -p no:cacheprovider
 echo "test-latest: passed with the newest allowed releases; to adopt them: make lock, then the steps in CONTRIBUTING.md"

@@ -157,7 +157,7 @@ def fill_main(algo: str, task: str, fill: int, overrides: list[str]) -> None:
     import torch
 
     from ablate_rl.build import build
-    from ablate_rl.study import compose_run
+    from ablate_rl.launch.study import compose_run
 
     torch.set_num_threads(1)
     run = compose_run([f"algo={algo}", f"env={task}", *overrides])

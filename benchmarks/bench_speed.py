@@ -112,7 +112,7 @@ QUICK = Sizes(
 
 
 def compose(algo: str, task: str, sizes: Sizes):
-    from ablate_rl.study import compose_run
+    from ablate_rl.launch.study import compose_run
 
     return compose_run([f"algo={algo}", f"env={task}", *sizes.algo_overrides(algo)])
 

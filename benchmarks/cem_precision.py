@@ -31,7 +31,7 @@ import yaml
 from ablate_rl.algos.cem import cem
 from ablate_rl.algos.offpolicy import twin_min
 from ablate_rl.build import build
-from ablate_rl.study import compose_run
+from ablate_rl.launch.study import compose_run
 
 
 def load(run_dir: Path):

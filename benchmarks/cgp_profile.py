@@ -34,7 +34,7 @@ from torch.profiler import ProfilerActivity, profile, record_function  # noqa: E
 
 import bench_flops  # noqa: E402
 from ablate_rl.build import build  # noqa: E402
-from ablate_rl.study import compose_run  # noqa: E402
+from ablate_rl.launch.study import compose_run  # noqa: E402
 
 
 def warm_agent(task: str, overrides: list[str]):

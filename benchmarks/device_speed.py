@@ -29,8 +29,8 @@ import numpy as np
 import torch
 
 from ablate_rl.build import build
-from ablate_rl.study import compose_run
-from ablate_rl.versions import cpu_info
+from ablate_rl.config.versions import cpu_info
+from ablate_rl.launch.study import compose_run
 
 SMALL = ["algo.hidden=[16,16]", "algo.batch_size=8"]
 SMALL_SEARCH = ["algo.cem_samples=8", "algo.cem_elites=2"]

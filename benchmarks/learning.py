@@ -13,7 +13,7 @@ when that preset exists, else Hydra's basic launcher) into ``runs/<study>/``. Fi
 are skipped on relaunch, and those the results store holds are restored instead of trained,
 so an interrupted benchmark resumes, on any machine. After the launch (also one that failed or
 was interrupted) the finished runs are archived into the results store,
-``<results>/paper/<study>/`` (``ablate_rl.archive``; docs/run_contract.md), and every
+``<results>/paper/<study>/`` (``ablate_rl.tools.archive``; docs/run_contract.md), and every
 section is drawn from there alone, so the committed logs regenerate it on a fresh clone.
 
 A section per budget (``--steps``) of ``<docs>/learning.md``, between markers, holds every run
@@ -51,9 +51,9 @@ import pandas as pd
 from ablate_rl.algos import registry
 from ablate_rl.analysis.load import RunSet, load_runs
 from ablate_rl.analysis.provenance import study_provenance
-from ablate_rl.archive import archive
-from ablate_rl.results import DEFAULT_BUDGET
-from ablate_rl.study import results_root
+from ablate_rl.launch.results import DEFAULT_BUDGET
+from ablate_rl.launch.study import results_root
+from ablate_rl.tools.archive import archive
 
 ROOT = Path(__file__).resolve().parents[1]
 ALGOS = tuple(registry.names())

@@ -41,7 +41,7 @@ from torch.profiler import ProfilerActivity, profile  # noqa: E402
 
 import bench_flops  # noqa: E402
 from ablate_rl.build import build  # noqa: E402
-from ablate_rl.study import compose_run  # noqa: E402
+from ablate_rl.launch.study import compose_run  # noqa: E402
 
 MATMUL = frozenset({"aten::mm", "aten::addmm", "aten::bmm", "aten::baddbmm"})
 CAST = frozenset({"aten::copy_", "aten::_to_copy"})

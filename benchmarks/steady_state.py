@@ -41,7 +41,7 @@ ROOT = HERE.parent
 COMMON = """
 import json, sys, time, torch
 torch.set_num_threads(1)
-from ablate_rl.study import compose_run
+from ablate_rl.launch.study import compose_run
 algo, task, path, n = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
 run = compose_run([f"algo={algo}", f"env={task}"])
 TINY = 1.17549435e-38
@@ -150,7 +150,7 @@ def main(argv: list[str] | None = None) -> None:
     args = p.parse_args(argv)
     if args.bf16:
         sys.path.insert(0, str(ROOT / "src"))
-        from ablate_rl.precision import native_bfloat16
+        from ablate_rl.algos.precision import native_bfloat16
 
         if not native_bfloat16():
             p.error("--bf16 needs a CPU with native bfloat16 (AVX512-BF16 or AMX); this one has none")

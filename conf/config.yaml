@@ -1,5 +1,5 @@
 # ablate_rl: one run = algo x env x init x normalization x adaptive x seed.
-# Every key is validated (types and ranges) before anything is built: see src/ablate_rl/config.py.
+# Every key is validated (types and ranges) before anything is built: see src/ablate_rl/run/config.py.
 defaults:            # this file's values first, so an algo's config may override them (log.train_every)
   - _self_
   - init: default
@@ -38,7 +38,7 @@ log:
 hydra:
   callbacks:
     study_progress:
-      _target_: ablate_rl.callbacks.StudyProgress
+      _target_: ablate_rl.launch.callbacks.StudyProgress
   run:
     dir: ${run_root}/${study}/${job_dir:${hydra.job.override_dirname}}
   sweep:

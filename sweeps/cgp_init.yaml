@@ -5,7 +5,7 @@ defaults:
   - override /algo: cgp
 
 study: cgp_init
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "4"     # its text: "we ran experiments on SAC and CGP"; not reported
   title: CGP under LeCun, Kaiming and Orthogonal initialisation
   baseline: {init: orthogonal}

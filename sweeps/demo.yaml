@@ -7,7 +7,7 @@ defaults:
 
 study: demo
 steps: 100000
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: null   # beyond the paper
   title: "Demo: PPO LRS+AN with and without KL-cutoff"
   baseline: {adaptive: lrs+an}   # arm labels join the selected options with +

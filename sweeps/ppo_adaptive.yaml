@@ -4,7 +4,7 @@ defaults:
   - override /algo: ppo
 
 study: ppo_adaptive
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "4.3"
   title: PPO vanilla, with LRS, AN and LRS+AN (Figs. adaptive0 and adaptive1KL)
   baseline: {adaptive: none}

@@ -4,7 +4,7 @@ defaults:
   - override /algo: ppo
 
 study: ppo_adaptive_extra
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "4.3"
   title: PPO with LRS+AN and one more technique (Figs. adaptive2 and adaptive2KL)
   baseline: {adaptive: lrs+an}

@@ -5,7 +5,7 @@ defaults:
   - override /algo: ppo
 
 study: ppo_new_details
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: null   # beyond the paper
   title: PPO with LRS+AN and one of value clipping, reward scaling
   baseline: {adaptive: lrs+an}

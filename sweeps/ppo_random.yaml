@@ -6,7 +6,7 @@ defaults:
   - override /algo: ppo
 
 study: ppo_random
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: null
   title: "PPO, random design: LRS, AN, KL-cutoff, KL-stopping, gradient clipping, init and normalisation"
   reproduce: 5   # after the PPO and TRPO studies: the one-factor answers it is compared with

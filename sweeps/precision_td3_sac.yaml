@@ -6,7 +6,7 @@ defaults:
   - override /algo: td3
 
 study: precision_td3_sac
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: null   # beyond the paper
   title: TD3 and SAC with float32 and bfloat16 hidden layers
   baseline: {algo: td3, algo.precision: float32}

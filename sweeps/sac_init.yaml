@@ -4,7 +4,7 @@ defaults:
   - override /algo: sac
 
 study: sac_init
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "4.1"
   title: SAC under LeCun, Kaiming and Orthogonal initialisation (Fig. SACInit)
   baseline: {init: orthogonal}

@@ -4,7 +4,7 @@ defaults:
   - override /algo: sac
 
 study: sac_norm
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "4.2"
   title: SAC with normalised vs regular input states (Section 4.2, text)
   baseline: {normalization: none}

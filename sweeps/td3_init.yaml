@@ -4,7 +4,7 @@ defaults:
   - override /algo: td3
 
 study: td3_init
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "4.1"
   title: TD3 under LeCun, Kaiming and Orthogonal initialisation (Fig. TD3Init)
   baseline: {init: orthogonal}

@@ -5,7 +5,7 @@ defaults:
   - override /algo: td3
 
 study: td3_layer_norm
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: null   # beyond the paper
   title: TD3 with and without layer normalisation in the critics
   baseline: {adaptive: none}

@@ -4,7 +4,7 @@ defaults:
   - override /algo: td3
 
 study: td3_norm
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "4.2"
   title: TD3 with normalised vs regular input states (Fig. TD3Norm)
   baseline: {normalization: none}

@@ -4,7 +4,7 @@ defaults:
   - override /algo: td3
 
 study: td3_warmstart
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "4.1"
   title: TD3 with a uniform-action warm start vs LeCun and Orthogonal (Fig. TD3LateStart)
   baseline: {init: orthogonal, algo.warmup_steps: 0}

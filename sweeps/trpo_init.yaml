@@ -4,7 +4,7 @@ defaults:
   - override /algo: trpo
 
 study: trpo_init
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "App. A"
   title: TRPO under LeCun, Xavier and Orthogonal initialisation (Fig. TRPOInit)
   baseline: {init: orthogonal}

@@ -4,7 +4,7 @@ defaults:
   - override /algo: trpo
 
 study: trpo_norm
-sweep_info:          # what is said about the study (ablate_rl.catalog); part of no run's config
+sweep_info:          # what is said about the study (ablate_rl.config.catalog); part of no run's config
   section: "4.2"
   title: TRPO with normalised vs regular input states (Fig. TRPONorm)
   baseline: {normalization: none}

@@ -18,7 +18,7 @@ def tmp_runs(tmp_path, monkeypatch):
 @pytest.fixture
 def scratch_sweep(tmp_runs):
     """Writes study files into the user's config folder (user_conf/sweep/ of a scratch working directory)."""
-    from ablate_rl.catalog import USER_CONF
+    from ablate_rl.config.catalog import USER_CONF
 
     def write(name: str, text: str) -> str:
         path = tmp_runs / USER_CONF / "sweep" / f"{name}.yaml"

@@ -11,8 +11,8 @@ import pandas as pd
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from ablate_rl.config import RunConfig, validate
-from ablate_rl.study import CONF_DIR
+from ablate_rl.launch.study import CONF_DIR
+from ablate_rl.run.config import RunConfig, validate
 
 #: A budget that makes a real PPO run take about a second.
 TINY = [
@@ -63,8 +63,8 @@ def assert_plan_refused(sweep: str, words) -> None:
     """Planning study ``sweep`` fails in one line holding every one of ``words``."""
     import pytest
 
-    from ablate_rl.config import ConfigError
-    from ablate_rl.study import plan
+    from ablate_rl.launch.study import plan
+    from ablate_rl.run.config import ConfigError
 
     with pytest.raises(ConfigError) as e:
         plan([f"sweep={sweep}"], multirun=True)

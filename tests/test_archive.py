@@ -1,4 +1,4 @@
-"""`python -m ablate_rl.archive`: a runs folder's finished runs into the results store's form,
+"""`python -m ablate_rl.tools.archive`: a runs folder's finished runs into the results store's form,
 analysable as the original, rewritten byte for byte, and never through a link out of the source."""
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ import os
 import pytest
 
 import synthetic
-from ablate_rl import archive as archive_module
 from ablate_rl.analysis.__main__ import DEFAULT_RECIPES
 from ablate_rl.analysis.__main__ import main as analysis
-from ablate_rl.archive import archive, main
-from ablate_rl.results import RUN_FILES
+from ablate_rl.launch.results import RUN_FILES
+from ablate_rl.tools import archive as archive_module
+from ablate_rl.tools.archive import archive, main
 from helpers import TINY, cli
 
 TRAIN = "step,update,wall_time,approx_kl\n2048,1,0.5,0.01\n4096,2,1.0,0.02\n"
@@ -51,7 +51,7 @@ def effects(root, out):
 @pytest.fixture(autouse=True)
 def no_model_check(monkeypatch):
     """The fixture's model.pt is zeros: the archive reads the identity from status.json alone here."""
-    monkeypatch.setattr("ablate_rl.record.model_hash", lambda path: None)
+    monkeypatch.setattr("ablate_rl.run.record.model_hash", lambda path: None)
 
 
 def test_the_store_holds_exactly_the_logs_of_each_finished_run_and_analyses_the_same(runs, tmp_path, capsys):
@@ -95,7 +95,7 @@ def test_unfinished_runs_are_left_out_and_counted(runs, tmp_path):
 
 
 def test_a_shared_run_is_stored_as_a_full_copy(runs, tmp_path):
-    from ablate_rl.share import materialize
+    from ablate_rl.launch.share import materialize
 
     source = finished(runs)[0]
     materialize(runs / "other" / source.name, source)

@@ -61,7 +61,7 @@ def test_precision_profile_bounds_the_speed_up_by_amdahl():
 
 def test_steady_state_refuses_the_bfloat16_side_without_native_support(monkeypatch, capsys):
     import steady_state
-    from ablate_rl import precision
+    from ablate_rl.algos import precision
 
     monkeypatch.setattr(precision, "native_bfloat16", lambda: False)
     with pytest.raises(SystemExit) as e:

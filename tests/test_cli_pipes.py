@@ -13,9 +13,10 @@ import pytest
 
 import synthetic
 from ablate_rl import __main__ as launcher
-from ablate_rl import cost, status
 from ablate_rl.analysis import __main__ as analysis
 from ablate_rl.cli import CLOSED_PIPE_EXIT, quiet_on_closed_pipe
+from ablate_rl.run import status
+from ablate_rl.tools import cost
 
 pytestmark = pytest.mark.skipif(not hasattr(fcntl, "F_SETPIPE_SZ"), reason="pipe capacity is set on Linux only")
 
@@ -65,7 +66,7 @@ def failed_study(tmp_path) -> Path:
 @pytest.mark.parametrize("extra", [[], ["--json"]])
 def test_status_into_a_closed_pipe_exits_quietly(failed_study, extra):
     line, err, code = first_line_then_close(
-        [sys.executable, "-m", "ablate_rl.status", str(failed_study), *extra], failed_study.parent
+        [sys.executable, "-m", "ablate_rl.run.status", str(failed_study), *extra], failed_study.parent
     )
     assert line.strip() in (b"study big: 400 runs", b"{")
     assert_quiet(err)

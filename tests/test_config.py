@@ -4,11 +4,11 @@ from pathlib import Path
 
 import pytest
 
-from ablate_rl import study
 from ablate_rl.algos import registry as algos
-from ablate_rl.config import ConfigError
-from ablate_rl.contract import config_hash
-from ablate_rl.study import CONF_DIR, plan
+from ablate_rl.config.contract import config_hash
+from ablate_rl.launch import study
+from ablate_rl.launch.study import CONF_DIR, plan
+from ablate_rl.run.config import ConfigError
 from helpers import cli, compose_run, run_dirs
 
 GROUPS = ["algo", "env", "init", "normalization"]

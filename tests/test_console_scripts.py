@@ -39,8 +39,9 @@ def test_every_tool_has_a_script_named_after_its_module():
         assert function == "main" and importlib.util.find_spec(module) is not None, target
         targets[module.removesuffix(".__main__")] = name
     assert set(targets) == tool_modules()
-    for module, name in targets.items():
-        assert name == module.replace("ablate_rl", "ablate-rl").replace(".", "-")
+    for module, name in targets.items():  # the room drops out: ablate_rl.tools.cost is ablate-rl-cost
+        tool = module.rpartition(".")[2]
+        assert name == ("ablate-rl" if module == "ablate_rl" else f"ablate-rl-{tool}")
 
 
 def test_the_install_declares_the_scripts_of_pyproject():
@@ -59,11 +60,11 @@ def test_each_script_answers_help_from_the_venv_bin(name, tmp_path):
 
 @pytest.mark.parametrize(
     "command",
-    [[str(BIN / "ablate-rl-status")], [sys.executable, "-m", "ablate_rl.status"]],
+    [[str(BIN / "ablate-rl-status")], [sys.executable, "-m", "ablate_rl.run.status"]],
     ids=["console script", "python -m"],
 )
 def test_the_usage_line_names_the_tool_as_it_was_typed(command, tmp_path):
-    typed = "ablate-rl-status" if len(command) == 1 else "python -m ablate_rl.status"
+    typed = "ablate-rl-status" if len(command) == 1 else "python -m ablate_rl.run.status"
     proc = subprocess.run([*command, "--help"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith(f"usage: {typed} ")

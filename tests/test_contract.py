@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import yaml
 
-from ablate_rl import contract as C
 from ablate_rl.analysis import factors
-from ablate_rl.study import CONF_DIR
+from ablate_rl.config import contract as C
+from ablate_rl.launch.study import CONF_DIR
 
 
 def test_folder_exclusions_are_those_of_the_config_file():

@@ -6,7 +6,8 @@ import time
 
 import pytest
 
-from ablate_rl import cost, slurm
+from ablate_rl.launch import slurm
+from ablate_rl.tools import cost
 from helpers import TINY, cli, compose_run, run_dirs
 
 
@@ -116,7 +117,7 @@ def test_the_start_up_is_a_real_run_minus_its_loop_and_the_loop_evaluates_as_cou
 @pytest.mark.slow
 def test_a_job_identity_is_the_config_hash_its_run_records(tmp_path):
     """Run sharing and the grid's cost rest on this: the planner's identity == the run's own hash."""
-    from ablate_rl.study import plan
+    from ablate_rl.launch.study import plan
 
     tiny = [a for a in TINY if not a.startswith("seed")]
     cli([*tiny, "seed=3"], tmp_path)
@@ -140,7 +141,7 @@ def test_the_paper_grid_counts_runs_shared_between_studies():
 def test_check_sets_the_estimate_beside_the_measured_loop_of_runs_finished_in_one_attempt(tmp_path):
     from omegaconf import OmegaConf
 
-    from ablate_rl.study import load_stored
+    from ablate_rl.launch.study import load_stored
     from helpers import composed
 
     load_stored()  # the registered algorithms' options

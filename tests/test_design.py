@@ -1,12 +1,12 @@
-"""Random designs in study files (ablate_rl.design): the draw, validation drops, bad input, the launch."""
+"""Random designs in study files (ablate_rl.launch.design): the draw, validation drops, bad input, the launch."""
 
 import json
 
 import pytest
 
-from ablate_rl.config import ConfigError
-from ablate_rl.design import Choice, Design
-from ablate_rl.study import plan
+from ablate_rl.launch.design import Choice, Design
+from ablate_rl.launch.study import plan
+from ablate_rl.run.config import ConfigError
 from helpers import assert_plan_refused, cli, run_dirs
 
 HEAD = """# @package _global_
@@ -183,7 +183,7 @@ def test_ppo_random_at_the_reduced_budget_is_32_configurations_by_2_seeds_on_car
     # at ppo_adaptive's reduced budget: a configuration the two studies share is one run (share.share)
     import dataclasses
 
-    from ablate_rl.contract import config_hash
+    from ablate_rl.config.contract import config_hash
 
     reduced = plan(["sweep=ppo_adaptive", "budget=reduced", "env=cartpole_swingup", "seed=0"], multirun=True)
     theirs = reduced.jobs[0].run

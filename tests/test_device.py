@@ -16,16 +16,17 @@ import torch
 from omegaconf import OmegaConf
 
 from ablate_rl import build as building
-from ablate_rl import checkpoint, evaluate
 from ablate_rl.__main__ import check_devices
 from ablate_rl.algos import registry as algos
 from ablate_rl.algos.cem import cem
 from ablate_rl.build import build, local_device, resolve_device
-from ablate_rl.config import ConfigError
-from ablate_rl.contract import config_hash
+from ablate_rl.config.contract import config_hash
+from ablate_rl.launch.study import plan
 from ablate_rl.loop import Run
 from ablate_rl.nets import TwinQ
-from ablate_rl.study import plan
+from ablate_rl.run import checkpoint
+from ablate_rl.run.config import ConfigError
+from ablate_rl.tools import evaluate
 from helpers import TINY, cli, compose_run, composed, eval_frame, run_dirs
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))

@@ -127,7 +127,7 @@ def test_without_gymnasium_a_gym_task_says_how_to_install_it(monkeypatch):
 def test_evaluate_video_refuses_a_gymnasium_task_in_one_line(tmp_path):
     from types import SimpleNamespace
 
-    from ablate_rl.evaluate import EvaluateError, record
+    from ablate_rl.tools.evaluate import EvaluateError, record
 
     policy = SimpleNamespace(run=SimpleNamespace(env="gym:Pendulum-v1"), agent=None)
     with pytest.raises(EvaluateError, match="dm_control tasks only, not env=gym:Pendulum-v1"):

@@ -1,4 +1,4 @@
-"""``python -m ablate_rl.evaluate`` on real tiny runs: it reloads exactly the trained policy."""
+"""``python -m ablate_rl.tools.evaluate`` on real tiny runs: it reloads exactly the trained policy."""
 
 from __future__ import annotations
 
@@ -10,8 +10,9 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from ablate_rl import checkpoint, evaluate
 from ablate_rl.build import EVAL_STREAM
+from ablate_rl.run import checkpoint
+from ablate_rl.tools import evaluate
 from tests.helpers import TINY, cli, run_dirs
 
 OFF_POLICY = {
@@ -184,7 +185,7 @@ def evaluate_cli(args, env_gl: str | None):
     if env_gl:
         env["MUJOCO_GL"] = env_gl
     return subprocess.run(
-        [sys.executable, "-m", "ablate_rl.evaluate", *args], env=env, capture_output=True, text=True, timeout=600
+        [sys.executable, "-m", "ablate_rl.tools.evaluate", *args], env=env, capture_output=True, text=True, timeout=600
     )
 
 

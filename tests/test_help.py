@@ -1,4 +1,4 @@
-"""``ablate-rl --help`` (ablate_rl.helptext): the groups with their options and the studies found,
+"""``ablate-rl --help`` (ablate_rl.tools.helptext): the groups with their options and the studies found,
 the user's own included, then Hydra's flags, without importing torch or dm_control."""
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ from pathlib import Path
 
 import pytest
 
-from ablate_rl import helptext
 from ablate_rl.algos import registry as algos
-from ablate_rl.catalog import USER_CONF
-from ablate_rl.study import group_options
+from ablate_rl.config.catalog import USER_CONF
+from ablate_rl.launch.study import group_options
 from ablate_rl.techniques import registry
+from ablate_rl.tools import helptext
 
 HEAVY = ("torch", "dm_control", "mujoco")
 

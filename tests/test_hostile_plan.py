@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from ablate_rl.config import ConfigError
-from ablate_rl.cost import plan_cost
-from ablate_rl.study import plan
+from ablate_rl.launch.study import plan
+from ablate_rl.run.config import ConfigError
+from ablate_rl.tools.cost import plan_cost
 from helpers import TINY, cli
 
 
@@ -208,7 +208,7 @@ def test_a_folder_whose_model_records_another_configuration_refuses_the_launch_i
 
 def test_a_completed_run_without_its_logs_is_damaged_and_retrained_only_on_request(tmp_path, monkeypatch):
     """Case 3: eval.csv and model.pt deleted from a completed run."""
-    from ablate_rl.study import prepare
+    from ablate_rl.launch.study import prepare
 
     launch = _planned(tmp_path, monkeypatch)
     _finish(launch.jobs[0])

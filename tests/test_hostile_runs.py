@@ -14,9 +14,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ablate_rl import checkpoint, evaluate, loop, provenance, stopping
+from ablate_rl import loop
+from ablate_rl.launch.study import compose_run
 from ablate_rl.loop import Run
-from ablate_rl.study import compose_run
+from ablate_rl.run import checkpoint, provenance, stopping
+from ablate_rl.tools import evaluate
 from helpers import TINY, cli, eval_frame, run_dirs
 from test_faults import RESUMABLE
 
@@ -216,7 +218,7 @@ def drive(cwd: Path, patch: str, args: list[str]) -> subprocess.CompletedProcess
 
 
 SELF_SIGNAL_AFTER_FIRST_SAVE = """
-import ablate_rl.checkpoint as c
+import ablate_rl.run.checkpoint as c
 real = c.save
 def save(*a, **k):
     real(*a, **k)
@@ -326,7 +328,7 @@ def test_a_real_full_disk_fails_in_one_line_and_resumes_once_freed(small_tmpfs):
     ],
 )
 def test_a_run_that_would_never_update_is_refused_in_one_line(overrides, key):
-    from ablate_rl.config import ConfigError
+    from ablate_rl.run.config import ConfigError
 
     with pytest.raises(ConfigError) as e:
         compose_run(overrides)
@@ -338,7 +340,7 @@ def test_the_first_update_comes_at_the_step_validation_computes():
     """``config.first_update`` against the agents' own ``ready()``, for every algorithm."""
     from ablate_rl.algos import registry
     from ablate_rl.build import build
-    from ablate_rl.config import first_update
+    from ablate_rl.run.config import first_update
 
     small = {
         "ppo": ["algo.batch_size=96", "algo.num_envs=4", "algo.minibatch_size=32"],
@@ -375,8 +377,8 @@ def test_the_first_update_comes_at_the_step_validation_computes():
     ],
 )
 def test_an_absurd_update_is_refused_in_one_line(overrides, key):
-    from ablate_rl.checks import UPDATE_SAMPLES_MAX
-    from ablate_rl.config import ConfigError
+    from ablate_rl.config.checks import UPDATE_SAMPLES_MAX
+    from ablate_rl.run.config import ConfigError
 
     with pytest.raises(ConfigError) as e:
         compose_run(overrides)
@@ -572,7 +574,7 @@ def test_evaluate_on_a_full_disk_keeps_the_earlier_results(trained, tmp_path, ca
 
 
 def test_cost_check_flags_wrong_typed_status_fields_and_reports_the_rest(trained, tmp_path, capsys):
-    from ablate_rl import cost
+    from ablate_rl.tools import cost
 
     study = tmp_path / "study"
     shutil.copytree(trained, study / "good")
@@ -602,7 +604,7 @@ def test_cost_check_flags_wrong_typed_status_fields_and_reports_the_rest(trained
     ],
 )
 def test_tune_refuses_a_space_no_trial_could_run_before_any_trial(tmp_runs, capsys, space, said):
-    from ablate_rl import tune
+    from ablate_rl.tools import tune
 
     assert tune.main(["t", "--param", space]) == 2
     assert said in only_error(capsys)
@@ -610,7 +612,7 @@ def test_tune_refuses_a_space_no_trial_could_run_before_any_trial(tmp_runs, caps
 
 
 def test_tune_checks_its_out_before_any_trial(tmp_runs, capsys):
-    from ablate_rl import tune
+    from ablate_rl.tools import tune
 
     (tmp_runs / "folder").mkdir()
     (tmp_runs / "file").write_text("x")
@@ -621,7 +623,7 @@ def test_tune_checks_its_out_before_any_trial(tmp_runs, capsys):
 
 
 def test_tune_reads_a_bad_eval_csv_as_no_score(tmp_path):
-    from ablate_rl import tune
+    from ablate_rl.tools import tune
 
     run = tmp_path / "run"
     run.mkdir()
@@ -638,7 +640,7 @@ def test_tune_reads_a_bad_eval_csv_as_no_score(tmp_path):
 def test_a_killed_tuner_takes_a_trial_inside_a_long_update_with_it(tmp_path):
     """SIGKILL of the tuner while its trial's run is inside a long update: the launcher gets SIGTERM
     (PR_SET_PDEATHSIG), the run stops where it is once ``stopping.STOP_GRACE_S`` passes, and exits."""
-    cmd = [sys.executable, "-m", "ablate_rl.tune", "k", "--param", "algo.epochs=int:3000:4000", "--seeds", "1"]
+    cmd = [sys.executable, "-m", "ablate_rl.tools.tune", "k", "--param", "algo.epochs=int:3000:4000", "--seeds", "1"]
     cmd += ["--launcher", "local", "--", *[a for a in TINY if not a.startswith("algo.epochs")]]
     with open(tmp_path / "tune.log", "w") as log:
         proc = subprocess.Popen(cmd, cwd=tmp_path, env={**os.environ, "MUJOCO_GL": "disable"}, stdout=log, stderr=log)

@@ -12,8 +12,8 @@ from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 
-from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
-from ablate_rl.study import CONF_DIR, load_stored
+from ablate_rl.config.hydra_compat import expand_sweep, overrides_dirname
+from ablate_rl.launch.study import CONF_DIR, load_stored
 
 PARSE = OverridesParser.create().parse_overrides
 

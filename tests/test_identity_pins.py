@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import pytest
 
-from ablate_rl.contract import config_hash
-from ablate_rl.study import plan
+from ablate_rl.config.contract import config_hash
+from ablate_rl.launch.study import plan
 
 PINS = [  # overrides -> (first job's folder name, its config_hash, jobs)
     (

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from ablate_rl.initdist import initial_action_distribution
+from ablate_rl.tools.initdist import initial_action_distribution
 
 
 def test_td3_kaiming_puts_more_mass_at_the_limits_than_lecun():
@@ -54,7 +54,7 @@ def test_sac_kaiming_spreads_the_means_and_moves_mass_towards_the_limits():
 
 
 def test_each_policy_is_one_sample_of_the_statistics_the_claims_test():
-    from ablate_rl.initdist import EDGE_BAND, POLICY_STATISTICS, sample_policies
+    from ablate_rl.tools.initdist import EDGE_BAND, POLICY_STATISTICS, sample_policies
 
     kw = dict(n_states=400, n_policies=8, seed=0, overrides=SAC_SMALL)
     (hist_k, kaiming), (_, naive) = (sample_policies("sac", s, **kw) for s in ("kaiming", "naive"))
@@ -68,7 +68,7 @@ def test_each_policy_is_one_sample_of_the_statistics_the_claims_test():
 
 
 def test_the_command_writes_the_histogram_and_the_policies(tmp_path):
-    from ablate_rl.initdist import main, policies_path
+    from ablate_rl.tools.initdist import main, policies_path
 
     out = tmp_path / "data" / "initdist_ppo.csv"
     main(["--algo", "ppo", "--schemes", "default", "--policies", "3", "--states", "50", "--out", str(out)])

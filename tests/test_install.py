@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from ablate_rl import versions
+from ablate_rl.config import versions
 from helpers import TINY, cli, run_dirs
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 import synthetic
-from ablate_rl.archive import archive
+from ablate_rl.tools.archive import archive
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 import learning  # noqa: E402
@@ -23,7 +23,7 @@ STEPS = (N_EVALS - 1) * EVAL_EVERY
 @pytest.fixture(autouse=True)
 def no_model_check(monkeypatch):
     """Synthetic runs have no model.pt: their identity is status.json's alone."""
-    monkeypatch.setattr("ablate_rl.record.model_hash", lambda path: None)
+    monkeypatch.setattr("ablate_rl.run.record.model_hash", lambda path: None)
 
 
 def runs_folder(root: Path, cpu: str = "Synthetic CPU @ 1GHz") -> Path:

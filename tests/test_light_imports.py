@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 import torch
 
-from ablate_rl import contract as C
-from ablate_rl import record
 from ablate_rl.build import build
-from ablate_rl.study import compose_run
+from ablate_rl.config import contract as C
+from ablate_rl.launch.study import compose_run
+from ablate_rl.run import record
 from tests.synthetic import make_demo
 
 HEAVY = ("torch", "dm_control")
@@ -62,9 +62,12 @@ def finished_study(root: Path) -> Path:
 def test_status_of_finished_runs_imports_neither(tmp_path):
     study = finished_study(tmp_path / "runs")
     assert len(list(study.glob(f"*/{C.MODEL}"))) >= 2
-    assert heavy(imported(["-m", "ablate_rl.status", str(study)], tmp_path)) == []
+    assert heavy(imported(["-m", "ablate_rl.run.status", str(study)], tmp_path)) == []
     out = subprocess.run(
-        [sys.executable, "-m", "ablate_rl.status", "--json", str(study)], capture_output=True, text=True, timeout=300
+        [sys.executable, "-m", "ablate_rl.run.status", "--json", str(study)],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     runs = json.loads(out.stdout)["runs"]
     assert sum(r["state"] == C.COMPLETED for r in runs) == len(list(study.glob(f"*/{C.MODEL}")))  # all read

@@ -1,8 +1,8 @@
-"""The training loop's schedule predicates (``ablate_rl.schedule``) against hand-computed steps."""
+"""The training loop's schedule predicates (``ablate_rl.run.schedule``) against hand-computed steps."""
 
 from __future__ import annotations
 
-from ablate_rl.schedule import Every, Until, next_multiple
+from ablate_rl.run.schedule import Every, Until, next_multiple
 
 
 def test_next_multiple():

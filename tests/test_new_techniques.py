@@ -9,8 +9,8 @@ import pytest
 import torch
 
 from ablate_rl.algos.base import Techniques
+from ablate_rl.launch.study import compose_run
 from ablate_rl.nets import TwinQ
-from ablate_rl.study import compose_run
 from ablate_rl.techniques.critic_layer_norm import CriticLayerNorm
 from ablate_rl.techniques.reward_scale import RewardScale
 from ablate_rl.techniques.value_clip import ValueClip
@@ -93,7 +93,7 @@ def test_value_clip_is_the_larger_of_the_two_squared_errors():
 
 
 def test_value_clip_only_for_ppo():
-    from ablate_rl.config import ConfigError
+    from ablate_rl.run.config import ConfigError
 
     assert (
         compose_run(["algo=ppo", "adaptive=[value_clip]", "adaptive.value_clip.clip=0.5"]).adaptive["value_clip"].clip

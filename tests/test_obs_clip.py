@@ -9,8 +9,8 @@ import torch
 
 from ablate_rl.algos.registry import agent_class
 from ablate_rl.build import make_techniques
-from ablate_rl.config import ConfigError
-from ablate_rl.study import compose_run
+from ablate_rl.launch.study import compose_run
+from ablate_rl.run.config import ConfigError
 
 CLIP = 2.0
 

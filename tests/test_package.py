@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from ablate_rl import layout
+from ablate_rl.config import layout
 
 ROOT = Path(__file__).resolve().parents[1]
 UV = shutil.which("uv", path=str(Path(sys.executable).parent))
@@ -35,7 +35,7 @@ DATA = {d.name: sorted(p.relative_to(ROOT) for p in d.rglob("*.yaml")) for d in 
 #: what the wheel is built from (setup.py maps the folders of data into the package)
 SOURCES = ("src", *DATA, "pyproject.toml", "setup.py", "README.md")
 WHERE = """
-import ablate_rl, ablate_rl.analysis.__main__ as a, ablate_rl.layout as l, ablate_rl.study as s
+import ablate_rl, ablate_rl.analysis.__main__ as a, ablate_rl.config.layout as l, ablate_rl.launch.study as s
 print(ablate_rl.__file__, s.CONF_DIR / 'config.yaml', l.SWEEPS_DIR / 'td3_init.yaml', a.DEFAULT_RECIPES,
       a.DEFAULT_CLAIMS, sep='\\n')
 """
@@ -132,7 +132,7 @@ def test_the_wheel_runs_and_analyses_a_study_from_anywhere(tmp_path):
     for p in paths:
         assert p.is_file() and p.is_relative_to(venv), p  # installed, not the source tree
 
-    listed = run([python, "-m", "ablate_rl.study", "--list"], work, env)  # every shipped study
+    listed = run([python, "-m", "ablate_rl.launch.study", "--list"], work, env)  # every shipped study
     assert [ln.split(" | ")[0].lstrip("| ") for ln in listed.splitlines()[2:]] == [p.stem for p in DATA["sweeps"]]
     planned = run([python, "-m", "ablate_rl", "-m", "sweep=td3_init", "budget=reduced", "--dry-run"], work, env)
     assert "study td3_init: " in planned and "dry run: nothing was started" in planned

@@ -1,4 +1,4 @@
-"""Plugins (``ablate_rl.plugins``): a technique, an algorithm and a study of another installed
+"""Plugins (``ablate_rl.config.plugins``): a technique, an algorithm and a study of another installed
 package, found through entry points. ``tests/plugin_pkg/`` is such a package; it is installed into
 a fresh venv of the test's own (the test venv's libraries through a .pth, nothing installed into
 the test venv), and everything runs there: the plan of its study, a run of its algorithm with its
@@ -19,8 +19,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from ablate_rl import catalog, layout, plugins
-from ablate_rl.catalog import CONF_DIR
+from ablate_rl.config import catalog, layout, plugins
+from ablate_rl.config.catalog import CONF_DIR
 
 ROOT = Path(__file__).resolve().parents[1]
 PLUGIN = ROOT / "tests" / "plugin_pkg"
@@ -136,11 +136,11 @@ def test_a_plugin_runs_sweeps_evaluates_and_is_analysed(plugin_python, tmp_path)
     centred = study / ARMS[0]
     assert "reward_center" in (centred / ".hydra" / "config.yaml").read_text()
 
-    out = cli(plugin_python, ["-m", "ablate_rl.evaluate", centred, "--episodes", "2"], tmp_path).stdout
+    out = cli(plugin_python, ["-m", "ablate_rl.tools.evaluate", centred, "--episodes", "2"], tmp_path).stdout
     assert "2 deterministic episodes" in out
     assert json.loads((centred / "evaluate.json").read_text())["episodes"] == 2
 
-    views = json.loads(cli(plugin_python, ["-m", "ablate_rl.status", STUDY, "--json"], tmp_path).stdout)
+    views = json.loads(cli(plugin_python, ["-m", "ablate_rl.run.status", STUDY, "--json"], tmp_path).stdout)
     assert views["total"]["completed"] == 2
 
     args = ["-m", "ablate_rl.analysis", "report", "runs_smoke", "--study", "reward_center", "--out", "figs"]
@@ -175,12 +175,16 @@ def test_a_broken_plugin_fails_in_one_line_naming_its_entry_point(tmp_path):
     )
     work = tmp_path / "work"
     work.mkdir()
-    for args in (["-m", "ablate_rl", "--dry-run"], ["-m", "ablate_rl", "seed=1"], ["-m", "ablate_rl.evaluate", "x"]):
+    for args in (
+        ["-m", "ablate_rl", "--dry-run"],
+        ["-m", "ablate_rl", "seed=1"],
+        ["-m", "ablate_rl.tools.evaluate", "x"],
+    ):
         proc = cli(python, args, work, ok=False)
         assert (proc.returncode, proc.stderr.strip()) == (2, line), args
     # the read-only tools never import a plugin: they still read what exists
     (work / "runs" / "s").mkdir(parents=True)
-    assert "holds no study.json" in cli(python, ["-m", "ablate_rl.status", "runs/s"], work, ok=False).stderr
+    assert "holds no study.json" in cli(python, ["-m", "ablate_rl.run.status", "runs/s"], work, ok=False).stderr
     assert cli(python, ["-m", "ablate_rl.analysis", "load", "runs", "--no-cache"], work).returncode == 0
 
 

@@ -1,4 +1,4 @@
-"""Progress lines of a run without a bar (ablate_rl.progress), and the final evaluation a run prints."""
+"""Progress lines of a run without a bar (ablate_rl.run.progress), and the final evaluation a run prints."""
 
 from __future__ import annotations
 
@@ -7,12 +7,12 @@ import logging
 import pandas as pd
 import pytest
 
-from ablate_rl import contract as C
-from ablate_rl.config import ConfigError
-from ablate_rl.contract import config_hash
+from ablate_rl.config import contract as C
+from ablate_rl.config.contract import config_hash
+from ablate_rl.launch.study import compose_run, plan
 from ablate_rl.loop import Run
-from ablate_rl.progress import LOGGER, ProgressLines, evaluation_text, final_evaluation
-from ablate_rl.study import compose_run, plan
+from ablate_rl.run.config import ConfigError
+from ablate_rl.run.progress import LOGGER, ProgressLines, evaluation_text, final_evaluation
 from helpers import TINY, cli, run_dirs
 
 #: TINY with progress left at its default (null), so a run without a TTY writes progress lines

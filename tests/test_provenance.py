@@ -1,10 +1,10 @@
-"""What status.json records when an attempt starts (``ablate_rl.provenance``)."""
+"""What status.json records when an attempt starts (``ablate_rl.run.provenance``)."""
 
 from __future__ import annotations
 
 from ablate_rl import __version__
-from ablate_rl import contract as C
-from ablate_rl.provenance import attempt_history, starting_status
+from ablate_rl.config import contract as C
+from ablate_rl.run.provenance import attempt_history, starting_status
 
 
 def test_a_status_from_before_the_history_becomes_its_one_attempt():

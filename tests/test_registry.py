@@ -10,11 +10,11 @@ import pytest
 import torch
 from hydra.core.config_store import ConfigStore
 
-from ablate_rl import study
 from ablate_rl.algos import registry as algos
 from ablate_rl.algos.base import Techniques
-from ablate_rl.config import ConfigError
-from ablate_rl.study import compose_run
+from ablate_rl.launch import study
+from ablate_rl.launch.study import compose_run
+from ablate_rl.run.config import ConfigError
 from ablate_rl.techniques import adaptive, registry
 from ablate_rl.techniques.configs import SCHEMES, InitScheme, NormalizationConfig
 from ablate_rl.techniques.init import Initializer

@@ -12,9 +12,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from ablate_rl.algos.registry import agent_class
 from ablate_rl.build import make_techniques
-from ablate_rl.config import ConfigError
+from ablate_rl.launch.study import compose_run
 from ablate_rl.loop import Run
-from ablate_rl.study import compose_run
+from ablate_rl.run.config import ConfigError
 from ablate_rl.techniques.reward_scale import RewardScale
 from test_hostile_runs import same_logs, status, stopped_after
 

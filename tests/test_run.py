@@ -13,7 +13,7 @@ from filelock import FileLock
 
 from ablate_rl.algos.ppo import PPO
 from ablate_rl.loop import Run
-from ablate_rl.runfolder import RunLocked
+from ablate_rl.run.runfolder import RunLocked
 from helpers import TINY, cli, compose_run, eval_frame, run_dirs
 
 # Two envs: episode boundaries (where checkpoints are taken) every 2000 env steps.

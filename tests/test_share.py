@@ -6,8 +6,8 @@ import shutil
 
 import pytest
 
-from ablate_rl import status
 from ablate_rl.analysis.load import load_runs
+from ablate_rl.run import status
 from helpers import TINY, cli
 
 TINY_NO_SEED = [a for a in TINY if not a.startswith("seed")]

@@ -13,9 +13,9 @@ import types
 
 import pytest
 
-from ablate_rl import sinks
-from ablate_rl.contract import config_hash
-from ablate_rl.study import plan
+from ablate_rl.config.contract import config_hash
+from ablate_rl.launch.study import plan
+from ablate_rl.run import sinks
 from tests.helpers import TINY, cli, compose_run, run_dirs
 
 RESUMABLE = [

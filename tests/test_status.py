@@ -1,4 +1,4 @@
-"""``python -m ablate_rl.status``: true counts from what runs write, mid-study and after."""
+"""``python -m ablate_rl.run.status``: true counts from what runs write, mid-study and after."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import time
 
 import pytest
 
-from ablate_rl import status
-from ablate_rl.study import plan
+from ablate_rl.launch.study import plan
+from ablate_rl.run import status
 from tests.helpers import TINY, run_dirs
 
 HOST = socket.gethostname()

@@ -1,4 +1,4 @@
-"""A stop request in this process (``ablate_rl.stopping.StopRequest``): submitit's SIGUSR2 handler
+"""A stop request in this process (``ablate_rl.run.stopping.StopRequest``): submitit's SIGUSR2 handler
 is deferred until the loop hands over, with its own grace; nested entries keep the first handlers."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 import signal
 
-from ablate_rl.stopping import StopRequest
+from ablate_rl.run.stopping import StopRequest
 
 
 def test_sigusr2_defers_the_previous_handler_until_the_hand_over_and_uses_its_own_grace():

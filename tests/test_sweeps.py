@@ -1,15 +1,15 @@
 """Every study file composes, validates every job and expands to its grid; what a study file says
-about itself (``ablate_rl.catalog``) is what every list of studies reads."""
+about itself (``ablate_rl.config.catalog``) is what every list of studies reads."""
 
 import pytest
 import yaml
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
-from ablate_rl import catalog, layout
 from ablate_rl.analysis.recipes import load_recipes
-from ablate_rl.config import ConfigError
-from ablate_rl.study import CONF_DIR, load_stored, main, plan
+from ablate_rl.config import catalog, layout
+from ablate_rl.launch.study import CONF_DIR, load_stored, main, plan
+from ablate_rl.run.config import ConfigError
 from helpers import assert_plan_refused
 
 RECIPES = layout.RECIPES

@@ -1,4 +1,4 @@
-"""``python -m ablate_rl.tune``: a small real tuning run, killed and resumed, whose override file a study uses."""
+"""``python -m ablate_rl.tools.tune``: a small real tuning run, killed and resumed, whose override file a study uses."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import yaml
 
 pytest.importorskip("optuna")
 
-from ablate_rl import tune  # noqa: E402
+from ablate_rl.tools import tune  # noqa: E402
 from tests.helpers import TINY, cli, run_dirs  # noqa: E402
 
 
@@ -70,7 +70,7 @@ def tuner(name: str, cwd, out):
     cmd = [
         sys.executable,
         "-m",
-        "ablate_rl.tune",
+        "ablate_rl.tools.tune",
         name,
         "--param",
         "algo.lr=log:1e-4:3e-3",

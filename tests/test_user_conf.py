@@ -1,5 +1,5 @@
 """The user's config folder (``user_conf/`` of the working directory, or ``ABLATE_RL_USER_CONF``) adds
-options to the shipped groups, as ``python -m ablate_rl.tune`` and one's own study files need; a file
+options to the shipped groups, as ``python -m ablate_rl.tools.tune`` and one's own study files need; a file
 named like a shipped option is refused in one line, naming both files, before anything runs."""
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import sys
 import pytest
 from hydra import compose, initialize_config_dir
 
-from ablate_rl import catalog, layout
-from ablate_rl.catalog import USER_CONF
-from ablate_rl.config import ConfigError
-from ablate_rl.study import CONF_DIR, compose_run, load_stored, plan
+from ablate_rl.config import catalog, layout
+from ablate_rl.config.catalog import USER_CONF
+from ablate_rl.launch.study import CONF_DIR, compose_run, load_stored, plan
+from ablate_rl.run.config import ConfigError
 
 
 def write(root, rel: str, text: str) -> None:
@@ -105,7 +105,7 @@ def test_the_cli_refuses_a_shadowing_file_in_one_line_before_anything_runs(tmp_p
         proc = tool("ablate_rl", *args, cwd=tmp_path)
         assert (proc.returncode, proc.stdout) == (2, ""), proc
         assert proc.stderr == f"error: {refusal('sweep/demo.yaml', layout.SWEEPS_DIR / 'demo.yaml')}\n"
-    listed = tool("ablate_rl.study", "--list", cwd=tmp_path)
+    listed = tool("ablate_rl.launch.study", "--list", cwd=tmp_path)
     assert listed.returncode == 1 and listed.stderr.startswith(f"error: {USER_CONF}/sweep/demo.yaml is refused: ")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["user_conf"]  # nothing was made
 
@@ -115,7 +115,7 @@ def test_a_user_folder_elsewhere_is_named_by_an_environment_variable(tmp_path):
     (mine / "sweep").mkdir(parents=True)
     (mine / "sweep" / "far.yaml").write_text("# @package _global_\nstudy: far\nsweep_info:\n  title: Far away\n")
     (tmp_path / "work").mkdir()
-    listed = tool("ablate_rl.study", "--list", cwd=tmp_path / "work", ABLATE_RL_USER_CONF=str(mine))
+    listed = tool("ablate_rl.launch.study", "--list", cwd=tmp_path / "work", ABLATE_RL_USER_CONF=str(mine))
     assert listed.returncode == 0 and "| far | - | beyond the paper | Far away |" in listed.stdout, listed
     args = ["-m", "sweep=far", "algo=td3", "seed=0,1", "--dry-run"]
     planned = tool("ablate_rl", *args, cwd=tmp_path / "work", ABLATE_RL_USER_CONF=str(mine))

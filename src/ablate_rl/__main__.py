@@ -10,7 +10,7 @@ import os
 import sys
 
 from ablate_rl.cli import quiet_on_closed_pipe
-from ablate_rl.progress import evaluation_suffix
+from ablate_rl.run.progress import evaluation_suffix
 
 MULTIRUN_FLAGS = ("-m", "--multirun")
 HELP_FLAGS = {"-h", "--help"}
@@ -38,7 +38,7 @@ def is_plain(argv: list[str]) -> bool:
 
 def check_install() -> None:
     """A simulator pair known not to work stops here, before any folder is made."""
-    from ablate_rl.versions import BrokenInstall, check_simulator
+    from ablate_rl.config.versions import BrokenInstall, check_simulator
 
     try:
         check_simulator()
@@ -59,7 +59,7 @@ def check_devices(to_train: list, launcher: str, dry_run: bool = False) -> list[
     if torch.cuda.is_available():  # only asked: the launcher itself holds no CUDA context
         return []
     from ablate_rl.build import resolve_device
-    from ablate_rl.checks import ConfigError
+    from ablate_rl.config.checks import ConfigError
 
     try:
         resolve_device("cuda")  # the refusal a run would meet at build, in its words
@@ -75,27 +75,27 @@ def check_devices(to_train: list, launcher: str, dry_run: bool = False) -> list[
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
     if HELP_FLAGS & set(argv):  # torch-free: the groups, their options and the studies, then Hydra's flags
-        from ablate_rl.helptext import text
+        from ablate_rl.tools.helptext import text
 
         print(text(), end="")
         return
     dry_run, retrain = DRY_RUN in argv, RETRAIN_DAMAGED in argv
     argv, multirun = normalize_argv([a for a in argv if a not in (DRY_RUN, RETRAIN_DAMAGED)])
     check_install()
-    from ablate_rl.study import load_or_exit  # deferred, as those below: --help reads no config
+    from ablate_rl.launch.study import load_or_exit  # deferred, as those below: --help reads no config
 
-    load_or_exit()  # every plugin (ablate_rl.plugins), or one line naming the broken one
+    load_or_exit()  # every plugin (ablate_rl.config.plugins), or one line naming the broken one
     launch = prepared = None
     if (dry_run or retrain) and not is_plain(argv):
         print(f"error: {DRY_RUN} and {RETRAIN_DAMAGED} take only overrides (and -m)", file=sys.stderr)
         sys.exit(2)
     if is_plain(argv):
-        from ablate_rl.config import ConfigError
-        from ablate_rl.contract import FINAL_STATES
-        from ablate_rl.cost import plan_cost
-        from ablate_rl.precision import check_launch
-        from ablate_rl.sinks import check_installed
-        from ablate_rl.study import plan, prepare
+        from ablate_rl.algos.precision import check_launch
+        from ablate_rl.config.contract import FINAL_STATES
+        from ablate_rl.launch.study import plan, prepare
+        from ablate_rl.run.config import ConfigError
+        from ablate_rl.run.sinks import check_installed
+        from ablate_rl.tools.cost import plan_cost
 
         overrides = [a for a in argv if a not in MULTIRUN_FLAGS]
         try:
@@ -178,9 +178,9 @@ def main(argv: list[str] | None = None) -> None:
                 launch.set_aside(launch.jobs[0])
     if multirun:  # the local launcher's workers stop if this process dies (stopping.follow_launcher)
         os.environ["ABLATE_RL_LAUNCHER_PID"] = str(os.getpid())
-    from ablate_rl.app import PLANNED, hydra_main
-    from ablate_rl.hydra_compat import launching_only
-    from ablate_rl.study import task_key
+    from ablate_rl.config.hydra_compat import launching_only
+    from ablate_rl.launch.app import PLANNED, hydra_main
+    from ablate_rl.launch.study import task_key
 
     if launch is not None:  # validated by the planner: a job run in this process is not validated again
         PLANNED.update({task_key(j.overrides): j.run for j in launch.jobs if j.run is not None})

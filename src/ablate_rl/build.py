@@ -8,9 +8,9 @@ import torch
 
 from ablate_rl.algos import Agent, Techniques
 from ablate_rl.algos import registry as algos
-from ablate_rl.checks import check
-from ablate_rl.config import RunConfig
+from ablate_rl.config.checks import check
 from ablate_rl.envs import VecEnv, make_vec_env
+from ablate_rl.run.config import RunConfig
 
 TRAIN_STREAM, EVAL_STREAM = 0, 1
 

@@ -1,7 +1,7 @@
 """What every command-line entry point shares: its name in its usage line (``prog_name``), and a
 reader that closes the pipe ends the tool quietly.
 
-``python -m ablate_rl.status runs/x | head -1`` closes stdout after one line; the next write (or
+``python -m ablate_rl.run.status runs/x | head -1`` closes stdout after one line; the next write (or
 the final flush) raises ``BrokenPipeError``. An entry point wrapped in ``quiet_on_closed_pipe``
 then exits with status ``CLOSED_PIPE_EXIT`` (141, 128 + SIGPIPE: what a shell reports for a Unix
 tool that the closed pipe stopped, so ``set -o pipefail`` sees it the same way), with no traceback
@@ -48,7 +48,7 @@ def quiet_on_closed_pipe(main: Callable[P, R]) -> Callable[P, R]:
 
 def prog_name(module: str) -> str:
     """A tool's name in its usage line, as the user typed it: the console script
-    (``ablate-rl-status``) or ``python -m ablate_rl.<module>``."""
+    (``ablate-rl-status``) or ``python -m ablate_rl.<room>.<module>``."""
     script = os.path.basename(sys.argv[0])
     return script if script.startswith("ablate-rl") else f"python -m ablate_rl.{module}"
 

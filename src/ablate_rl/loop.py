@@ -1,13 +1,13 @@
 """One env-step loop and offline evaluation for every algorithm, with checkpoints.
 
-The loop owns the run folder (``ablate_rl.runfolder``): it takes the lock, resumes from the newest
+The loop owns the run folder (``ablate_rl.run.runfolder``): it takes the lock, resumes from the newest
 intact checkpoint (truncating the CSVs to the rows that checkpoint had seen), writes
-``status.json`` on every change of state (``ablate_rl.provenance``: what an attempt records when it
+``status.json`` on every change of state (``ablate_rl.run.provenance``: what an attempt records when it
 starts) and catches divergence. Each iteration (``Run._steps``) does the jobs that are due, each a
 named step: evaluate, checkpoint, act (and store the transitions), update, log. Checkpoints are
 taken at episode boundaries (all DMC episodes end together), where the envs' state is just their
 episode counters, so a resumed run repeats the uninterrupted one exactly. A signal stops the run
-at the next boundary, or where it is once its grace passes (``ablate_rl.stopping``).
+at the next boundary, or where it is once its grace passes (``ablate_rl.run.stopping``).
 """
 
 from __future__ import annotations
@@ -22,20 +22,20 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ablate_rl import checkpoint
-from ablate_rl import contract as C
 from ablate_rl.algos.base import StopNow
 from ablate_rl.build import Built, build, device_record
-from ablate_rl.config import RunConfig
-from ablate_rl.contract import config_hash
+from ablate_rl.config import contract as C
+from ablate_rl.config.contract import config_hash
 from ablate_rl.envs import VecEnv
 from ablate_rl.logger import CSVLog, MetricMean, read_json, write_json
-from ablate_rl.progress import ProgressLines, final_evaluation
-from ablate_rl.provenance import starting_status
-from ablate_rl.runfolder import locked, refuse_other_config, refuse_other_versions, resume_state
-from ablate_rl.schedule import Every, Until
-from ablate_rl.sinks import open_sinks
-from ablate_rl.stopping import StopRequest
+from ablate_rl.run import checkpoint
+from ablate_rl.run.config import RunConfig
+from ablate_rl.run.progress import ProgressLines, final_evaluation
+from ablate_rl.run.provenance import starting_status
+from ablate_rl.run.runfolder import locked, refuse_other_config, refuse_other_versions, resume_state
+from ablate_rl.run.schedule import Every, Until
+from ablate_rl.run.sinks import open_sinks
+from ablate_rl.run.stopping import StopRequest
 
 
 class Diverged(RuntimeError):
@@ -92,7 +92,7 @@ class Run:
     """A run folder and the training loop that fills it."""
 
     def __init__(self, run: RunConfig, run_dir: Path | str, progress: bool = False, lines: bool = False):
-        """``progress``: a tqdm bar on stderr; ``lines``: progress lines instead (ablate_rl.progress)."""
+        """``progress``: a tqdm bar on stderr; ``lines``: progress lines instead (ablate_rl.run.progress)."""
         self.cfg, self.dir, self.progress = run, Path(run_dir), progress
         self.lines: ProgressLines | None = None
         self._want_lines = lines

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
-from ablate_rl.checks import LOG_STD_BOUNDS
+from ablate_rl.config.checks import LOG_STD_BOUNDS
 
 ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
 FUNCTIONAL = {"tanh": torch.tanh, "relu": torch.relu}  # what the modules above call
@@ -48,7 +48,7 @@ class EnsembleLinear(nn.Module):
 class MLP(nn.Module):
     """Fully connected network; ``members > 1`` builds an ensemble sharing nothing.
 
-    ``compute_dtype`` (``algo.precision``, ``ablate_rl.precision``): None computes at the
+    ``compute_dtype`` (``algo.precision``, ``ablate_rl.algos.precision``): None computes at the
     weights' own float32; bfloat16 runs the hidden layers with bfloat16 copies of the weights
     (gradients reach the float32 weights through the casts) and the output layer at the input's
     dtype, so what leaves the network is float32 either way.

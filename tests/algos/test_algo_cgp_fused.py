@@ -6,7 +6,7 @@ import torch
 
 from ablate_rl.algos.cem import cem
 from ablate_rl.algos.offpolicy import twin_min
-from ablate_rl.checks import ConfigError
+from ablate_rl.config.checks import ConfigError
 from ablate_rl.nets import TwinQ
 from ablate_rl.techniques.critic_layer_norm import LayerNormTwinQ
 
@@ -102,7 +102,7 @@ def test_cgp_with_the_fused_search_trains():
 
 def test_the_fused_search_is_refused_with_a_critic_net_technique():
     from ablate_rl.build import build
-    from ablate_rl.study import compose_run
+    from ablate_rl.launch.study import compose_run
 
     with pytest.raises(ConfigError, match="algo.cem_precision=float32_fused.*use float32"):
         build(

@@ -4,10 +4,10 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-import ablate_rl.study
+import ablate_rl.launch.study
 from ablate_rl.algos import registry as algos
 from ablate_rl.build import build
-from ablate_rl.config import ConfigError, validate
+from ablate_rl.run.config import ConfigError, validate
 from ablate_rl.techniques import registry
 
 SMALL = ["eval.episodes=1", "steps=5000", "eval.every=1000"]  # steps: every default batch fits (TRPO 5000)
@@ -27,7 +27,7 @@ GROUP_OPTIONS = [f"{g}={o}" for g in ("init", "normalization") for o in registry
 
 
 def compose_run(overrides):
-    with initialize_config_dir(str(ablate_rl.study.CONF_DIR), version_base="1.3"):
+    with initialize_config_dir(str(ablate_rl.launch.study.CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=overrides)
     return validate(OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]))
 
@@ -86,7 +86,7 @@ def test_off_policy_algos_default_to_orthogonal_init(algo):
 def test_bad_values_fail_in_one_line_naming_the_key(override, key):
     """As the CLI composes (a type error already fails composing the algorithm's typed node)."""
     with pytest.raises(ConfigError) as e:
-        ablate_rl.study.compose_run([*override.split(), *SMALL])
+        ablate_rl.launch.study.compose_run([*override.split(), *SMALL])
     assert key in str(e.value) and "\n" not in str(e.value)
 
 

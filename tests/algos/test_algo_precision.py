@@ -7,12 +7,12 @@ import pytest
 import torch
 from test_algo_offpolicy import OFF_POLICY, feed, make
 
-from ablate_rl import precision
+from ablate_rl.algos import precision
 from ablate_rl.build import build
-from ablate_rl.checks import ConfigError
-from ablate_rl.contract import config_hash
+from ablate_rl.config.checks import ConfigError
+from ablate_rl.config.contract import config_hash
+from ablate_rl.launch.study import compose_run
 from ablate_rl.nets import MLP, TanhGaussianActor, TwinQ
-from ablate_rl.study import compose_run
 
 BF16_EPS = 2.0**-8  # bfloat16's relative rounding step (8 significant bits)
 
@@ -153,7 +153,7 @@ def test_a_local_launch_with_bfloat16_runs_to_train_fails_before_any_run_without
     monkeypatch, tmp_path, capsys
 ):
     from ablate_rl.__main__ import main
-    from ablate_rl.study import plan
+    from ablate_rl.launch.study import plan
 
     monkeypatch.setattr(precision, "native_bfloat16", lambda: False)
     study = ["sweep=precision_td3_sac", "budget=reduced", f"run_root={tmp_path}", "hydra/launcher=local"]
@@ -176,7 +176,7 @@ def test_a_local_launch_with_bfloat16_runs_to_train_fails_before_any_run_without
 
 
 def test_check_launch_warns_for_slurm_nodes_and_for_float32_rates(monkeypatch):
-    from ablate_rl.study import plan
+    from ablate_rl.launch.study import plan
 
     runs = [j.run for j in plan(["sweep=precision_td3_sac", "budget=reduced"], multirun=True).jobs]
     monkeypatch.setattr(precision, "native_bfloat16", lambda: False)
@@ -196,8 +196,8 @@ def test_a_bfloat16_run_records_its_precision_and_is_refused_for_evaluation_with
 
     from omegaconf import OmegaConf
 
-    from ablate_rl import evaluate
     from ablate_rl.loop import Run
+    from ablate_rl.tools import evaluate
     from helpers import composed
 
     overrides = ["algo=td3", "env=cartpole_swingup", "steps=300", "eval.every=300", "eval.episodes=1"]

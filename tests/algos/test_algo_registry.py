@@ -13,8 +13,8 @@ from omegaconf import OmegaConf
 from ablate_rl.algos import registry
 from ablate_rl.algos.base import Agent
 from ablate_rl.algos.ppo import PPO, PPOConfig
-from ablate_rl.contract import without_new_keys
-from ablate_rl.study import CONF_DIR, load_stored
+from ablate_rl.config.contract import without_new_keys
+from ablate_rl.launch.study import CONF_DIR, load_stored
 
 #: Every run key of these compositions at 4a2579a, when conf/algo/<name>.yaml held the defaults
 #: (tests/algos/composed_at_4a2579a.json, written once from that revision; `_choices` and
@@ -51,7 +51,10 @@ def typed_json(d: dict) -> str:
 def test_every_algorithm_composes_what_its_yaml_file_composed(overrides):
     got = without_new_keys(composed(overrides.split()))  # keys added since, at the value that computes as then
     pinned = json.loads(json.dumps(PINNED[overrides]))
-    for d in (got, pinned):  # what is said about a study (ablate_rl.catalog), not composition: its baseline stays
+    for d in (
+        got,
+        pinned,
+    ):  # what is said about a study (ablate_rl.config.catalog), not composition: its baseline stays
         info = d.get("sweep_info", {})
         for key in set(info) - {"baseline"}:
             info.pop(key)

@@ -10,8 +10,8 @@ from torch.distributions.transforms import TanhTransform
 
 from ablate_rl.algos.base import Techniques
 from ablate_rl.algos.sac import SAC, SACConfig
-from ablate_rl.config import ConfigError
 from ablate_rl.nets import TanhGaussianActor, tanh_gaussian_log_prob, tanh_log_det_jacobian
+from ablate_rl.run.config import ConfigError
 from ablate_rl.techniques.configs import NormalizationConfig
 from ablate_rl.techniques.init import SCHEMES, InitScheme, initialize
 

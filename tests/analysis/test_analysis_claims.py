@@ -15,7 +15,6 @@ import yaml
 from scipy import stats
 
 import synthetic
-from ablate_rl import layout
 from ablate_rl.analysis import artefacts, completeness, outcomes
 from ablate_rl.analysis import claims as cl
 from ablate_rl.analysis import contrast as ct
@@ -23,6 +22,7 @@ from ablate_rl.analysis import verdicts as verdicts_module
 from ablate_rl.analysis.__main__ import DEFAULT_CLAIMS, DEFAULT_RECIPES, main
 from ablate_rl.analysis.load import load_runs
 from ablate_rl.analysis.recipes import load_recipes, make_recipe
+from ablate_rl.config import layout
 
 REPO = Path(__file__).resolve().parents[2]
 ENVS = ("cartpole_balance", "cheetah_run")
@@ -365,7 +365,7 @@ def test_the_claims_file_names_real_studies_arms_and_every_required_claim():
         "orthogonal_best_overall",
     ):
         assert needed in ids, needed
-    from ablate_rl.initdist import study_schemes
+    from ablate_rl.tools.initdist import study_schemes
 
     makefile = (REPO / "Makefile").read_text()  # `make figures` computes initdist_<algo>.csv from study <algo>_init
     assert "--study $*_init" in makefile
@@ -420,7 +420,7 @@ def test_report_opens_with_the_claims_table(tmp_path):
 
 
 def _policies(path, algo, sd, rng, mean_sd=None, edge=None, n=100):
-    """A per-policy initdist CSV (python -m ablate_rl.initdist's `_policies.csv`) with planted means."""
+    """A per-policy initdist CSV (python -m ablate_rl.tools.initdist's `_policies.csv`) with planted means."""
     rows = []
     for scheme, s in sd.items():
         rows.append(

@@ -9,9 +9,9 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-import ablate_rl.slurm as slurm
+import ablate_rl.launch.slurm as slurm
 from ablate_rl.algos import registry as algos
-from ablate_rl.study import CONF_DIR, plan
+from ablate_rl.launch.study import CONF_DIR, plan
 
 
 def launcher(overrides: list[str]) -> dict:
@@ -67,11 +67,13 @@ def test_the_limit_grows_with_the_budget_and_the_algorithm_cost():
 
 
 def test_the_cli_registers_the_resolver_before_hydra_composes():
-    code = "import ablate_rl.app; from omegaconf import OmegaConf; print(OmegaConf.has_resolver('slurm_minutes'))"
+    code = (
+        "import ablate_rl.launch.app; from omegaconf import OmegaConf; print(OmegaConf.has_resolver('slurm_minutes'))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "True", (
         "hydra/launcher=slurm needs ${slurm_minutes:}: "
-        "src/ablate_rl/app.py must `import ablate_rl.slurm`\n" + out.stderr
+        "src/ablate_rl/launch/app.py must `import ablate_rl.launch.slurm`\n" + out.stderr
     )
 
 

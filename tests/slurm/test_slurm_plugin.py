@@ -1,5 +1,5 @@
 """A plugin's study over ``hydra/launcher=slurm``: each SLURM job is a fresh process that unpickles
-the task and validates its run, so it must find the plugin's technique itself (``ablate_rl.plugins``,
+the task and validates its run, so it must find the plugin's technique itself (``ablate_rl.config.plugins``,
 loaded by the registries). The plugin of tests/plugin_pkg, in a fresh venv (tests/test_plugins.py)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""A SLURM job's own logs show its run's progress lines and its final evaluation (ablate_rl.progress)."""
+"""A SLURM job's own logs show its run's progress lines and its final evaluation (ablate_rl.run.progress)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from ablate_rl.progress import final_evaluation
+from ablate_rl.run.progress import final_evaluation
 from helpers import TINY as HELPERS_TINY
 from slurm_helpers import Launch, job_logs, job_name, run_dirs, status, unique_study
 

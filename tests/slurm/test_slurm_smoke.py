@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-import ablate_rl.slurm as slurm
+import ablate_rl.launch.slurm as slurm
 from helpers import TINY
 from slurm_helpers import Launch, job_logs, job_name, run_dirs, slurm_job, status, unique_study, wait_sacct_state
 

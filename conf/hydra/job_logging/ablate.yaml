@@ -26,7 +26,7 @@ loggers:
     level: INFO
     handlers: [file]
     propagate: false
-  ablate_rl.progress:   # progress lines of a run without a bar (ablate_rl.progress)
+  ablate_rl.progress:   # progress lines of a run without a bar (ablate_rl.run.progress)
     level: INFO
     handlers: [stderr, file]
     propagate: false

@@ -10,7 +10,7 @@ nodes: 1
 tasks_per_node: 1
 cpus_per_task: 1
 mem_gb: 4                 # a 1e6-transition walker replay buffer is ~0.25 GB; torch+MuJoCo ~1 GB
-# time limit from the budget (src/ablate_rl/slurm.py): steps / a per-algorithm rate, plus the
+# time limit from the budget (src/ablate_rl/launch/slurm.py): steps / a per-algorithm rate, plus the
 # evaluations, start-up and a 1.5x margin, in minutes, at least 5. Computed once per launch
 # from the non-swept values of steps/algo/eval: sweeping steps or algo -> set it explicitly.
 timeout_min: ${slurm_minutes:${steps},${algo.name},${eval.every},${eval.episodes}}

@@ -157,7 +157,7 @@ class Agent(Declaration, nn.Module):
             raise StopNow
 
     def precision(self) -> dict[str, str]:
-        """The arithmetic this agent computes with, as ``status.json`` records it (``ablate_rl.precision``)."""
+        """The arithmetic this agent computes with, as ``status.json`` records it (``ablate_rl.algos.precision``)."""
         return {"networks": "float32"}
 
     # -- the hooks every agent calls ----------------------------------------------

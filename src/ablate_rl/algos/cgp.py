@@ -20,7 +20,7 @@ bfloat16, which is fast only where the CPU multiplies bfloat16 in hardware (AVX5
 AMX; its speed on such a CPU is in docs/performance.md). The scalar head stays float32 and the
 TD target is the float32 value of the action CEM chose, so only the ranking of samples sees
 bfloat16 rounding (~0.4% per activation; its measured cost is in docs/algorithms.md).
-Gradients and targets are float32 throughout; ``algo.precision`` (``ablate_rl.precision``) sets
+Gradients and targets are float32 throughout; ``algo.precision`` (``ablate_rl.algos.precision``) sets
 the critic's fit and the policy, never the searches. bfloat16 is a choice of computation,
 asked for explicitly: on a CPU without native bfloat16 the run fails at build in one line
 (emulated, it is many times slower than float32). The exploration search (one state, 64 rows)
@@ -41,10 +41,10 @@ import torch
 from ablate_rl.algos.cem import cem
 from ablate_rl.algos.configs import CGPConfig, CGPSpec  # noqa: F401  (its config, re-exported)
 from ablate_rl.algos.offpolicy import OffPolicyAgent, td_target, twin_min
-from ablate_rl.checks import ConfigError, check
+from ablate_rl.algos.precision import compute_dtype, require_native
+from ablate_rl.config.checks import ConfigError, check
 from ablate_rl.nets import DeterministicActor
 from ablate_rl.optim import adam
-from ablate_rl.precision import compute_dtype, require_native
 
 
 class CGP(CGPSpec, OffPolicyAgent):

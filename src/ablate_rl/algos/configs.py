@@ -13,8 +13,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ablate_rl.algos.precision import PRECISIONS
 from ablate_rl.algos.registry import Algorithm, Declaration, register
-from ablate_rl.checks import (
+from ablate_rl.config.checks import (
     LOG_STD_BOUNDS,
     bounded_update,
     check,
@@ -25,7 +26,6 @@ from ablate_rl.checks import (
     unit_interval,
     whole,
 )
-from ablate_rl.precision import PRECISIONS
 
 #: ``algo.cem_precision``, the arithmetic of CGP's searches (``algos.cgp``)
 CEM_PRECISIONS = ("bfloat16", "float32", "float32_fused")
@@ -81,7 +81,7 @@ class OffPolicyConfig:
     gradient_steps: int = 5  # gradient steps per round ("update steps 5": one per env step)
     learning_starts: int = 1000
     warmup_steps: int = 0
-    precision: str = "float32"  # the networks' hidden layers; bfloat16 needs native bf16 (ablate_rl.precision)
+    precision: str = "float32"  # the networks' hidden layers; bfloat16 needs native bf16 (ablate_rl.algos.precision)
 
     def __post_init__(self):
         check_network("algo", self.hidden, self.activation)

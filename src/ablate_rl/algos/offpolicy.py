@@ -38,10 +38,10 @@ from torch import nn
 
 from ablate_rl.algos.base import Agent
 from ablate_rl.algos.configs import TRAIN_LOG, OffPolicy, OffPolicyConfig  # noqa: F401  (re-exported)
+from ablate_rl.algos.precision import compute_dtype, require_native
 from ablate_rl.buffers import ReplayBuffer
 from ablate_rl.nets import MLP, TwinQ
 from ablate_rl.optim import adam
-from ablate_rl.precision import compute_dtype, require_native
 
 # -- pure functions -------------------------------------------------------------------------
 

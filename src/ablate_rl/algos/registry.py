@@ -11,7 +11,7 @@ it sets, e.g. ``log.train_every``) and a defaults list with ``overrides`` (the o
 in other groups, e.g. ``init: orthogonal``), exactly what a ``# @package _global_`` YAML file of
 group ``algo`` would hold. The package's algorithms are declared in ``algos.configs``, which
 imports no torch: ``load()`` imports it, and every module an installed plugin names
-(``ablate_rl.plugins``); an agent's module (torch) is imported when its ``agent`` is asked for.
+(``ablate_rl.config.plugins``); an agent's module (torch) is imported when its ``agent`` is asked for.
 """
 
 from __future__ import annotations
@@ -112,7 +112,7 @@ def register(algorithm: Algorithm) -> Algorithm:
 def load() -> dict[str, Algorithm]:
     """Every registered algorithm: the package's (``DECLARED_IN``), then the plugins'
     (``plugins.ALGOS``)."""
-    from ablate_rl import plugins
+    from ablate_rl.config import plugins
 
     importlib.import_module(DECLARED_IN)
     plugins.load(plugins.ALGOS, ALGORITHMS)

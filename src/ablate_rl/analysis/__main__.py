@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ablate_rl import layout
 from ablate_rl.cli import positive_int, prog_name, quiet_on_closed_pipe
+from ablate_rl.config import layout
 from ablate_rl.logger import atomic_write_bytes, atomic_write_text
 
 from . import completeness

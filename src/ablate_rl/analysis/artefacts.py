@@ -301,7 +301,7 @@ def build_initdist(ctx: Context, recipe: Recipe) -> Artefact:
     for name in recipe.data:
         path = _data_path(ctx, name)
         if path is None:
-            notes.append(f"missing data file `{name}` (written by `python -m ablate_rl.initdist`)")
+            notes.append(f"missing data file `{name}` (written by `python -m ablate_rl.tools.initdist`)")
             continue
         frame = pd.read_csv(path)
         missing = {"scheme", "bin_center", "density"} - set(frame.columns)

@@ -489,7 +489,7 @@ def _policy_values(claim: Claim, settings: Settings, search: list[Path]) -> tupl
     name = settings.initdist.format(algo=claim.algo)
     path = next((d / name for d in search if (d / name).is_file()), None)
     if path is None:
-        return {}, None, f"no {name} (make figures writes it: python -m ablate_rl.initdist)"
+        return {}, None, f"no {name} (make figures writes it: python -m ablate_rl.tools.initdist)"
     try:
         frame = pd.read_csv(path)
     except (OSError, ValueError, pd.errors.ParserError) as error:  # EmptyDataError is a ValueError

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 
-from ablate_rl import contract as C
-from ablate_rl.contract import NON_FACTOR_KEYS  # noqa: F401  (the analysis's name for them)
+from ablate_rl.config import contract as C
+from ablate_rl.config.contract import NON_FACTOR_KEYS  # noqa: F401  (the analysis's name for them)
 
 #: config groups whose selected option is `cfg[group].name` (the run contract's keys)
 GROUP_KEYS = ("algo", "env", "init", "normalization", "adaptive")

@@ -19,8 +19,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ablate_rl.config.names import inside, slug, unsafe
 from ablate_rl.logger import log_path
-from ablate_rl.names import inside, slug, unsafe
 
 from . import cache, grid, quality
 from .csvlog import RUN, read_logs
@@ -218,7 +218,7 @@ def _versions_label(versions) -> str | None:
 
 def _precision_label(recorded, cfg) -> str | None:
     """``'networks=bfloat16 search=float32'``: the arithmetic status.json records
-    (``ablate_rl.precision``); for a run from before it was recorded, what its config asked for
+    (``ablate_rl.algos.precision``); for a run from before it was recorded, what its config asked for
     (float32 where the config predates the key: ``algo.precision``, and CGP's ``algo.cem_precision``,
     whose search was float32 before the key existed); None without either."""
     if not isinstance(recorded, dict):

@@ -1,4 +1,4 @@
-"""The marginal analysis of a random design (``ablate_rl.design``; docs/designs.md).
+"""The marginal analysis of a random design (``ablate_rl.launch.design``; docs/designs.md).
 
 Per task, each configuration scores the mean over its seeds of its runs' final performance (the
 survivorship rule of ``outcomes.run_outcomes``). From those configuration scores:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import yaml
 
-from ablate_rl.names import unsafe
+from ablate_rl.config.names import unsafe
 
 from .aggregate import DMC_RANGE
 
@@ -111,10 +111,10 @@ def parse_recipes(data: dict, where: str = "recipes") -> list[Recipe]:
 
 
 def study_says(entry: dict, where: str) -> dict:
-    """The title and baseline of the study an entry names, from its study file (``ablate_rl.catalog``):
+    """The title and baseline of the study an entry names, from its study file (``ablate_rl.config.catalog``):
     the entry's own, when it states them, win."""
-    from ablate_rl import catalog
-    from ablate_rl.checks import ConfigError
+    from ablate_rl.config import catalog
+    from ablate_rl.config.checks import ConfigError
 
     name = entry.get("study")
     try:

@@ -24,7 +24,7 @@ from pathlib import Path
 import matplotlib
 import pandas as pd
 
-from ablate_rl import layout
+from ablate_rl.config import layout
 
 from .artefacts import Artefact, Context
 from .load import CACHE_DIR

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from omegaconf import DictConfig, OmegaConf
 
-from ablate_rl.checks import check
+from ablate_rl.config.checks import check
 from ablate_rl.envs.dmc import TASKS, DMCEnv, VecEnv, suite_tasks
 from ablate_rl.envs.gym import PREFIX as GYM_PREFIX
 from ablate_rl.envs.gym import GymEnv

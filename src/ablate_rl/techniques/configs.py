@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ablate_rl.checks import check, non_negative, one_of, positive, unit_interval, whole
+from ablate_rl.config.checks import check, non_negative, one_of, positive, unit_interval, whole
 from ablate_rl.techniques.registry import OPTIONS, Technique, lazy, register
 
 ADAPTIVE = "ablate_rl.techniques.adaptive"

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from ablate_rl.checks import positive
+from ablate_rl.config.checks import positive
 from ablate_rl.techniques.registry import Technique, register
 
 if TYPE_CHECKING:  # a tensor's own method clips it: composing a config imports no torch

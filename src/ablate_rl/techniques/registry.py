@@ -44,7 +44,7 @@ other object with ``state_dict``/``load_state_dict`` under the checkpoint's ``te
 The package's techniques register in torch-free modules of this package (``techniques.configs``,
 and any module of ``ablate_rl.techniques`` with a top-level ``register(...)`` call, e.g.
 ``obs_clip``); a build imports its technique's heavy module when a run builds it. ``load()``
-imports them, and every module an installed plugin names (``ablate_rl.plugins``).
+imports them, and every module an installed plugin names (``ablate_rl.config.plugins``).
 """
 
 from __future__ import annotations
@@ -143,7 +143,7 @@ def options(group: str) -> dict[str, Technique]:
     """A group's registered options: for ``adaptive``, the package's (the paper's techniques in its
     order, ``NAMES``, then the others by name), then the plugins' (``plugins.TECHNIQUES``, in the
     order they registered): the same order whichever module registered first."""
-    from ablate_rl import plugins
+    from ablate_rl.config import plugins
 
     _import_declaring_modules()
     plugins.load(plugins.TECHNIQUES, TECHNIQUES)

@@ -1,10 +1,10 @@
 """Hydra's hooks for ablate_rl's config folders (Hydra scans the ``hydra_plugins`` package for
 ``SearchPathPlugin`` and ``ConfigSource`` classes, its idiom for a library's configs).
 
-When ablate_rl's shipped configs (``ablate_rl.layout.CONF_DIR``) are the primary config folder,
+When ablate_rl's shipped configs (``ablate_rl.config.layout.CONF_DIR``) are the primary config folder,
 the search path gets, after them, the shipped study files (``sweeps/``, as group ``sweep``), then
-the other folders of ``ablate_rl.catalog.conf_dirs`` that exist, in its order: the study plugins'
-(``ablate_rl.plugins``), the user's (``user_conf/``). Any other Hydra application's search path is
+the other folders of ``ablate_rl.config.catalog.conf_dirs`` that exist, in its order: the study plugins'
+(``ablate_rl.config.plugins``), the user's (``user_conf/``). Any other Hydra application's search path is
 left as it is.
 
 Why a ``ConfigSource``: the study files live in a folder of their own, ``sweeps/``, while users
@@ -27,7 +27,7 @@ from hydra.core.object_type import ObjectType
 from hydra.plugins.config_source import ConfigLoadError, ConfigResult
 from hydra.plugins.search_path_plugin import SearchPathPlugin
 
-GROUP = "sweep"  # ablate_rl.layout.SWEEP (this module imports no ablate_rl: Hydra scans it in every app)
+GROUP = "sweep"  # ablate_rl.config.layout.SWEEP (this module imports no ablate_rl: Hydra scans it in every app)
 
 
 class StudyFiles(FileConfigSource):
@@ -72,11 +72,11 @@ class StudyFiles(FileConfigSource):
 
 class AblateRLStudies(SearchPathPlugin):
     def manipulate_search_path(self, search_path: ConfigSearchPath) -> None:
-        layout = sys.modules.get("ablate_rl.layout")  # imported by whatever composes ablate_rl's configs
+        layout = sys.modules.get("ablate_rl.config.layout")  # imported by whatever composes ablate_rl's configs
         main = [e.path for e in search_path.get_path() if e.provider == "main"]
         if layout is None or not main or Path(main[0].removeprefix("file://")).resolve() != layout.CONF_DIR:
             return
-        from ablate_rl import catalog
+        from ablate_rl.config import catalog
 
         for folder in catalog.conf_dirs():
             if folder == layout.CONF_DIR:  # on the path already (provider main): its study files next

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ablate_rl.checks import unit_interval
+from ablate_rl.config.checks import unit_interval
 from ablate_rl.techniques.registry import Technique, register
 
 

@@ -31,10 +31,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from ablate_rl.checks import ConfigError
+from ablate_rl.config.checks import ConfigError
 
 if TYPE_CHECKING:
-    from ablate_rl.config import RunConfig
+    from ablate_rl.run.config import RunConfig
 
 KINDS = ("random",)
 DESIGN_KEYS = ("kind", "configs", "seeds", "seed")
@@ -303,8 +303,8 @@ def expand(design: Design, grid: list[list[str]], validate, seed_of) -> Drawn:
     the job's ``RunConfig`` or a ``ConfigError``), drop the refused ones and the ones computing an
     earlier one's runs, and cross the rest with ``grid``. A value that validation refuses on its
     own (with the study's defaults for every other choice) is the study file's error, not a drop."""
-    from ablate_rl.config import check_seed
-    from ablate_rl.contract import config_hash
+    from ablate_rl.config.contract import config_hash
+    from ablate_rl.run.config import check_seed
 
     cache: dict[tuple, RunConfig | ConfigError] = {}
 

@@ -5,7 +5,7 @@ them (committed to the repository; format and size in docs/run_contract.md).
 ``diverged``), ``status.json``, ``eval.csv``, ``train.csv.gz`` (deterministic gzip: a rewrite is
 byte-identical) and ``.hydra/{config,overrides,hydra}.yaml``; per study ``study.json``. No
 weights. ``<budget>`` is the run's Hydra budget choice (``paper`` when it has none).
-``python -m ablate_rl.archive`` writes it. A launch resumes from it: a new job whose config hash
+``python -m ablate_rl.tools.archive`` writes it. A launch resumes from it: a new job whose config hash
 is that of a finished run stored under its budget (its own study first, then any other) is
 *restored* into the runs folder as a logs-only finished run, and not trained again; ``study.json``
 lists it under ``"restored"``. So the runs folder stays the one place a study is read from, and
@@ -23,9 +23,9 @@ from typing import Any
 
 import yaml
 
-from ablate_rl import contract as C
+from ablate_rl.config import contract as C
 from ablate_rl.logger import atomic_write_bytes, is_regular, read_log
-from ablate_rl.record import NEW, inspect
+from ablate_rl.run.record import NEW, inspect
 
 TRAIN_GZ = C.TRAIN_LOG + ".gz"
 HYDRA_FILES = (".hydra/config.yaml", ".hydra/overrides.yaml", ".hydra/hydra.yaml")

@@ -19,7 +19,7 @@ time-out costs up to ``checkpoint.every`` steps and a trip through the queue). I
   the offline evaluations (deterministic policy, 1000-step DMC episodes).
 
 Importing this module registers the resolver (``replace=True``: importing twice is fine).
-It must be imported before Hydra instantiates the launcher, i.e. by ``ablate_rl.app``.
+It must be imported before Hydra instantiates the launcher, i.e. by ``ablate_rl.launch.app``.
 """
 
 from __future__ import annotations

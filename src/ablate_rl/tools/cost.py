@@ -6,7 +6,7 @@ trained-shape state: off-policy algorithms are timed after ``learning_starts``),
 first update on (``idle``: an off-policy run's ``max(learning_starts, warmup_steps)``, 0 on-policy),
 plus the simulator's own step cost, which differs several-fold between tasks and is most of an
 on-policy run; ``startup`` is what a run costs besides its loop, and ``evals`` is
-``slurm.eval_count``. All are measured on the machine at hand by ``python -m ablate_rl.cost
+``slurm.eval_count``. All are measured on the machine at hand by ``python -m ablate_rl.tools.cost
 --calibrate`` (about a minute per algorithm at most; CGP's float32 search is the slowest) and
 cached per CPU model and library versions. Without a calibration the built-in table (the rates
 the algorithms register, ``slurm.train_steps_per_s``) is used, and the estimate says so.
@@ -27,12 +27,14 @@ from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ablate_rl import __version__, catalog, slurm
-from ablate_rl import contract as C
+from ablate_rl import __version__
 from ablate_rl.cli import prog_name, quiet_on_closed_pipe
-from ablate_rl.status import duration
-from ablate_rl.study import Plan, compose_run, plan
-from ablate_rl.versions import cpu_info, library_versions
+from ablate_rl.config import catalog
+from ablate_rl.config import contract as C
+from ablate_rl.config.versions import cpu_info, library_versions
+from ablate_rl.launch import slurm
+from ablate_rl.launch.study import Plan, compose_run, plan
+from ablate_rl.run.status import duration
 
 EPISODE_STEPS = slurm.EPISODE_STEPS
 CALIBRATION_ENV = "walker_run"  # the agents' cost is measured on one task, minus its raw step cost
@@ -57,7 +59,9 @@ class Rates:
     env_s: dict[str, float] = field(default_factory=dict)
     eval_env_s: dict[str, float] = field(default_factory=dict)
     startup_s: float = slurm.STARTUP_S
-    source: str = "the built-in table (the rates the algorithms register; run python -m ablate_rl.cost --calibrate)"
+    source: str = (
+        "the built-in table (the rates the algorithms register; run python -m ablate_rl.tools.cost --calibrate)"
+    )
 
     def uncalibrated(self, env: str) -> bool:
         return bool(self.env_s) and env not in self.env_s
@@ -99,7 +103,7 @@ def load_rates() -> Rates:
     if not (all(map(seconds_table, tables)) and seconds(startup) and isinstance(source, str)):
         return Rates(
             source=f"the built-in table (the calibration cached in {cache_path()} is malformed: "
-            f"run python -m ablate_rl.cost --calibrate)"
+            f"run python -m ablate_rl.tools.cost --calibrate)"
         )
     agent_s, env_s, eval_env_s = tables
     return Rates(agent_s, env_s, eval_env_s, float(startup), source)
@@ -226,7 +230,7 @@ def calibrate(algos: list[str], envs: list[str], seconds: float = 20.0, progress
     cpu = cpu_info()
     source = (
         f"calibrated on {cpu['model']} (native bf16: {cpu['native_bf16']}) "
-        f"on {time.strftime('%Y-%m-%d')}; python -m ablate_rl.cost --calibrate to redo"
+        f"on {time.strftime('%Y-%m-%d')}; python -m ablate_rl.tools.cost --calibrate to redo"
     )
     # evaluation acts deterministically with no updates: the env step dominates; 1.5x for acting
     return Rates(agent_s, env_s, {e: 1.5 * s for e, s in env_s.items()}, startup_s, source)
@@ -316,9 +320,9 @@ def check(study_dir: Path, rates: Rates | None = None, since: float = 0.0) -> st
     runs trained here (this CPU model; not shared from another study) in float32, completed in one
     attempt that started after ``since`` (a Unix time). The start-up is not in ``status.json``; it
     is the calibrated one, measured as a real process by ``--calibrate``."""
-    from ablate_rl.evaluate import EvaluateError, load_config
+    from ablate_rl.algos.precision import asks_bfloat16
     from ablate_rl.logger import read_json
-    from ablate_rl.precision import asks_bfloat16
+    from ablate_rl.tools.evaluate import EvaluateError, load_config
 
     rates, model = rates or load_rates(), cpu_info()["model"]
     rows, left_out, flagged = [], 0, []
@@ -439,7 +443,7 @@ def main(argv: list[str] | None = None) -> int:
     from ablate_rl.algos import registry
     from ablate_rl.envs import TASKS
 
-    p = argparse.ArgumentParser(prog=prog_name("cost"), description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog=prog_name("tools.cost"), description=__doc__.splitlines()[0])
     p.add_argument("--calibrate", action="store_true", help="measure this machine's rates and cache them")
     algos = sorted(registry.load())
     p.add_argument("--algos", nargs="+", default=algos, choices=algos)

@@ -1,4 +1,4 @@
-"""The one-line range checks every config dataclass uses (ablate_rl.config and the algorithms'
+"""The one-line range checks every config dataclass uses (ablate_rl.run.config and the algorithms'
 own configs). It imports nothing of the package, so any module may use it."""
 
 from __future__ import annotations

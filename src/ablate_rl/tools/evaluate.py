@@ -1,4 +1,4 @@
-"""``python -m ablate_rl.evaluate RUN_DIR``: score a saved policy on fresh episodes, optionally film one.
+"""``python -m ablate_rl.tools.evaluate RUN_DIR``: score a saved policy on fresh episodes, optionally film one.
 
 The policy is the run's ``model.pt`` (a completed run) or its newest intact checkpoint
 (a running or interrupted one), loaded with ``torch.load(weights_only=True)`` into an
@@ -30,12 +30,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ablate_rl.cli import prog_name
-from ablate_rl.config import EPISODES_MAX  # the episodes run at once, one simulator each, as in training
-from ablate_rl.study import load_or_exit
+from ablate_rl.launch.study import load_or_exit
+from ablate_rl.run.config import EPISODES_MAX  # the episodes run at once, one simulator each, as in training
 
 if TYPE_CHECKING:
     from ablate_rl.algos.base import Agent
-    from ablate_rl.config import RunConfig
+    from ablate_rl.run.config import RunConfig
 
 EVALUATE_STREAM = 2  # next to build.TRAIN_STREAM = 0 and build.EVAL_STREAM = 1
 CONFIDENCE = 0.95
@@ -61,8 +61,8 @@ def _first_line(e: BaseException) -> str:
 def load_config(run_dir: Path):
     from omegaconf import DictConfig, OmegaConf
 
-    from ablate_rl.config import ConfigError, validate
     from ablate_rl.logger import is_regular
+    from ablate_rl.run.config import ConfigError, validate
 
     path = run_dir / ".hydra" / "config.yaml"
     if not os.path.lexists(path):
@@ -87,8 +87,8 @@ def _weights(run_dir: Path) -> tuple[dict, str, int | None]:
     """The agent's state dict, the file it came from and its step."""
     import torch
 
-    from ablate_rl import checkpoint
     from ablate_rl.logger import is_regular, read_json
+    from ablate_rl.run import checkpoint
 
     model = run_dir / "model.pt"
     if os.path.lexists(model):
@@ -123,8 +123,8 @@ def _weights(run_dir: Path) -> tuple[dict, str, int | None]:
 def load_policy(run_dir: Path) -> Policy:
     """The run's config and its agent with the newest intact weights; raises ``EvaluateError``."""
     from ablate_rl.build import build, local_device
-    from ablate_rl.config import ConfigError
-    from ablate_rl.contract import config_hash
+    from ablate_rl.config.contract import config_hash
+    from ablate_rl.run.config import ConfigError
 
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -137,7 +137,7 @@ def load_policy(run_dir: Path) -> Policy:
             f"{run_dir / '.hydra/config.yaml'} (config_hash {state.get('config_hash')} "
             f"!= {config_hash(run)})"
         )
-    try:  # a bfloat16 run on a CPU without native bfloat16 is refused in one line (ablate_rl.precision)
+    try:  # a bfloat16 run on a CPU without native bfloat16 is refused in one line (ablate_rl.algos.precision)
         one = dataclasses.replace(run, eval=dataclasses.replace(run.eval, episodes=1))
         agent = build(one, local_device(run.device)).agent  # a GPU run's policy on the cpu of a machine without one
     except ConfigError as e:
@@ -294,7 +294,7 @@ def write_results(out: Path, summary: dict, returns: np.ndarray) -> None:
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog=prog_name("evaluate"), description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog=prog_name("tools.evaluate"), description=__doc__.splitlines()[0])
     p.add_argument("run_dir", type=Path, help="a run folder (runs/<study>/<job>)")
     p.add_argument("--episodes", type=int, default=30, help="deterministic episodes to score (default 30)")
     p.add_argument("--seed", type=int, default=None, help="seed of the episodes (default: the run's seed)")
@@ -316,7 +316,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
-    load_or_exit()  # the plugins' techniques and algorithms the run may use (ablate_rl.plugins)
+    load_or_exit()  # the plugins' techniques and algorithms the run may use (ablate_rl.config.plugins)
     if args.video is not None:
         use_renderer()
     try:

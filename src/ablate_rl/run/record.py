@@ -20,9 +20,9 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ablate_rl import contract as C
+from ablate_rl.config import contract as C
+from ablate_rl.config.names import inside
 from ablate_rl.logger import is_regular, json_problem, log_path, number, read_json, tail_row
-from ablate_rl.names import inside
 
 NEW = "new"  # nothing recorded: the job has not run
 DAMAGED = "damaged"  # records that are unreadable, disagree, or a finished run without its logs
@@ -140,7 +140,7 @@ def hydra_hash(run_dir: Path) -> str | None:
         return None
     from omegaconf import DictConfig, OmegaConf
 
-    from ablate_rl.config import validate  # deferred: validating loads the algorithms (torch)
+    from ablate_rl.run.config import validate  # deferred: validating loads the algorithms (torch)
 
     try:
         cfg = OmegaConf.load(path)

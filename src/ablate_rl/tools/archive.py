@@ -1,7 +1,7 @@
-"""A runs folder's finished runs into the results store: ``python -m ablate_rl.archive SRC [DEST]``
+"""A runs folder's finished runs into the results store: ``python -m ablate_rl.tools.archive SRC [DEST]``
 (``make archive RUNS=runs_reduced``; DEST defaults to ``results``).
 
-Writes exactly the store's form (``ablate_rl.results``; docs/run_contract.md):
+Writes exactly the store's form (``ablate_rl.launch.results``; docs/run_contract.md):
 ``DEST/<budget>/<study>/<job>/{status.json, eval.csv, train.csv.gz, .hydra/*.yaml}`` per finished
 run (``completed`` or ``diverged``, its records agreeing: ``record.inspect``) and
 ``DEST/<budget>/<study>/study.json``. No weights, checkpoints or ``run.log``. A shared run
@@ -22,12 +22,12 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ablate_rl import contract as C
 from ablate_rl.cli import prog_name
+from ablate_rl.config import contract as C
+from ablate_rl.config.names import inside
+from ablate_rl.launch.results import HYDRA_FILES, TRAIN_GZ, budget_of, gzip_bytes
 from ablate_rl.logger import atomic_write_bytes, is_regular, log_path, read_log
-from ablate_rl.names import inside
-from ablate_rl.record import NEW, inspect
-from ablate_rl.results import HYDRA_FILES, TRAIN_GZ, budget_of, gzip_bytes
+from ablate_rl.run.record import NEW, inspect
 
 DEFAULT_DEST = Path("results")
 
@@ -138,7 +138,7 @@ def archive(src: Path, dest: Path = DEFAULT_DEST) -> Archived:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog=prog_name("archive"), description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog=prog_name("tools.archive"), description=__doc__.split("\n\n")[0])
     p.add_argument("src", type=Path, help="a runs folder (runs, runs_reduced), one study of it, or one run")
     p.add_argument("dest", type=Path, nargs="?", default=DEFAULT_DEST, help="the results store (default: results)")
     args = p.parse_args(argv)

@@ -89,7 +89,7 @@ def plugin_mark(ep) -> str:
 def declared(group: str) -> list[Declared]:
     """The options of a group registered in code: those of this package's modules (read, not
     imported), then those of the installed plugins (their entry points' names)."""
-    from ablate_rl import plugins
+    from ablate_rl.config import plugins
 
     spec = importlib.util.find_spec(REGISTERING[group])
     assert spec is not None and spec.submodule_search_locations is not None
@@ -135,8 +135,8 @@ def file_groups(dirs: list[tuple[Path, str]]) -> dict[str, list[Option]]:
 
 def sources() -> list[tuple[Path, str]]:
     """The config folders, each with how its options are marked."""
-    from ablate_rl import plugins
-    from ablate_rl.catalog import CONF_DIR, USER_CONF, conf_dirs
+    from ablate_rl.config import plugins
+    from ablate_rl.config.catalog import CONF_DIR, USER_CONF, conf_dirs
 
     plugin = {d: plugin_mark(ep) for ep, d in zip(plugins.found(plugins.STUDIES), plugins.conf_dirs())}
     marks = {CONF_DIR: "", USER_CONF: YOURS, **plugin}
@@ -148,7 +148,7 @@ def _mark(option: Option, default: object) -> str:
 
 
 def groups_text() -> str:
-    from ablate_rl.catalog import CONF_DIR
+    from ablate_rl.config.catalog import CONF_DIR
 
     defaults = defaults_list(CONF_DIR)
     groups = file_groups(sources())
@@ -175,8 +175,8 @@ def groups_text() -> str:
 
 
 def studies_text() -> str:
-    from ablate_rl import catalog
-    from ablate_rl.layout import group_dir
+    from ablate_rl.config import catalog
+    from ablate_rl.config.layout import group_dir
 
     found, bad = catalog.survey([d for d, _ in sources()])
     lines = [
@@ -212,8 +212,8 @@ usage: ablate-rl [OVERRIDE ...] [-m] [--dry-run] [--retrain-damaged]   (the same
 
 
 def text() -> str:
-    from ablate_rl.checks import ConfigError
-    from ablate_rl.hydra_compat import hydra_flags_help
+    from ablate_rl.config.checks import ConfigError
+    from ablate_rl.config.hydra_compat import hydra_flags_help
 
     parts = [USAGE]
     for section in (groups_text, studies_text, tools_text):

@@ -1,4 +1,4 @@
-"""``python -m ablate_rl.status RUNS/STUDY``: one screen on a study, while it runs or after.
+"""``python -m ablate_rl.run.status RUNS/STUDY``: one screen on a study, while it runs or after.
 
 It only reads what runs and launches write (``study.json``, ``*/status.json``, the last
 rows of ``eval.csv``/``train.csv``), never takes a lock, so it is safe at any time. A run
@@ -27,7 +27,7 @@ from pathlib import Path
 
 from ablate_rl.cli import prog_name, quiet_on_closed_pipe
 from ablate_rl.logger import number, read_json, tail_row
-from ablate_rl.record import DAMAGED, NEW, inspect
+from ablate_rl.run.record import DAMAGED, NEW, inspect
 
 STATES = ("completed", "running", "queued", "interrupted", "failed", "diverged", DAMAGED)
 
@@ -259,7 +259,7 @@ def render(study_dir: Path, views: list[RunView]) -> str:
 
 @quiet_on_closed_pipe
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog=prog_name("status"), description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog=prog_name("run.status"), description=__doc__.splitlines()[0])
     p.add_argument("study_dir", type=Path, help="runs/<study>")
     p.add_argument("--json", action="store_true", help="print the runs and totals as JSON")
     args = p.parse_args(argv)

@@ -13,10 +13,10 @@ from pathlib import Path
 
 from filelock import FileLock, Timeout
 
-from ablate_rl import checkpoint
-from ablate_rl import contract as C
+from ablate_rl.config import contract as C
+from ablate_rl.config.versions import differences, library_versions
 from ablate_rl.logger import complete_rows
-from ablate_rl.versions import differences, library_versions
+from ablate_rl.run import checkpoint
 
 
 class RunLocked(RuntimeError):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-_PACKAGE = Path(__file__).resolve().parent
+_PACKAGE = Path(__file__).resolve().parents[1]  # ablate_rl/ (this module is ablate_rl/config/layout.py)
 #: the folder that holds conf/, sweeps/ and analysis/: the wheel's copy, else the checkout's top level
 ROOT = _PACKAGE / "shipped" if (_PACKAGE / "shipped").is_dir() else _PACKAGE.parents[1]
 CONF_DIR = ROOT / "conf"  # Hydra's primary config folder

@@ -13,7 +13,7 @@ written beside the histogram as ``<out>_policies.csv``): its action SD, its mass
 band |a| > EDGE_BAND (a band a tanh-squashed action reaches; "at the edges" in the paper), its
 mass at the clipped limits, and the SD of its mean actions over the states.
 
-    python -m ablate_rl.initdist --algo td3 --schemes lecun,kaiming,orthogonal \\
+    python -m ablate_rl.tools.initdist --algo td3 --schemes lecun,kaiming,orthogonal \\
         --out figures/data/initdist_td3.csv
 """
 
@@ -64,7 +64,7 @@ def sample_policies(
 
     Defaults are cartpole-swingup's shapes (5-D observations, 1-D actions), as in the paper.
     """
-    from ablate_rl.study import compose_run  # composes exactly as the CLI does
+    from ablate_rl.launch.study import compose_run  # composes exactly as the CLI does
 
     run = compose_run([f"algo={algo}", f"init={scheme}", *overrides])
     rng = np.random.default_rng(seed)
@@ -113,7 +113,7 @@ def policies_path(out: Path) -> Path:
 def study_schemes(study: str) -> str:
     """Fig. histInit's schemes for a study of initialisations: its ``init`` arms, with ``lecun`` (the
     true LeCun) after ``naive`` (the paper's "LeCun", docs/techniques.md)."""
-    from ablate_rl import catalog
+    from ablate_rl.config import catalog
 
     found = catalog.find(study)
     arms = found.arm_factors.get("init", []) if found is not None else []
@@ -123,7 +123,7 @@ def study_schemes(study: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(prog=prog_name("initdist"), description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog=prog_name("tools.initdist"), description=__doc__.split("\n\n")[0])
     p.add_argument("--algo", required=True, choices=sorted(registry.load()))
     p.add_argument("--schemes", default="default,naive,xavier,kaiming,lecun,orthogonal")
     p.add_argument("--study", help="instead of --schemes: the init arms of this study, and lecun (make figures)")

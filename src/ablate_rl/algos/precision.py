@@ -26,8 +26,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ablate_rl.checks import ConfigError
-from ablate_rl.versions import cpu_info
+from ablate_rl.config.checks import ConfigError
+from ablate_rl.config.versions import cpu_info
 
 if TYPE_CHECKING:
     import torch

@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     from ablate_rl.cli import prog_name
 
     p = argparse.ArgumentParser(
-        prog=prog_name("versions"),
+        prog=prog_name("config.versions"),
         description="The library versions runs record; --check verifies the install.",
     )
     p.add_argument(

@@ -12,11 +12,11 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from ablate_rl import contract as C
-from ablate_rl.config import ConfigError, RunConfig, validate
-from ablate_rl.progress import evaluation_suffix
-from ablate_rl.sinks import check_installed
-from ablate_rl.study import CONF_DIR, load_stored, task_key  # also registers the ${job_dir:} resolver
+from ablate_rl.config import contract as C
+from ablate_rl.launch.study import CONF_DIR, load_stored, task_key  # also registers the ${job_dir:} resolver
+from ablate_rl.run.config import ConfigError, RunConfig, validate
+from ablate_rl.run.progress import evaluation_suffix
+from ablate_rl.run.sinks import check_installed
 
 load_stored()  # the algorithms' and techniques' config entries (Hydra's ConfigStore), before @hydra.main composes
 
@@ -31,8 +31,8 @@ def hydra_main(cfg: DictConfig) -> str:
     import torch  # deferred, with the loop: training code that --cfg never runs (load_stored imports torch still)
 
     from ablate_rl.loop import Run
-    from ablate_rl.runfolder import RunLocked
-    from ablate_rl.stopping import follow_launcher, orphaned
+    from ablate_rl.run.runfolder import RunLocked
+    from ablate_rl.run.stopping import follow_launcher, orphaned
 
     hc = HydraConfig.get()
     try:

@@ -20,9 +20,9 @@ import os
 import shutil
 from pathlib import Path
 
-from ablate_rl import contract as C
+from ablate_rl.config import contract as C
 from ablate_rl.logger import log_path, read_json, write_json
-from ablate_rl.record import NEW, inspect
+from ablate_rl.run.record import NEW, inspect
 
 LINKED = (C.EVAL_LOG, C.TRAIN_LOG, C.MODEL)
 

@@ -17,9 +17,9 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ablate_rl import contract as C
+from ablate_rl.config import contract as C
 from ablate_rl.logger import number, tail_row
-from ablate_rl.status import duration
+from ablate_rl.run.status import duration
 
 LOGGER = logging.getLogger("ablate_rl.progress")
 

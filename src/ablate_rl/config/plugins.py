@@ -13,7 +13,7 @@ A technique or algorithm entry point names a module that calls ``register`` on i
 package's own modules do, under the entry point's name. The registries' ``load()`` loads their
 group here (once per process, in the order of the entry points' names), so every process that asks
 a registry has the plugins: a run, a study's planner, ``evaluate``, a local or SLURM worker
-(which unpickles ``ablate_rl.app``, whose import loads the registries). A study entry point names
+(which unpickles ``ablate_rl.launch.app``, whose import loads the registries). A study entry point names
 a package whose folder is laid out as a config folder (``sweep/``, ``budget_study/``, ``env/``...):
 Hydra searches it after the shipped configs and before the user's ``user_conf/``
 (``hydra_plugins/ablate_rl_studies``), and the planner's option check knows its files
@@ -27,7 +27,7 @@ from importlib.metadata import EntryPoint, entry_points
 from pathlib import Path
 from types import ModuleType
 
-from ablate_rl.checks import ConfigError
+from ablate_rl.config.checks import ConfigError
 
 TECHNIQUES = "ablate_rl.techniques"
 ALGOS = "ablate_rl.algos"

@@ -12,8 +12,8 @@ import time
 from pathlib import Path
 
 from ablate_rl import __version__
-from ablate_rl import contract as C
-from ablate_rl.versions import cpu_info, library_versions
+from ablate_rl.config import contract as C
+from ablate_rl.config.versions import cpu_info, library_versions
 
 
 def git_rev() -> str:

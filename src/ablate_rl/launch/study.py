@@ -25,23 +25,23 @@ from hydra.errors import HydraException
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-import ablate_rl.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
-from ablate_rl import catalog
-from ablate_rl import contract as C
-from ablate_rl import design as designs
+import ablate_rl.launch.slurm  # noqa: F401  (registers ${slurm_minutes:} for hydra/launcher=slurm)
 from ablate_rl.algos import registry as algos
 from ablate_rl.analysis.factors import normalize_value
-from ablate_rl.catalog import CONF_DIR, conf_dirs, group_dir  # where the configs are (used here, and by many)
-from ablate_rl.config import ConfigError, check_seed, cores, validate
-from ablate_rl.hydra_compat import expand_sweep, overrides_dirname
+from ablate_rl.config import catalog
+from ablate_rl.config import contract as C
+from ablate_rl.config.catalog import CONF_DIR, conf_dirs, group_dir  # where the configs are (used here, and by many)
+from ablate_rl.config.hydra_compat import expand_sweep, overrides_dirname
+from ablate_rl.launch import design as designs
+from ablate_rl.launch.results import restore
+from ablate_rl.launch.share import share
 from ablate_rl.logger import atomic_write_text, number, read_json, write_json
-from ablate_rl.record import DAMAGED, NEW, Record, inspect
-from ablate_rl.results import restore
-from ablate_rl.share import share
+from ablate_rl.run.config import ConfigError, check_seed, cores, validate
+from ablate_rl.run.record import DAMAGED, NEW, Record, inspect
 from ablate_rl.techniques import registry
 
 if TYPE_CHECKING:
-    from ablate_rl.config import RunConfig
+    from ablate_rl.run.config import RunConfig
 
 
 #: the config groups whose options are registered in code (Hydra's ConfigStore), not files
@@ -58,7 +58,7 @@ def load_stored() -> None:
 
 
 def load_or_exit() -> None:
-    """Every plugin (``ablate_rl.plugins``: its techniques, algorithms and study folders) at the start
+    """Every plugin (``ablate_rl.config.plugins``: its techniques, algorithms and study folders) at the start
     of a command-line entry point, and the config folders' names checked (``catalog.shadows``): a
     broken plugin or a file shadowing another ends it in one line (exit status 2), before any work."""
     try:
@@ -619,12 +619,14 @@ def _hydra_message(e: Exception) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m ablate_rl.study --list [--reproduce]``: the study catalogue (``ablate_rl.catalog``)."""
+    """``python -m ablate_rl.launch.study --list [--reproduce]``: the study catalogue (``ablate_rl.config.catalog``)."""
     import argparse
 
     from ablate_rl.cli import prog_name, quiet_on_closed_pipe
 
-    p = argparse.ArgumentParser(prog=prog_name("study"), description="The studies: sweeps/, plugins', user_conf/sweep/")
+    p = argparse.ArgumentParser(
+        prog=prog_name("launch.study"), description="The studies: sweeps/, plugins', user_conf/sweep/"
+    )
     p.add_argument(
         "--list",
         action="store_true",

@@ -13,7 +13,7 @@ about it (none of it is part of a run's config)::
 Derived, not stated: its factors and arms (every factor but ``env`` and ``seed``), and its budgets
 (``paper``, the file's own grid, and each ``budget_study/<budget>_<name>.yaml`` of the config folders). The
 figure recipes (``analysis/recipes.yaml``) take its title and baseline unless they state their own;
-``python -m ablate_rl.study --list`` prints the catalogue, ``--list --reproduce`` the reproduction.
+``python -m ablate_rl.launch.study --list`` prints the catalogue, ``--list --reproduce`` the reproduction.
 """
 
 from __future__ import annotations
@@ -26,14 +26,14 @@ from pathlib import Path
 
 import yaml
 
-from ablate_rl import plugins
-from ablate_rl.checks import ConfigError
-from ablate_rl.layout import CONF_DIR, SWEEP, group_dir  # where the shipped configs are
+from ablate_rl.config import plugins
+from ablate_rl.config.checks import ConfigError
+from ablate_rl.config.layout import CONF_DIR, SWEEP, group_dir  # where the shipped configs are
 
 #: The user's own config folder: ``user_conf/`` of the working directory, or the folder that
 #: ``ABLATE_RL_USER_CONF`` names; last on Hydra's search path (``hydra_plugins/ablate_rl_studies``).
 #: Its files add options to the shipped groups, e.g. ``user_conf/tuned/NAME.yaml`` from
-#: ``python -m ablate_rl.tune`` or a study of one's own in ``user_conf/sweep/``. A file named like an
+#: ``python -m ablate_rl.tools.tune`` or a study of one's own in ``user_conf/sweep/``. A file named like an
 #: option found before it is refused (``shadows``).
 USER_CONF = Path(os.environ.get("ABLATE_RL_USER_CONF") or "user_conf")
 BUDGET, BUDGET_STUDY = "budget", "budget_study"
@@ -59,7 +59,7 @@ class Study:
     baseline: dict = field(default_factory=dict)
     reproduce: int | None = None
     factors: dict[str, str] = field(default_factory=dict)  # hydra.sweeper.params, as written
-    design: dict | None = None  # a study whose arms are drawn, not listed (ablate_rl.design): its `design:`
+    design: dict | None = None  # a study whose arms are drawn, not listed (ablate_rl.launch.design): its `design:`
     budgets: tuple[str, ...] = (PAPER_BUDGET,)
 
     @property

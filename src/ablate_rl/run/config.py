@@ -17,9 +17,9 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from ablate_rl.algos import registry as algos
-from ablate_rl.checks import ConfigError, bounded_update, check, one_of, positive, unit_interval, whole
+from ablate_rl.config.checks import ConfigError, bounded_update, check, one_of, positive, unit_interval, whole
+from ablate_rl.config.names import unsafe
 from ablate_rl.envs.tasks import task_of
-from ablate_rl.names import unsafe
 from ablate_rl.techniques import registry
 
 SEED_MAX = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
@@ -66,10 +66,10 @@ class CheckpointConfig:
 @dataclass
 class LogConfig:
     train_every: int = 0  # 0: one train.csv row per update; else mean metrics every N env steps
-    tensorboard: bool = False  # live sinks fed from the CSV rows (src/ablate_rl/sinks.py)
+    tensorboard: bool = False  # live sinks fed from the CSV rows (src/ablate_rl/run/sinks.py)
     wandb: bool = False  # W&B in offline mode
     # a run without a progress bar logs a progress line every this fraction of its steps or this
-    # many minutes, whichever comes first (ablate_rl.progress)
+    # many minutes, whichever comes first (ablate_rl.run.progress)
     progress_fraction: float = 0.05
     progress_minutes: float = 10.0
 
@@ -97,7 +97,7 @@ TOP_LEVEL = {
     "normalization",
     "adaptive",
     "sweep_info",
-    "design",  # a random design's study metadata (ablate_rl.design): not part of any run
+    "design",  # a random design's study metadata (ablate_rl.launch.design): not part of any run
     "choices",
 }
 

@@ -9,9 +9,9 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 
-from ablate_rl import contract as C
-from ablate_rl.record import inspect
-from ablate_rl.status import study_jobs
+from ablate_rl.config import contract as C
+from ablate_rl.run.record import inspect
+from ablate_rl.run.status import study_jobs
 
 
 def study_counts(study_dir: Path) -> dict[str, int]:

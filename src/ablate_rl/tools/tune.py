@@ -1,4 +1,4 @@
-"""``python -m ablate_rl.tune NAME --param KEY=SPACE ... -- ARM_OVERRIDES``: tune one arm with Optuna.
+"""``python -m ablate_rl.tools.tune NAME --param KEY=SPACE ... -- ARM_OVERRIDES``: tune one arm with Optuna.
 
 Each trial is one multirun of the arm with the sampled values over ``--seeds`` seeds,
 through the project's own launcher (``--launcher local|slurm|basic``), into
@@ -33,12 +33,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ablate_rl.catalog import USER_CONF
 from ablate_rl.cli import prog_name
-from ablate_rl.config import ConfigError
+from ablate_rl.config.catalog import USER_CONF
+from ablate_rl.launch.study import plan
 from ablate_rl.logger import atomic_write_text, read_json
-from ablate_rl.status import is_stale, slurm_jobs
-from ablate_rl.study import plan
+from ablate_rl.run.config import ConfigError
+from ablate_rl.run.status import is_stale, slurm_jobs
 
 DIVERGED_SCORE = 0.0  # the lowest DMC return: a setting that diverges is as bad as one that does nothing
 SEED_OFFSET = 1000  # tuning seeds never coincide with a study's seeds 0, 1, ...
@@ -284,7 +284,7 @@ class Tuner:
             node[leaf] = yaml.safe_load(value) if isinstance(value, str) else value
         header = (
             f"# @package _global_\n"
-            f"# Tuned by python -m ablate_rl.tune {self.name}: best of {len(done)} finished trials "
+            f"# Tuned by python -m ablate_rl.tools.tune {self.name}: best of {len(done)} finished trials "
             f"(trial {best.number}),\n# {self.objective} over {self.seeds} seeds of the final "
             f"evaluation = {best.value:.2f} (scores {best.user_attrs.get('scores')}).\n"
             f"# Arm: {' '.join(self.arm) or '(defaults)'}\n"
@@ -399,7 +399,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     arm = argv[argv.index("--") + 1 :] if "--" in argv else []
     argv = argv[: argv.index("--")] if "--" in argv else argv
     p = argparse.ArgumentParser(
-        prog=prog_name("tune"),
+        prog=prog_name("tools.tune"),
         description=__doc__.splitlines()[0],
         epilog="Everything after -- is the arm's overrides, passed to every trial.",
     )

@@ -23,10 +23,10 @@ import math
 import shutil
 from pathlib import Path
 
-from ablate_rl.checks import ConfigError
-from ablate_rl.config import to_dict
-from ablate_rl.contract import config_hash
-from ablate_rl.status import arm_from_dirname
+from ablate_rl.config.checks import ConfigError
+from ablate_rl.config.contract import config_hash
+from ablate_rl.run.config import to_dict
+from ablate_rl.run.status import arm_from_dirname
 
 EXTRAS = {"tensorboard": "tensorboard", "wandb": "wandb"}  # log.<key> -> the module it needs
 
