@@ -1,0 +1,5 @@
+- adaptive=[an]
+- env=cheetah_run
+- seed=2
+- sweep=ppo_adaptive
+- budget=reduced

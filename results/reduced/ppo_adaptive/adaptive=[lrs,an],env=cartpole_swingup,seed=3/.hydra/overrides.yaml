@@ -1,0 +1,5 @@
+- adaptive=[lrs,an]
+- env=cartpole_swingup
+- seed=3
+- sweep=ppo_adaptive
+- budget=reduced
