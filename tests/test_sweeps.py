@@ -5,11 +5,12 @@ import pytest
 import yaml
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
+from omegaconf import OmegaConf
 
 from ablate_rl.analysis.recipes import load_recipes
 from ablate_rl.config import catalog, layout
 from ablate_rl.launch.study import CONF_DIR, load_stored, main, plan
-from ablate_rl.run.config import ConfigError
+from ablate_rl.run.config import ConfigError, Settings
 from helpers import assert_plan_refused
 
 RECIPES = layout.RECIPES
@@ -68,10 +69,10 @@ def test_every_study_file_says_what_it_is():
 
 @pytest.mark.parametrize("study", [s.name for s in SHIPPED])
 def test_study_files_state_only_what_differs_from_the_defaults(study):
-    defaults = yaml.safe_load((CONF_DIR / "config.yaml").read_text())
+    defaults = OmegaConf.to_container(OmegaConf.structured(Settings))
     data = yaml.safe_load(shipped(study).path.read_text())
     same = [k for k in ("steps", "eval", "seed", "threads") if k in data and data[k] == defaults[k]]
-    assert not same, f"{study} restates config.yaml's {same}: leave them out"
+    assert not same, f"{study} restates the run settings' defaults {same}: leave them out"
 
 
 def test_the_reproduction_runs_every_listed_study_at_its_reduced_budget(capsys):

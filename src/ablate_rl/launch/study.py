@@ -52,7 +52,8 @@ STORED: dict[str, Callable[[], Mapping[str, Any]]] = {
 
 
 def load_stored() -> None:
-    """Store every registered option in Hydra's ConfigStore (before anything composes)."""
+    """Store every registered option in Hydra's ConfigStore (before anything composes; the run
+    settings are stored by importing ``run.config``)."""
     for load in STORED.values():
         load()
 

@@ -13,6 +13,7 @@ import os
 from dataclasses import dataclass, field
 from typing import Any
 
+from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
@@ -103,39 +104,47 @@ TOP_LEVEL = {
 
 
 @dataclass
-class Scalars:
-    """The top-level scalar keys, for type checking."""
+class Settings:
+    """The run keys besides the technique groups, with their defaults: their one source. Hydra's
+    config ``settings`` (``store_settings``, first in conf/config.yaml's defaults list) holds these
+    values (stored below), so ``--cfg job`` shows them; a config recorded before a key existed reads
+    its default here."""
 
-    study: str = "adhoc"
+    study: str = "adhoc"  # runs land in ${run_root}/${study}/<job>/
     run_root: str = "runs"
-    results_root: str | None = None  # bookkeeping: where finished runs are looked up (study.results_root)
+    results_root: str | None = None  # the results store (docs/run_contract.md); None: results/ beside run_root
     seed: int = 0
-    steps: int = 1_000_000
-    threads: int = 1
-    progress: bool | None = None  # None: a bar on interactive single runs only
+    steps: int = 1_000_000  # total env steps of training
+    threads: int = 1  # torch threads per run (many runs share the cores)
+    # one of DEVICES: cpu; cuda (refused at launch and build without a GPU); auto: cuda if torch sees one
     device: str = "cpu"
+    # None: a bar on interactive single runs, progress lines (log.progress_*) otherwise; True: a bar; False: neither
+    progress: bool | None = None
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
+    log: LogConfig = field(default_factory=LogConfig)
 
 
-@dataclass
-class RunConfig:
-    """The whole run, typed. ``algo`` is the algorithm's own dataclass."""
+#: the sections of ``Settings``, each typed by its own dataclass (errors name ``eval.every``, not ``run.eval``)
+SECTIONS = {"eval": EvalConfig, "checkpoint": CheckpointConfig, "log": LogConfig}
+#: its scalar keys
+SCALARS = tuple(f.name for f in dataclasses.fields(Settings) if f.name not in SECTIONS)
+
+
+# ``Settings``' defaults as the root config ``settings`` of Hydra's ConfigStore, on import (as the
+# registries store their options): a plain node, so the composed config stays untyped until ``validate``.
+ConfigStore.instance().store(name="settings", node=OmegaConf.to_container(OmegaConf.structured(Settings)))
+
+
+@dataclass(kw_only=True)
+class RunConfig(Settings):
+    """The whole run, typed: its ``Settings`` and what it computes with. ``algo`` is the algorithm's own dataclass."""
 
     algo: Any
     env: str
     init: Any  # the config of its option of group init (techniques.configs.InitScheme)
     normalization: Any  # the config of its option of group normalization (techniques.configs.NormalizationConfig)
     adaptive: dict[str, Any]
-    study: str = "adhoc"
-    run_root: str = "runs"
-    results_root: str | None = None  # bookkeeping: where finished runs are looked up (study.results_root)
-    seed: int = 0
-    steps: int = 1_000_000
-    threads: int = 1
-    progress: bool | None = None
-    device: str = "cpu"  # one of DEVICES; resolved (and cuda checked for) at build, where the run runs
-    eval: EvalConfig = field(default_factory=EvalConfig)
-    checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
-    log: LogConfig = field(default_factory=LogConfig)
 
     def __post_init__(self):
         check(self.steps >= 1, "steps", self.steps, "a whole number of env steps >= 1")
@@ -209,7 +218,7 @@ def validate(cfg: DictConfig) -> RunConfig:
         check(name in techniques, "adaptive", name, f"one of {', '.join(techniques)}")
         adaptive[name] = typed(techniques[name].config, adaptive_node[name], f"adaptive.{name}")
     init, normalization = (typed_option(group, cfg.get(group)) for group in ("init", "normalization"))
-    scalars = typed(Scalars, {k: cfg[k] for k in dataclasses.asdict(Scalars()) if k in cfg}, "run")
+    scalars = typed(Settings, {k: cfg[k] for k in SCALARS if k in cfg}, "run")
     try:
         run = RunConfig(
             algo=typed(algos.ALGORITHMS[str(algo_name)].config, cfg.algo, "algo"),
@@ -217,10 +226,8 @@ def validate(cfg: DictConfig) -> RunConfig:
             init=init,
             normalization=normalization,
             adaptive=adaptive,
-            eval=typed(EvalConfig, cfg.get("eval"), "eval"),
-            checkpoint=typed(CheckpointConfig, cfg.get("checkpoint"), "checkpoint"),
-            log=typed(LogConfig, cfg.get("log"), "log"),
-            **dataclasses.asdict(scalars),
+            **{key: typed(schema, cfg.get(key), key) for key, schema in SECTIONS.items()},
+            **{key: getattr(scalars, key) for key in SCALARS},
         )
     except ConfigError:
         raise
