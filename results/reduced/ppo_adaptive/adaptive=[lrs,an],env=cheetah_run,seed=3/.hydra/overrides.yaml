@@ -1,0 +1,5 @@
+- adaptive=[lrs,an]
+- env=cheetah_run
+- seed=3
+- sweep=ppo_adaptive
+- budget=reduced
