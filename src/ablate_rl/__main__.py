@@ -11,6 +11,7 @@ import sys
 
 from ablate_rl.cli import quiet_on_closed_pipe
 from ablate_rl.run.progress import evaluation_suffix
+from ablate_rl.run.stopping import LAUNCHER_PID
 
 MULTIRUN_FLAGS = ("-m", "--multirun")
 HELP_FLAGS = {"-h", "--help"}
@@ -177,7 +178,7 @@ def main(argv: list[str] | None = None) -> None:
                     sys.exit(1)
                 launch.set_aside(launch.jobs[0])
     if multirun:  # the local launcher's workers stop if this process dies (stopping.follow_launcher)
-        os.environ["ABLATE_RL_LAUNCHER_PID"] = str(os.getpid())
+        os.environ[LAUNCHER_PID] = str(os.getpid())
     from ablate_rl.config.hydra_compat import launching_only
     from ablate_rl.launch.app import PLANNED, hydra_main
     from ablate_rl.launch.study import task_key
