@@ -103,3 +103,17 @@ def test_actions_in_unit_range_map_onto_a_suite_tasks_own_limits():
         flat = np.concatenate([np.asarray(v, np.float64).ravel() for v in ts.observation.values()])
         np.testing.assert_allclose(o, flat.astype(np.float32))
         assert r == pytest.approx(ts.reward)
+
+
+def test_mujoco_warnings_go_to_the_log_not_to_a_file_in_the_working_directory(tmp_path, monkeypatch, caplog):
+    import mujoco
+
+    from ablate_rl.envs.dmc import mujoco_warnings_to_log
+
+    monkeypatch.chdir(tmp_path)
+    mujoco_warnings_to_log()
+    xml = '<mujoco><compiler settotalmass="1"/><worldbody><body><geom size="0.1"/></body></worldbody></mujoco>'
+    with caplog.at_level("WARNING", logger="ablate_rl.mujoco"):
+        mujoco.MjModel.from_xml_string(xml)  # a deprecated attribute: MuJoCo warns
+    assert any("settotalmass" in r.getMessage() for r in caplog.records)
+    assert not list(tmp_path.iterdir())  # no MUJOCO_LOG.TXT

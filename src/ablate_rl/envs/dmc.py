@@ -39,6 +39,17 @@ def suite_tasks() -> dict[str, tuple[str, str]]:
     return {f"{domain}_{task}": (domain, task) for domain, task in suite.ALL_TASKS}
 
 
+@functools.cache
+def mujoco_warnings_to_log() -> None:
+    """MuJoCo's warnings go to the ``ablate_rl.mujoco`` logger (a run's run.log; stderr where nothing
+    configured logging), instead of a ``MUJOCO_LOG.TXT`` its default handler writes into the
+    working directory. Call before the first model is compiled; it changes no number."""
+    import mujoco
+
+    log = logging.getLogger("ablate_rl.mujoco")
+    mujoco.set_mju_user_warning(lambda message: log.warning("MuJoCo: %s", message.strip()))
+
+
 def episode_seed(seed: int, stream: int, index: int, episode: int) -> int:
     """A 32-bit seed for one episode, independent across all four coordinates."""
     return int(np.random.SeedSequence(seed, spawn_key=(stream, index, episode)).generate_state(1)[0])
@@ -81,6 +92,7 @@ class DMCEnv(SingleEnv):
     def __init__(self, domain: str, task: str, seed: int, stream: int = 0, index: int = 0):
         from dm_control import suite
 
+        mujoco_warnings_to_log()
         self._env = suite.load(domain, task, task_kwargs={"random": 0})
         spec = self._env.action_spec()
         self.low, self.high = spec.minimum.astype(np.float64), spec.maximum.astype(np.float64)

@@ -16,7 +16,7 @@ import functools
 
 import numpy as np
 
-from ablate_rl.envs.dmc import SingleEnv, episode_seed
+from ablate_rl.envs.dmc import SingleEnv, episode_seed, mujoco_warnings_to_log
 
 #: ``RunConfig.env`` of Gymnasium's environment ``<id>`` is ``gym:<id>`` (``env=gym env.name=<id>``).
 PREFIX = "gym:"
@@ -37,6 +37,7 @@ def problem(env_id: str) -> str | None:
     if env_id not in gymnasium.envs.registry:
         return "a Gymnasium environment id (e.g. Pendulum-v1, HalfCheetah-v5)"
     try:
+        mujoco_warnings_to_log()  # Gymnasium's MuJoCo tasks
         env = gymnasium.make(env_id)
     except Exception as e:  # a missing extra (box2d, mujoco), a broken install
         return f"Gymnasium cannot make it: {str(e).splitlines()[0] if str(e) else type(e).__name__}"
@@ -57,6 +58,7 @@ class GymEnv(SingleEnv):
         why = problem(env_id)
         if why is not None:
             raise ValueError(f"env.name={env_id!r} is not allowed: {why}")
+        mujoco_warnings_to_log()
         self._env = gymnasium.make(env_id)
         self._flatten = functools.partial(gymnasium.spaces.flatten, self._env.observation_space)
         space = self._env.action_space
