@@ -11,10 +11,11 @@ from omegaconf import OmegaConf
 
 import ablate_rl.launch.slurm as slurm
 from ablate_rl.algos import registry as algos
-from ablate_rl.launch.study import CONF_DIR, plan
+from ablate_rl.launch.study import CONF_DIR, load_stored, plan
 
 
 def launcher(overrides: list[str]) -> dict:
+    load_stored()  # the algorithms' configs, as the command line stores them before composing
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=["hydra/launcher=slurm", *overrides], return_hydra_config=True)
     return OmegaConf.to_container(cfg.hydra.launcher, resolve=True)
@@ -31,6 +32,13 @@ def test_the_preset_asks_for_one_core_memory_and_a_limit_from_the_budget():
     assert p["name"] == "ablate_rl-adhoc"
     assert p["additional_parameters"] == {"requeue": True}
     assert any("OMP_NUM_THREADS=1" in line for line in p["setup"])
+    assert p["gpus_per_node"] is None  # device=cpu, the default
+
+
+@pytest.mark.parametrize("device, gpus", [("cpu", None), ("auto", None), ("cuda", 1)])
+def test_a_run_told_device_cuda_asks_for_one_gpu(device, gpus):
+    assert launcher([f"device={device}"])["gpus_per_node"] == gpus
+    assert launcher([f"device={device}", "hydra.launcher.gpus_per_node=2"])["gpus_per_node"] == 2
 
 
 def test_every_key_is_overridable_from_the_command_line():
@@ -117,3 +125,4 @@ def test_the_sbatch_script_carries_the_resources(monkeypatch):
         "export OMP_NUM_THREADS=1",
     ):
         assert flag in text, text
+    assert "--gpus-per-node" not in text

@@ -9,6 +9,7 @@ defaults:
 nodes: 1
 tasks_per_node: 1
 cpus_per_task: 1
+gpus_per_node: ${slurm_gpus:${device}}  # 1 with device=cuda, none otherwise (device=auto: whatever the node has)
 mem_gb: 4                 # a 1e6-transition walker replay buffer is ~0.25 GB; torch+MuJoCo ~1 GB
 # time limit from the budget (src/ablate_rl/launch/slurm.py): steps / a per-algorithm rate, plus the
 # evaluations, start-up and a 1.5x margin, in minutes, at least 5. Computed once per launch

@@ -18,8 +18,11 @@ time-out costs up to ``checkpoint.every`` steps and a trip through the queue). I
 * ``eval_s = eval_count(steps, every) * episodes * EPISODE_STEPS / EVAL_STEPS_PER_S``:
   the offline evaluations (deterministic policy, 1000-step DMC episodes).
 
-Importing this module registers the resolver (``replace=True``: importing twice is fine).
-It must be imported before Hydra instantiates the launcher, i.e. by ``ablate_rl.launch.app``.
+``gpus_per_node: ${slurm_gpus:${device}}`` asks for one GPU per run when the run is told
+``device=cuda``, and for none otherwise (``device=auto`` takes a GPU only where the node has one).
+
+Importing this module registers the resolvers (``replace=True``: importing twice is fine).
+They must be registered before Hydra instantiates the launcher, so ``ablate_rl.launch.app`` imports it.
 """
 
 from __future__ import annotations
@@ -68,4 +71,10 @@ def slurm_minutes(steps, algo, eval_every=None, eval_episodes=None) -> int:
     return max(MIN_MINUTES, minutes)
 
 
+def slurm_gpus(device) -> int | None:
+    """GPUs per node for one run: 1 for ``device=cuda``, none (no ``--gpus-per-node``) otherwise."""
+    return 1 if str(device) == "cuda" else None
+
+
 OmegaConf.register_new_resolver("slurm_minutes", slurm_minutes, replace=True)
+OmegaConf.register_new_resolver("slurm_gpus", slurm_gpus, replace=True)
