@@ -74,6 +74,23 @@ def test_the_cli_refuses_a_broken_pair_before_any_folder_is_made(tmp_path):
     assert list(work.iterdir()) == []
 
 
+def test_a_plugins_package_is_recorded_with_the_libraries(tmp_path, monkeypatch):
+    """A package adding techniques, algorithms or studies is part of the identity of the runs it can
+    change: its version is recorded, and a change of it is a difference like a library's."""
+    site = _fake_dist(tmp_path / "site", "my-plugin", "0.3.1")
+    (site / "my_plugin-0.3.1.dist-info" / "entry_points.txt").write_text(
+        "[ablate_rl.techniques]\nmine = my_plugin.mine\n[ablate_rl.studies]\nmy_studies = my_plugin.conf\n"
+    )
+    _fake_dist(site, "not-a-plugin", "9.9")
+    monkeypatch.syspath_prepend(str(site))
+    recorded = versions.library_versions()
+    assert recorded == {**recorded, "plugin:my-plugin": "0.3.1"}  # once, though it has two entry points
+    assert [k for k in recorded if k.startswith("plugin:")] == ["plugin:my-plugin"]
+    assert versions.differences(recorded, {**recorded, "plugin:my-plugin": "0.4.0"}) == [
+        "plugin:my-plugin 0.3.1 -> 0.4.0"
+    ]
+
+
 @pytest.mark.slow
 def test_status_records_versions_and_a_resume_under_others_is_refused(tmp_path):
     cli(TINY, tmp_path)

@@ -127,6 +127,7 @@ def test_a_plugin_runs_sweeps_evaluates_and_is_analysed(plugin_python, tmp_path)
     status = json.loads((folder / "status.json").read_text())
     config = (folder / ".hydra" / "config.yaml").read_text()
     assert status["state"] == "completed" and status["step"] == 2048
+    assert status["versions"]["plugin:ablate-rl-example-plugin"] == "0.1.0"  # the plugin's code is recorded
     assert "name: td3_no_delay" in config and "policy_delay: 1" in config
     assert "learning_starts: 500" in config  # the plugin's smoke file
 

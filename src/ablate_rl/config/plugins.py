@@ -32,6 +32,7 @@ from ablate_rl.config.checks import ConfigError
 TECHNIQUES = "ablate_rl.techniques"
 ALGOS = "ablate_rl.algos"
 STUDIES = "ablate_rl.studies"
+PLUGIN_GROUPS = (TECHNIQUES, ALGOS, STUDIES)
 
 
 class PluginError(ConfigError):

@@ -1,8 +1,9 @@
 """The library versions a run computes with, and the simulator pairs known not to work.
 
-The versions are part of a run's identity: ``status.json`` records them, a resume under other
-versions is refused (``runfolder.refuse_other_versions``) and the analysis flags arms that mix them. They are
-read from the installed packages' metadata, so this module imports none of them.
+The versions, those of the plugins' packages among them (``config.plugins``), are part of a run's
+identity: ``status.json`` records them, a resume under other versions is refused
+(``runfolder.refuse_other_versions``) and the analysis flags arms that mix them. They are read
+from the installed packages' metadata, so this module imports none of them.
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ import platform
 from importlib import metadata
 
 from packaging.version import Version
+
+from ablate_rl.config import plugins
 
 #: Distribution name -> the key it is recorded under in ``status.json``.
 TRACKED = {"torch": "torch", "numpy": "numpy", "mujoco": "mujoco", "dm-control": "dm_control"}
@@ -40,9 +43,26 @@ def installed(dist: str) -> str | None:
         return None
 
 
+def plugin_versions() -> dict[str, str]:
+    """``{'plugin:my-pkg': '0.3.1'}`` for every installed package that adds techniques, algorithms or
+    studies, from its metadata (nothing is imported)."""
+    dists = {
+        ep.dist.name: ep.dist.version
+        for group in plugins.PLUGIN_GROUPS
+        for ep in plugins.found(group)
+        if getattr(ep, "dist", None)
+    }
+    return {f"plugin:{name}": dists[name] for name in sorted(dists)}
+
+
 def library_versions() -> dict[str, str | None]:
-    """python, torch, numpy, mujoco and dm_control as installed (``None`` where absent)."""
-    return {"python": platform.python_version(), **{key: installed(d) for d, key in TRACKED.items()}}
+    """python, torch, numpy, mujoco and dm_control as installed (``None`` where absent), then the
+    plugins' packages (``plugin_versions``)."""
+    return {
+        "python": platform.python_version(),
+        **{key: installed(d) for d, key in TRACKED.items()},
+        **plugin_versions(),
+    }
 
 
 def cpu_info() -> dict:
