@@ -203,13 +203,13 @@ def read_run(run_dir: Path, root: Path) -> dict:
         "seed": grid._int_or_none(cfg_or_empty.get("seed", given.get("seed"))),
         "state": state,
         "steps": grid._int_or_none(status.get("steps", cfg_or_empty.get("steps"))),
-        "versions": _versions_label(status.get("versions")),
+        "versions": versions_label(status.get("versions")),
         "precision": _precision_label(status.get("precision"), cfg),
         "issues": issues,
     }
 
 
-def _versions_label(versions) -> str | None:
+def versions_label(versions) -> str | None:
     """``'dm_control=1.0.53 mujoco=4.1.0 ...'`` from status.json (runs before it was recorded: None)."""
     if not isinstance(versions, dict):
         return None

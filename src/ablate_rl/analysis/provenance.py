@@ -15,6 +15,8 @@ import pandas as pd
 
 from ablate_rl.logger import atomic_write_text
 
+from .load import versions_label
+
 COLUMNS = (
     "study",
     "runs",
@@ -66,12 +68,6 @@ def _counted(counter: Counter) -> str:
     return ", ".join(f"{k} ({n})" for k, n in sorted(counter.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
-def _versions(versions) -> str | None:
-    if not isinstance(versions, dict):
-        return None
-    return " ".join(f"{k}={versions[k]}" for k in sorted(versions))
-
-
 def _distinct(values) -> str:
     """``'a, b'``: the distinct values, sorted, missing ones left out."""
     return ", ".join(sorted({str(v) for v in values if pd.notna(v)}))
@@ -101,7 +97,7 @@ def study_provenance(runset) -> pd.DataFrame:
         model = cpu.get("model") if isinstance(cpu, dict) else None
         acc["commits"][str(status.get("git_rev") or "unrecorded")] += 1
         acc["cpus"][str(model or "unrecorded")] += 1
-        acc["versions"][_versions(status.get("versions")) or "unrecorded"] += 1
+        acc["versions"][versions_label(status.get("versions")) or "unrecorded"] += 1
         dates.setdefault(str(study), []).extend(
             d for d in (_date(status.get("started")), _date(status.get("updated"))) if d
         )
