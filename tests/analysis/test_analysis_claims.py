@@ -483,6 +483,13 @@ def test_diverged_runs_score_the_floor_after_their_last_evaluation(tmp_path):
     demo = verdicts_module.rule_demo(runset, parsed, settings, cl.evaluate(runset, parsed, settings, use_cache=False))
     assert demo.attrs["claim"] == "x" and list(demo["n"]) == ["20 vs 20", "10 vs 20"]
     assert demo["diff"].iloc[0] < 0 < demo["diff"].iloc[1]
+    assert demo.attrs["lost_runs"]
+    clean = study(tmp_path / "clean", {"lecun": 600, "kaiming": 500, "orthogonal": 500}, noise=10.0)
+    clean_runs = load_runs(clean, use_cache=False)
+    same = verdicts_module.rule_demo(
+        clean_runs, parsed, settings, cl.evaluate(clean_runs, parsed, settings, use_cache=False)
+    )
+    assert not same.attrs["lost_runs"] and same["diff"].iloc[0] == same["diff"].iloc[1]  # nothing lost: one answer
 
 
 def test_failed_runs_score_the_floor_and_the_claim_says_they_may_be_the_machines(tmp_path):

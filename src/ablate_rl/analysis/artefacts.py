@@ -262,7 +262,7 @@ def build_kl(ctx: Context, recipe: Recipe) -> Artefact:
     word, limits = KL_WORDS.get(metric, (metric.replace("_", " "), None))
     what = f"the mean {word} per update over seeds"
     if metric == "kl" and not recipe.metric:  # the paper plots approx_kl; docs/analysis.md, "Metrics"
-        what += " (the exact KL, chosen after results: approx_kl runs low on the batch just fitted)"
+        what += " (the exact KL, chosen after results over the paper's approx_kl, estimated on the batch just fitted)"
     caption = band_caption(summary, recipe.hue, recipe.facets, what, limits)
     yscale = recipe.yscale or ("log" if metric == "kl" else None)  # a positive quantity spanning decades
     if yscale == "log":

@@ -173,6 +173,7 @@ def rule_demo(runset: RunSet, claims: list[Claim], settings: Settings, frame: pd
         ]
     )
     out.attrs["claim"] = claim.id
+    out.attrs["lost_runs"] = bool(len(bad))
     return out
 
 
@@ -210,9 +211,9 @@ def _report_wide(frame: pd.DataFrame) -> str:
     fdr = (supported & (tested["q_bh_all"] < 0.05)).sum()
     return (
         f"Multiplicity: verdicts use Holm within each study (per-study family-wise error 0.05). Over all "
-        f"{len(tested)} tested claims of the paper, Holm (family-wise error 0.05 for the whole report) keeps "
-        f"{kept} of the {int(supported.sum())} supported verdicts, Benjamini-Hochberg (false discovery rate 0.05) "
-        f"keeps {fdr}."
+        f"{len(tested)} tested claims of the paper (combined claims, decided by the claims they combine, are not "
+        f"among them), Holm (family-wise error 0.05 for the whole report) keeps {kept} of their "
+        f"{int(supported.sum())} supported verdicts, Benjamini-Hochberg (false discovery rate 0.05) keeps {fdr}."
     )
 
 
@@ -279,7 +280,10 @@ def write_claims(
             "",
             "## The survivorship rule, shown once",
             "",
-            f"Claim `{demo.attrs['claim']}` with diverged and failed runs scored by the rule and with them dropped:",
+            f"Claim `{demo.attrs['claim']}` with diverged and failed runs scored by the rule and with them dropped:"
+            if demo.attrs["lost_runs"]
+            else f"No tested claim has a diverged or failed run yet, so the two rules agree; claim "
+            f"`{demo.attrs['claim']}` shows the comparison:",
             "",
             to_markdown(demo),
         ]
