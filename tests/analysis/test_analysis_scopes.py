@@ -257,7 +257,7 @@ def test_report_wide_holm_and_benjamini_hochberg_beside_the_study_family(tmp_pat
     write_claims(load_runs(tmp_path, use_cache=False), parsed, settings, out, use_cache=False)
     md = (out / "claims.md").read_text()
     assert "2 claims of the paper" in md and "## The project's own claims" in md
-    assert "Over all 2 tested claims of the paper, Holm" in md
+    assert "Over all 2 tested claims of the paper (combined claims" in md
 
 
 def test_benjamini_hochberg_by_hand():
