@@ -11,7 +11,7 @@ import pandas as pd
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from ablate_rl.launch.study import CONF_DIR
+from ablate_rl.launch.study import CONF_DIR, load_stored
 from ablate_rl.run.config import RunConfig, validate
 
 #: A budget that makes a real PPO run take about a second.
@@ -27,12 +27,11 @@ TINY = [
 
 
 def compose_run(overrides: list[str]) -> RunConfig:
-    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config", overrides=overrides)
-    return validate(cfg)
+    return validate(composed(overrides))
 
 
 def composed(overrides: list[str]):
+    load_stored()  # the algorithms' and techniques' config entries (ConfigStore), as the command line stores them first
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         return compose("config", overrides=overrides)
 
