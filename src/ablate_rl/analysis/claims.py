@@ -589,7 +589,7 @@ def _test_name(row: dict, claim: Claim, bootstrap: bool) -> str:
         "not_less": f"non-inferiority, margin {m:g} ({t})",
     }[claim.expect]
     if claim.metric in KL_METRICS:
-        base += "; the exact KL per update (chosen after results over the paper's in-sample approx_kl: docs/analysis.md)"
+        base += "; exact KL per update (chosen after results over the paper's in-sample approx_kl; docs/analysis.md)"
     return base
 
 

@@ -46,12 +46,8 @@ def installed(dist: str) -> str | None:
 def plugin_versions() -> dict[str, str]:
     """``{'plugin:my-pkg': '0.3.1'}`` for every installed package that adds techniques, algorithms or
     studies, from its metadata (nothing is imported)."""
-    dists = {
-        ep.dist.name: ep.dist.version
-        for group in plugins.PLUGIN_GROUPS
-        for ep in plugins.found(group)
-        if getattr(ep, "dist", None)
-    }
+    found = (getattr(ep, "dist", None) for group in plugins.PLUGIN_GROUPS for ep in plugins.found(group))
+    dists = {dist.name: dist.version for dist in found if dist is not None}
     return {f"plugin:{name}": dists[name] for name in sorted(dists)}
 
 
