@@ -17,6 +17,8 @@ import logging
 
 import numpy as np
 
+from ablate_rl.envs import fast_tasks
+
 logging.getLogger("absl").setLevel(logging.ERROR)  # dm_control's model-compiler notices
 
 #: The study's tasks (conf/env/<name>.yaml): option name -> (domain, task). Any other suite
@@ -94,6 +96,7 @@ class DMCEnv(SingleEnv):
 
         mujoco_warnings_to_log()
         self._env = suite.load(domain, task, task_kwargs={"random": 0})
+        self.fast = fast_tasks.install(domain, self._env)  # the same floats, computed faster
         spec = self._env.action_spec()
         self.low, self.high = spec.minimum.astype(np.float64), spec.maximum.astype(np.float64)
         self.unit = bool(np.all(self.low == -1.0) and np.all(self.high == 1.0))
