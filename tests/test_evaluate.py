@@ -13,7 +13,7 @@ from scipy import stats
 from ablate_rl.build import EVAL_STREAM
 from ablate_rl.run import checkpoint
 from ablate_rl.tools import evaluate
-from tests.helpers import TINY, cli, run_dirs
+from helpers import TINY, cli, run_dirs
 
 OFF_POLICY = {
     "td3": ["algo.batch_size=16", "algo.learning_starts=200", "algo.warmup_steps=100"],

@@ -17,7 +17,7 @@ from ablate_rl.build import build
 from ablate_rl.config import contract as C
 from ablate_rl.launch.study import compose_run
 from ablate_rl.run import record
-from tests.synthetic import make_demo
+from synthetic import make_demo
 
 HEAVY = ("torch", "dm_control")
 

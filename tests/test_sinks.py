@@ -16,7 +16,7 @@ import pytest
 from ablate_rl.config.contract import config_hash
 from ablate_rl.launch.study import plan
 from ablate_rl.run import sinks
-from tests.helpers import TINY, cli, compose_run, run_dirs
+from helpers import TINY, cli, compose_run, run_dirs
 
 RESUMABLE = [
     "steps=8192",

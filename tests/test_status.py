@@ -14,7 +14,7 @@ import pytest
 
 from ablate_rl.launch.study import plan
 from ablate_rl.run import status
-from tests.helpers import TINY, run_dirs
+from helpers import TINY, run_dirs
 
 HOST = socket.gethostname()
 

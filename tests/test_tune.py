@@ -17,7 +17,7 @@ import yaml
 pytest.importorskip("optuna")
 
 from ablate_rl.tools import tune  # noqa: E402
-from tests.helpers import TINY, cli, run_dirs  # noqa: E402
+from helpers import TINY, cli, run_dirs  # noqa: E402
 
 
 def test_param_spaces_parse_and_reject_in_one_line():
