@@ -3,6 +3,7 @@ techniques leave no trace, pipelines keep their documented order, clashes fail."
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,11 +90,21 @@ class SpyConfig:
     pass
 
 
+@contextmanager
+def registered(technique: registry.Technique):
+    """A technique registered for one test, then gone from the registry and from Hydra's ConfigStore."""
+    registry.register(technique)
+    try:
+        yield
+    finally:
+        del registry.OPTIONS[technique.group][technique.name]
+        del ConfigStore.instance().repo[technique.group][f"{technique.name}.yaml"]
+
+
 @pytest.fixture
 def spy_technique():
-    registry.register(registry.Technique("spy_obs", SpyConfig, frozenset({"observations"}), lambda c: Spy()))
-    yield
-    del registry.TECHNIQUES["spy_obs"]
+    with registered(registry.Technique("spy_obs", SpyConfig, frozenset({"observations"}), lambda c: Spy())):
+        yield
 
 
 @pytest.mark.parametrize("algo", sorted(algos.load()))
@@ -155,12 +166,9 @@ def test_two_techniques_replacing_the_same_computation_are_refused():
     class Other:
         pass
 
-    registry.register(registry.Technique("other_value_loss", Other, frozenset({"value_loss"}), lambda c: None))
-    try:
+    with registered(registry.Technique("other_value_loss", Other, frozenset({"value_loss"}), lambda c: None)):
         with pytest.raises(ConfigError, match="at most one technique of value_loss"):
             compose_run(["algo=ppo", "adaptive=[value_clip,other_value_loss]"])
-    finally:
-        del registry.TECHNIQUES["other_value_loss"]
 
 
 def test_a_technique_of_an_unknown_group_is_refused():
