@@ -166,3 +166,16 @@ def test_learning_table_sets_every_source_at_its_nearest_budget_beside_the_runs(
     assert learning.reference("cheetah_run", "ppo", 600_000).endswith("204 ± 71 at 500k steps (Spinning Up, Li 2021)")
     walker = next(line for line in lines if line.startswith("| walker_run | trpo |"))
     assert walker == "| walker_run | trpo | 0 | (not finished) | | — |"
+
+
+def test_env_kernels_times_both_sides_and_restores_the_kernels(capsys):
+    import env_kernels
+
+    from ablate_rl.envs import fast_tasks
+
+    before = dict(fast_tasks.KERNELS)
+    rows = env_kernels.main(["--rounds", "1", "--steps", "50"])
+    assert [r["task"] for r in rows] == ["cartpole_swingup", "cartpole_balance", "cheetah_run"]
+    assert all(r["slow_us"] > 0 and r["fast_us"] > 0 for r in rows)
+    assert fast_tasks.KERNELS == before
+    assert "| cartpole_swingup |" in capsys.readouterr().out
