@@ -170,7 +170,6 @@ def test_learning_table_sets_every_source_at_its_nearest_budget_beside_the_runs(
 
 def test_env_kernels_times_both_sides_and_restores_the_kernels(capsys):
     import env_kernels
-
     from ablate_rl.envs import fast_tasks
 
     before = dict(fast_tasks.KERNELS)
