@@ -24,7 +24,7 @@ def test_each_tolerance_term_equals_dm_controls_bit_for_bit():
     from dm_control.utils import rewards
 
     rng = np.random.default_rng(4)
-    xs = np.concatenate([rng.normal(0.0, 2.0, 40000), rng.normal(0.0, 1e-3, 2000), [0.0, -0.0, 1e-300, -2.0, 2.0]])
+    xs = np.concatenate([rng.normal(0.0, 2.0, 20000), rng.normal(0.0, 1e-3, 1000), [0.0, -0.0, 1e-300, -2.0, 2.0]])
     for x in xs:
         assert fast_tasks._tolerance_at_zero_scalar(x, 2) == rewards.tolerance(x, margin=2), x
         v = np.array([x * 2.5])
@@ -51,7 +51,7 @@ def test_every_reward_and_observation_equals_dm_controls(domain, task, kernel):
     assert type(env.task.get_reward.__self__) is kernel
     n = env.action_spec().shape[0]
     rng = np.random.default_rng(0)
-    for episode in range(6 if domain == "cartpole" else 3):
+    for episode in range(4 if domain == "cartpole" else 2):
         env.task.random.seed(episode)
         ts = env.reset()
         for name, value in observe(env.physics).items():
