@@ -2,7 +2,7 @@
 # budget=reduced for sweeps/td3_layer_norm.yaml.
 # Keeps: every technique as in the paper (initialisation and normalisation act from the first
 #   step; no schedule depends on the run's length); the algorithm's defaults.
-# Changes: 20k training steps (not 1M: the early phase, where the paper's differences appear),
+# Changes: 20k training steps (not 1M: the first 2% of the paper's run, and the finals are taken there),
 #   5 seeds (not 10), two tasks (not 6), an evaluation every 2k steps (11 per run).
 steps: 20000
 eval:
