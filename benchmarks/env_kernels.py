@@ -1,6 +1,6 @@
 """``DMCEnv.step`` with ``envs.fast_tasks`` and without it, alternated round by round in one process.
 
-    python benchmarks/env_kernels.py                 # every task fast_tasks replaces, 5 rounds of 4000 steps
+    python benchmarks/env_kernels.py                 # the study's six tasks, 5 rounds of 4000 steps
     python benchmarks/env_kernels.py --rounds 3 --steps 2000
 
 Each round times both sides on the same random actions, a fresh env each, episodes reset as a
@@ -16,19 +16,17 @@ import time
 import numpy as np
 
 from ablate_rl.envs import fast_tasks
-from ablate_rl.envs.dmc import DMCEnv
-
-TASKS = [("cartpole", "swingup"), ("cartpole", "balance"), ("cheetah", "run")]
+from ablate_rl.envs.dmc import TASKS, DMCEnv
 
 
 def us_per_step(domain: str, task: str, fast: bool, steps: int) -> float:
-    kernels = dict(fast_tasks.KERNELS)
+    domains = set(fast_tasks.DOMAINS)
     if not fast:
-        fast_tasks.KERNELS.clear()
+        fast_tasks.DOMAINS.clear()
     try:
         env = DMCEnv(domain, task, seed=0)
     finally:
-        fast_tasks.KERNELS.update(kernels)
+        fast_tasks.DOMAINS.update(domains)
     assert env.fast is fast
     env.reset()
     actions = np.random.default_rng(0).uniform(-1.0, 1.0, (steps, env.act_dim))
@@ -47,7 +45,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     args = p.parse_args(argv)
     rows = []
     print("| task | dm_control µs/step | fast_tasks µs/step | speed-up |\n|---|---:|---:|---:|")
-    for domain, task in TASKS:
+    for domain, task in TASKS.values():
         times = np.array(
             [[us_per_step(domain, task, fast, args.steps) for fast in (False, True)] for _ in range(args.rounds)]
         )

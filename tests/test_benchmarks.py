@@ -171,10 +171,11 @@ def test_learning_table_sets_every_source_at_its_nearest_budget_beside_the_runs(
 def test_env_kernels_times_both_sides_and_restores_the_kernels(capsys):
     import env_kernels
     from ablate_rl.envs import fast_tasks
+    from ablate_rl.envs.dmc import TASKS
 
-    before = dict(fast_tasks.KERNELS)
+    before = set(fast_tasks.DOMAINS)
     rows = env_kernels.main(["--rounds", "1", "--steps", "50"])
-    assert [r["task"] for r in rows] == ["cartpole_swingup", "cartpole_balance", "cheetah_run"]
+    assert [r["task"] for r in rows] == list(TASKS)
     assert all(r["slow_us"] > 0 and r["fast_us"] > 0 for r in rows)
-    assert fast_tasks.KERNELS == before
+    assert fast_tasks.DOMAINS == before
     assert "| cartpole_swingup |" in capsys.readouterr().out
