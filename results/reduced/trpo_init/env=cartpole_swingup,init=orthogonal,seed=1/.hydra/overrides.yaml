@@ -1,0 +1,5 @@
+- init=orthogonal
+- env=cartpole_swingup
+- seed=1
+- sweep=trpo_init
+- budget=reduced

@@ -1,0 +1,5 @@
+- init=orthogonal
+- env=cartpole_swingup
+- seed=2
+- sweep=trpo_init
+- budget=reduced

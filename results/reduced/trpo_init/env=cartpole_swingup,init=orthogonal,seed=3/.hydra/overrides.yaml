@@ -1,0 +1,5 @@
+- init=orthogonal
+- env=cartpole_swingup
+- seed=3
+- sweep=trpo_init
+- budget=reduced

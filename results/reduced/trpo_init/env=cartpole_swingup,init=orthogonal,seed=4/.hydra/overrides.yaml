@@ -1,0 +1,5 @@
+- init=orthogonal
+- env=cartpole_swingup
+- seed=4
+- sweep=trpo_init
+- budget=reduced

@@ -1,0 +1,5 @@
+- init=orthogonal
+- env=cheetah_run
+- seed=0
+- sweep=trpo_init
+- budget=reduced

@@ -1,0 +1,5 @@
+- init=xavier
+- env=cheetah_run
+- seed=3
+- sweep=trpo_init
+- budget=reduced
