@@ -1,0 +1,5 @@
+- normalization=none
+- env=cheetah_run
+- seed=3
+- sweep=trpo_norm
+- budget=reduced

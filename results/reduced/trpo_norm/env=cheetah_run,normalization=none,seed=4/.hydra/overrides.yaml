@@ -1,0 +1,5 @@
+- normalization=none
+- env=cheetah_run
+- seed=4
+- sweep=trpo_norm
+- budget=reduced
