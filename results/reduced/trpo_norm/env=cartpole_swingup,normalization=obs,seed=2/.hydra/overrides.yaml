@@ -1,0 +1,5 @@
+- normalization=obs
+- env=cartpole_swingup
+- seed=2
+- sweep=trpo_norm
+- budget=reduced

@@ -1,0 +1,5 @@
+- normalization=obs
+- env=cartpole_swingup
+- seed=3
+- sweep=trpo_norm
+- budget=reduced

@@ -1,0 +1,5 @@
+- normalization=obs
+- env=cheetah_run
+- seed=0
+- sweep=trpo_norm
+- budget=reduced
